@@ -1,0 +1,145 @@
+"""Fibre model of one cement bond between two disks (paper Fig. 1, Eq. 1).
+
+Geometry (PHYSICS.md section 1), per unit out-of-plane thickness, SI units:
+    alpha  half-width of the cement, over the (smaller) radius
+    beta   half-width of the crack in the cement's mid-plane, over the (smaller) radius
+    delta  half the surface-to-surface gap, over the (smaller) radius; a = 1 + delta
+A cement fibre at transverse offset y has length h(y); the intact fibres are
+beta*R <= |y| <= alpha*R.  Each fibre is a linear spring E dy / h (normal), G dy / h
+(shear) and carries y * (relative rotation) of stretch in bending.
+
+Two evaluations of the same integrals:
+  * equal radii: the closed forms (Eq. 1 for the normal stiffness, and its analogues);
+  * unequal radii R_i != R_j: Gauss-Legendre quadrature of h(y) = d - sqrt(R_i^2 - y^2)
+    - sqrt(R_j^2 - y^2), with alpha, beta relative to the smaller radius (parallel-bond
+    convention).  `pair_stiffnesses` picks the right one; both are tested against each other.
+
+Every function here is a numba njit function over float64 scalars, callable from numba
+kernels (DEM, continuum law) and from Python; `*_array` wrappers take numpy arrays.
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+# Gauss-Legendre rule on [-1, 1] for the unequal-radius fibre integrals.  The integrand
+# 1/h(y) is analytic with its nearest singularity at distance ~sqrt(gap * R) from the
+# interval, so 32 points reach round-off for delta >= 0.02 (tested).
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(32)
+
+
+@njit(cache=True)
+def fibre_integral_normal(w, a):
+    """Eq. 1's antiderivative S(w) = int_0^w cos p / (a - cos p) dp, a = 1 + delta.
+
+    The paper prints S(w) = -w + a/sqrt(a^2-1) * arccos((a cos w - 1)/(a - cos w)).
+    The arccos loses digits near w = 0 (its argument is close to 1), so we evaluate the
+    identical expression a/sqrt(a^2-1) * 2 atan(sqrt((a+1)/(a-1)) tan(w/2)) instead
+    (the test suite checks it against the arccos form and against quadrature).
+    """
+    r = math.sqrt(a * a - 1.0)
+    return -w + (2.0 * a / r) * math.atan(math.sqrt((a + 1.0) / (a - 1.0)) * math.tan(0.5 * w))
+
+
+@njit(cache=True)
+def fibre_integral_bending(w, a):
+    """S_b(w) = int_0^w sin^2 p cos p / (a - cos p) dp, the bending analogue of Eq. 1.
+
+    With c = cos p: c (1 - c^2) = (a - c)(c^2 + a c + a^2 - 1) - a (a^2 - 1), so the
+    integrand is c^2 + a c + (a^2 - 1) - a (a^2 - 1) / (a - c).
+    """
+    r = math.sqrt(a * a - 1.0)
+    inv = (2.0 / r) * math.atan(math.sqrt((a + 1.0) / (a - 1.0)) * math.tan(0.5 * w))
+    return (0.5 * w + 0.25 * math.sin(2.0 * w) + a * math.sin(w)
+            + (a * a - 1.0) * w - a * (a * a - 1.0) * inv)
+
+
+@njit(cache=True)
+def bond_normal_stiffness(alpha, beta, delta, E_b):
+    """Paper Eq. 1: k_n = E_b [S(asin alpha) - S(asin beta)], force per stretch per unit thickness."""
+    if beta >= alpha:
+        return 0.0
+    a = 1.0 + delta
+    return E_b * (fibre_integral_normal(math.asin(alpha), a) - fibre_integral_normal(math.asin(beta), a))
+
+
+@njit(cache=True)
+def bond_shear_stiffness(alpha, beta, delta, E_b, nu_b):
+    """Shear analogue of Eq. 1 (PHYSICS.md section 2): k_s = G_b [S(asin alpha) - S(asin beta)]."""
+    G_b = E_b / (2.0 * (1.0 + nu_b))
+    return bond_normal_stiffness(alpha, beta, delta, G_b)
+
+
+@njit(cache=True)
+def bond_bending_stiffness(alpha, beta, delta, R, E_b):
+    """Bending ("rolling torsion") analogue of Eq. 1: moment per relative rotation per thickness,
+    k_b = E_b R^2 int_{asin beta}^{asin alpha} sin^2 p cos p / (a - cos p) dp."""
+    if beta >= alpha:
+        return 0.0
+    a = 1.0 + delta
+    return E_b * R * R * (fibre_integral_bending(math.asin(alpha), a)
+                          - fibre_integral_bending(math.asin(beta), a))
+
+
+@njit(cache=True)
+def _fibre_quadrature_unequal(R_i, R_j, d, y0, y1):
+    """int_{y0}^{y1} dy / h and int y^2 dy / h for h = d - sqrt(R_i^2-y^2) - sqrt(R_j^2-y^2)."""
+    half = 0.5 * (y1 - y0)
+    mid = 0.5 * (y1 + y0)
+    s0 = 0.0
+    s2 = 0.0
+    for q in range(_GL_X.shape[0]):
+        y = mid + half * _GL_X[q]
+        h = d - math.sqrt(R_i * R_i - y * y) - math.sqrt(R_j * R_j - y * y)
+        s0 += _GL_W[q] / h
+        s2 += _GL_W[q] * y * y / h
+    return half * s0, half * s2
+
+
+@njit(cache=True)
+def pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b):
+    """Normal, shear and bending stiffness (k_n, k_s, k_b) of the bond between disks of radii
+    R_i, R_j at centre distance d; alpha, beta relative to the smaller radius.
+
+    Equal radii use the closed forms (Eq. 1 and analogues) with delta = d/(2R) - 1; unequal
+    radii integrate the exact fibre length by Gauss-Legendre quadrature.
+    """
+    if beta >= alpha:
+        return 0.0, 0.0, 0.0
+    R = min(R_i, R_j)
+    if abs(R_i - R_j) <= 1e-12 * R:
+        delta = 0.5 * d / R - 1.0
+        return (bond_normal_stiffness(alpha, beta, delta, E_b),
+                bond_shear_stiffness(alpha, beta, delta, E_b, nu_b),
+                bond_bending_stiffness(alpha, beta, delta, R, E_b))
+    i0, i2 = _fibre_quadrature_unequal(R_i, R_j, d, beta * R, alpha * R)
+    G_b = E_b / (2.0 * (1.0 + nu_b))
+    return 2.0 * E_b * i0, 2.0 * G_b * i0, 2.0 * E_b * i2
+
+
+@njit(cache=True)
+def pair_delta(R_i, R_j, d):
+    """delta of a pair: half the surface gap over the smaller radius (PHYSICS.md section 1)."""
+    return 0.5 * (d - R_i - R_j) / min(R_i, R_j)
+
+
+@njit(cache=True)
+def _stiffness_arrays(alpha, beta, R_i, R_j, d, E_b, nu_b, kn, ks, kb):
+    for b in range(beta.shape[0]):
+        kn[b], ks[b], kb[b] = pair_stiffnesses(alpha[b], beta[b], R_i[b], R_j[b], d[b], E_b, nu_b)
+
+
+def pair_stiffnesses_array(alpha, beta, R_i, R_j, d, E_b, nu_b):
+    """Vectorised `pair_stiffnesses` over arrays of bonds; returns (k_n, k_s, k_b) arrays."""
+    arrs = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (alpha, beta, R_i, R_j, d)))
+    flat = [np.ascontiguousarray(x.ravel()) for x in arrs]
+    out = [np.empty_like(flat[0]) for _ in range(3)]
+    _stiffness_arrays(*flat, float(E_b), float(nu_b), *out)
+    return tuple(o.reshape(arrs[0].shape) for o in out)
+
+
+def bond_stiffnesses_array(alpha, beta, delta, R, E_b, nu_b):
+    """(k_n, k_s, k_b) for equal-radius bonds given (alpha, beta, delta, R) arrays (Eq. 1 family)."""
+    alpha, beta, delta, R = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (alpha, beta, delta, R)))
+    d = 2.0 * R * (1.0 + delta)
+    return pair_stiffnesses_array(alpha, beta, R, R, d, E_b, nu_b)

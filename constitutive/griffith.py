@@ -1,0 +1,78 @@
+"""Generalized Griffith criterion (paper Eq. 2) and finite-rate, subcycled crack growth.
+
+One implementation serves the DEM's bonds and the continuum law's orientation bins, so that
+"identical damage" means identical code (PHYSICS.md section 3).
+
+Conventions: c = beta * R is the current crack length (R the smaller radius of the pair),
+sigma_n and sigma_s are the mean normal and shear stress on the intact ligament of width
+2 R (alpha - beta) per unit thickness; a compressed crack takes sigma_n = 0 in the criterion.
+Eq. 2 is implemented as printed (its right-hand side has the form of Sack's penny-crack
+criterion; a plane-strain through crack would give 2 T E / (pi (1 - nu^2) c)).
+"""
+import math
+
+from numba import njit
+
+from .bond import pair_stiffnesses
+
+
+@njit(cache=True)
+def ligament_stresses(F_n, F_s, alpha, beta, R):
+    """Mean normal (tension only) and shear stress on the intact ligament, F / (2 R (alpha - beta))."""
+    width = 2.0 * R * (alpha - beta)
+    if width <= 0.0:
+        return 0.0, 0.0
+    return max(F_n, 0.0) / width, F_s / width
+
+
+@njit(cache=True)
+def griffith_ratio(sigma_n, sigma_s, c, E, nu, T):
+    """Paper Eq. 2 as the ratio f = G / G_c; the crack can grow where f >= 1:
+        f = (sigma_n^2 + sigma_s^2 / (2 (1 + nu))) * 2 (1 - nu^2) c / (pi T E).
+    """
+    return (sigma_n * sigma_n + sigma_s * sigma_s / (2.0 * (1.0 + nu))) * 2.0 * (1.0 - nu * nu) * c / (math.pi * T * E)
+
+
+@njit(cache=True)
+def bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T):
+    """Eq. 2's ratio for a bond under normal stretch u_n and shear displacement u_s."""
+    s_n, s_s = ligament_stresses(k_n * u_n, k_s * u_s, alpha, beta, R)
+    return griffith_ratio(s_n, s_s, beta * R, E, nu, T)
+
+
+@njit(cache=True)
+def crack_growth_rate(f, v_max):
+    """Finite-rate growth law dc/dt = v_max (1 - 1/f) for f > 1, else 0 (PHYSICS.md section 3)."""
+    if f <= 1.0:
+        return 0.0
+    return v_max * (1.0 - 1.0 / f)
+
+
+@njit(cache=True)
+def grow_crack_subcycled(beta, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max):
+    """Grow a bond's crack over one time step dt at imposed bond displacements (u_n, u_s).
+
+    Subcycling (paper, after Eq. 2): within the step the displacement is imposed; the crack
+    grows in sub-steps, the stiffness, ligament stress and Griffith ratio being recomputed
+    after each, until the step is used up or f <= 1.  A sub-step grows beta by at most
+    dbeta_max (forward Euler in the rate law; first order in dbeta_max).  A crack reaching
+    alpha severs the bond: the returned beta is then exactly alpha.
+
+    Returns (beta_new, n_substeps).
+    """
+    R = min(R_i, R_j)
+    t = 0.0
+    n_sub = 0
+    while t < dt:
+        k_n, k_s, k_b = pair_stiffnesses(alpha, beta, R_i, R_j, d, E, nu)
+        f = bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)
+        rate = crack_growth_rate(f, v_max) / R  # d(beta)/dt
+        if rate <= 0.0:
+            break
+        h = min(dt - t, dbeta_max / rate)
+        beta += rate * h
+        t += h
+        n_sub += 1
+        if beta >= alpha:
+            return alpha, n_sub
+    return beta, n_sub

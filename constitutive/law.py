@@ -1,0 +1,297 @@
+"""The per-element cemented-granular law for the continuum (the paper's constitutive cycle):
+    1) the current damage beta_k gives the effective moduli (Eq. 8 on N_theta bins);
+    2) the moduli and the strain give the stress;
+    3) the bond stresses update the damage by Griffith's law (Eq. 2, subcycled growth).
+
+Kinematic constraint (PHYSICS.md section 6, like a microplane model): the bonds of bin k,
+direction tau_k = (cos, sin), normal n_k, follow the element's Green-Lagrange strain E in the
+reference configuration: bond stretch u_n = d tau.E.tau, shear displacement u_s = d n.E.tau.
+Bond forces k_n u_n, k_s u_s summed with the Love-Weber average give the second Piola-Kirchhoff
+stress  S = n_b d^2 sum_k p_k [k_n,k (tau.E.tau) tau tau + k_s,k (n.E.tau) sym(n tau)],
+i.e. S = M(beta) : E with M the Eq. 8 tensor of `theory.moduli_tensor` (tested equal).
+
+Speed: the law is linear in E at fixed beta, so each element caches its Voigt moduli; and the
+Griffith ratio of every bin is bounded by  f_k <= A max(e1, 0)^2 + B ((e1 - e2)/2)^2  (e1, e2 the
+principal strains; A, B the largest per-bin coefficients), so an element whose bound is below 1
+costs one 3x3 product.  Only elements that may crack loop over their bins.
+
+State per element (structure of arrays, float64, C-contiguous):
+    beta   (n_el, n_theta)          crack half-width over R per bin
+    voigt  (n_el, 6)                C11, C22, C33, C12, C13, C23 of S = C [E11, E22, 2 E12]
+    bound  (n_el, 2 + 2 n_theta)    A, B of the Griffith bound, then k_n and k_s per bin (a cache)
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit, prange
+
+from .bond import bond_normal_stiffness, bond_shear_stiffness
+from .damage import DamagePattern, bin_centres
+from .griffith import grow_crack_subcycled
+from .theory import BondFabric
+
+# layout of the packed parameter vector
+P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_EXACT, P_DELTA = range(14)
+N_PARAMS = 14
+
+
+@dataclass(frozen=True)
+class GriffithParams:
+    """Crack growth: T surface energy (J/m^2), v_max growth speed (m/s), dbeta_max sub-step size."""
+    T: float
+    v_max: float
+    dbeta_max: float = 0.01
+
+    def __post_init__(self):
+        for k in ("T", "v_max", "dbeta_max"):
+            v = getattr(self, k)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"griffith.{k} must be a positive number, got {v!r}")
+
+
+def elastic_voigt(E, nu):
+    """Plane-strain isotropic Voigt matrix: [S11, S22, S12] = C [E11, E22, 2 E12]."""
+    lam = E * nu / ((1 + nu) * (1 - 2 * nu))
+    mu = E / (2 * (1 + nu))
+    return np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
+
+
+@njit(cache=True)
+def bin_stiffness(beta, params):
+    """(k_n, k_s) of a bin's representative bond: Eq. 1 family ("exact") or Eq. 8's linear
+    (alpha - beta) scaled to the intact bond ("linear"); k_s = 0 without bond shear."""
+    alpha, delta, E_b, nu_b = params[P_ALPHA], params[P_DELTA], params[P_EB], params[P_NUB]
+    if beta >= alpha:
+        return 0.0, 0.0
+    if params[P_EXACT] > 0.5:
+        kn = bond_normal_stiffness(alpha, beta, delta, E_b)
+        ks = bond_shear_stiffness(alpha, beta, delta, E_b, nu_b)
+    else:
+        lin = (alpha - beta) / alpha
+        kn = bond_normal_stiffness(alpha, 0.0, delta, E_b) * lin
+        ks = bond_shear_stiffness(alpha, 0.0, delta, E_b, nu_b) * lin
+    if params[P_SHEAR] < 0.5:
+        ks = 0.0
+    return kn, ks
+
+
+@njit(cache=True)
+def refresh_element(e, beta, voigt, bound, params, cs, sn, w):
+    """Recompute element e's cached moduli (Eq. 8 bin sum) and Griffith bound from its beta."""
+    n = cs.shape[0]
+    scale = params[P_NB] * params[P_D] * params[P_D]
+    alpha, R, d = params[P_ALPHA], params[P_R], params[P_D]
+    E_b, nu_b, T = params[P_EB], params[P_NUB], params[P_T]
+    c11 = c22 = c33 = c12 = c13 = c23 = 0.0
+    amax = 0.0
+    bmax = 0.0
+    for k in range(n):
+        kn, ks = bin_stiffness(beta[e, k], params)
+        bound[e, 2 + k] = kn
+        bound[e, 2 + n + k] = ks
+        c, s = cs[k], sn[k]
+        a1, a2, a3 = c * c, s * s, c * s                  # tau tau in Voigt
+        b1, b2, b3 = -c * s, c * s, 0.5 * (c * c - s * s)  # sym(n tau)
+        gn = scale * w[k] * kn
+        gs = scale * w[k] * ks
+        c11 += gn * a1 * a1 + gs * b1 * b1
+        c22 += gn * a2 * a2 + gs * b2 * b2
+        c33 += gn * a3 * a3 + gs * b3 * b3
+        c12 += gn * a1 * a2 + gs * b1 * b2
+        c13 += gn * a1 * a3 + gs * b1 * b3
+        c23 += gn * a2 * a3 + gs * b2 * b3
+        if params[P_GRIFFITH] > 0.5 and beta[e, k] < alpha:
+            # f_k = A_k max(eps_n, 0)^2 + B_k gamma_k^2 (Eq. 2 with sigma = k u / (2 R (alpha - beta))),
+            # with the exact Eq.-1 stiffnesses that grow_crack_subcycled uses, whatever the moduli option
+            g = 2.0 * (1.0 - nu_b * nu_b) * beta[e, k] * R / (math.pi * T * E_b)
+            lig = 2.0 * R * (alpha - beta[e, k])
+            kn_g = bond_normal_stiffness(alpha, beta[e, k], params[P_DELTA], E_b)
+            ks_g = bond_shear_stiffness(alpha, beta[e, k], params[P_DELTA], E_b, nu_b) if params[P_SHEAR] > 0.5 else 0.0
+            ak = (kn_g * d / lig) ** 2 * g
+            bk = (ks_g * d / lig) ** 2 / (2.0 * (1.0 + nu_b)) * g
+            amax = max(amax, ak)
+            bmax = max(bmax, bk)
+    voigt[e, 0], voigt[e, 1], voigt[e, 2] = c11, c22, c33
+    voigt[e, 3], voigt[e, 4], voigt[e, 5] = c12, c13, c23
+    bound[e, 0] = amax
+    bound[e, 1] = bmax
+
+
+@njit(cache=True)
+def voigt_stress(voigt, e, E11, E22, G12):
+    """S = C [E11, E22, 2 E12] with element e's cached Voigt moduli."""
+    S11 = voigt[e, 0] * E11 + voigt[e, 3] * E22 + voigt[e, 4] * G12
+    S22 = voigt[e, 3] * E11 + voigt[e, 1] * E22 + voigt[e, 5] * G12
+    S12 = voigt[e, 4] * E11 + voigt[e, 5] * E22 + voigt[e, 2] * G12
+    return S11, S22, S12
+
+
+@njit(cache=True)
+def griffith_bound(bound, e, E11, E22, G12):
+    """Upper bound of the Griffith ratio over all bins of element e (see module docstring)."""
+    m = 0.5 * (E11 + E22)
+    r = math.sqrt(0.25 * (E11 - E22) ** 2 + 0.25 * G12 * G12)
+    e1 = m + r
+    en = e1 if e1 > 0.0 else 0.0
+    return bound[e, 0] * en * en + bound[e, 1] * r * r
+
+
+@njit(cache=True)
+def closure_stress(e, E11, E22, G12, beta, bound, params, cs, sn, w):
+    """Bin-sum stress with crack closure: a compressed bond carries its intact (beta = 0) normal stiffness."""
+    n = cs.shape[0]
+    scale = params[P_NB] * params[P_D] * params[P_D]
+    kn0, _ = bin_stiffness(0.0, params)
+    S11 = S22 = S12 = 0.0
+    for k in range(n):
+        c, s = cs[k], sn[k]
+        en = c * c * E11 + s * s * E22 + c * s * G12
+        gam = -c * s * E11 + c * s * E22 + 0.5 * (c * c - s * s) * G12
+        kn = bound[e, 2 + k] if en >= 0.0 else kn0
+        fn = scale * w[k] * kn * en
+        fs = scale * w[k] * bound[e, 2 + n + k] * gam
+        S11 += fn * c * c - fs * c * s
+        S22 += fn * s * s + fs * c * s
+        S12 += fn * c * s + fs * 0.5 * (c * c - s * s)
+    return S11, S22, S12
+
+
+@njit(cache=True)
+def grow_element_cracks(e, E11, E22, G12, dt, beta, bound, params, cs, sn):
+    """Step 3 of the constitutive cycle: Griffith growth (Eq. 2, subcycled) in every bin of e.
+    Returns True if any beta changed."""
+    n = cs.shape[0]
+    alpha, R, d = params[P_ALPHA], params[P_R], params[P_D]
+    changed = False
+    for k in range(n):
+        b = beta[e, k]
+        if b >= alpha:
+            continue
+        c, s = cs[k], sn[k]
+        en = c * c * E11 + s * s * E22 + c * s * G12
+        gam = -c * s * E11 + c * s * E22 + 0.5 * (c * c - s * s) * G12
+        if params[P_SHEAR] < 0.5:
+            gam = 0.0
+        nb, nsub = grow_crack_subcycled(b, alpha, d * en, d * gam, dt, R, R, d, params[P_EB], params[P_NUB],
+                                        params[P_T], params[P_VMAX], params[P_DBETA])
+        if nsub > 0:
+            beta[e, k] = nb
+            changed = True
+    return changed
+
+
+@njit(cache=True)
+def strain_energy(voigt, e, E11, E22, G12):
+    S11, S22, S12 = voigt_stress(voigt, e, E11, E22, G12)
+    return 0.5 * (S11 * E11 + S22 * E22 + S12 * G12)
+
+
+@njit(cache=True)
+def granular_stress(e, E11, E22, G12, dt, beta, voigt, bound, params, cs, sn, w):
+    """The constitutive update of element e for Green-Lagrange strain (E11, E22, G12 = 2 E12):
+    returns (S11, S22, S12, w_frac), the 2nd Piola-Kirchhoff stress after this step's crack
+    growth and the strain energy per reference area released by it (fracture dissipation)."""
+    w_frac = 0.0
+    if params[P_GRIFFITH] > 0.5 and griffith_bound(bound, e, E11, E22, G12) > 1.0:
+        before = strain_energy(voigt, e, E11, E22, G12)
+        if grow_element_cracks(e, E11, E22, G12, dt, beta, bound, params, cs, sn):
+            refresh_element(e, beta, voigt, bound, params, cs, sn, w)
+            w_frac = before - strain_energy(voigt, e, E11, E22, G12)
+    if params[P_CLOSURE] > 0.5:
+        S11, S22, S12 = closure_stress(e, E11, E22, G12, beta, bound, params, cs, sn, w)
+    else:
+        S11, S22, S12 = voigt_stress(voigt, e, E11, E22, G12)
+    return S11, S22, S12, w_frac
+
+
+@njit(cache=True, parallel=True)
+def granular_stress_many(E, dt, beta, voigt, bound, params, cs, sn, w, S):
+    """granular_stress over all elements (E and S of shape (n_el, 3)); returns fracture energy per area summed."""
+    n_el = E.shape[0]
+    wf = np.zeros(n_el)
+    for e in prange(n_el):
+        s11, s22, s12, wfe = granular_stress(e, E[e, 0], E[e, 1], E[e, 2], dt, beta, voigt, bound, params, cs, sn, w)
+        S[e, 0], S[e, 1], S[e, 2] = s11, s22, s12
+        wf[e] = wfe
+    return wf.sum()
+
+
+@njit(cache=True, parallel=True)
+def _refresh_all(beta, voigt, bound, params, cs, sn, w):
+    for e in prange(beta.shape[0]):
+        refresh_element(e, beta, voigt, bound, params, cs, sn, w)
+
+
+class GranularLaw:
+    """State and parameters of the cemented-granular law for n_elements elements.
+
+        mat = GranularLaw(fabric, n_elements, damage.case1(0.05, 0.4, 0.0), n_theta=36,
+                          griffith=GriffithParams(T=1.0, v_max=500.0))
+        law.granular_stress(e, E11, E22, G12, dt, mat.beta, mat.voigt, mat.bound,
+                            mat.params, mat.cos, mat.sin, mat.weights)
+    """
+
+    def __init__(self, fabric: BondFabric, n_elements, beta_init, n_theta=36, griffith=None, crack_closure=False):
+        n_theta = int(n_theta)
+        if n_theta < 4:
+            raise ValueError(f"n_theta must be >= 4, got {n_theta}")
+        self.fabric, self.n_theta, self.griffith = fabric, n_theta, griffith
+        centres = bin_centres(n_theta)
+        self.theta = centres
+        self.cos = np.ascontiguousarray(np.cos(centres))
+        self.sin = np.ascontiguousarray(np.sin(centres))
+        self.weights = np.ascontiguousarray(fabric.bin_weights(n_theta))
+        if isinstance(beta_init, DamagePattern):
+            _, bb = beta_init.bins(n_theta)
+            beta = np.tile(bb, (int(n_elements), 1))
+        else:
+            beta = np.array(beta_init, dtype=np.float64)
+            if beta.shape != (int(n_elements), n_theta):
+                raise ValueError(f"beta_init must have shape ({n_elements}, {n_theta}), got {beta.shape}")
+        self.beta = np.ascontiguousarray(np.clip(beta, 0.0, fabric.alpha))
+        p = np.zeros(N_PARAMS)
+        p[P_ALPHA], p[P_R], p[P_D] = fabric.alpha, fabric.R, fabric.centre_distance
+        p[P_EB], p[P_NUB], p[P_NB], p[P_DELTA] = fabric.E_b, fabric.nu_b, fabric.bond_density, fabric.delta
+        p[P_SHEAR] = 1.0 if fabric.shear else 0.0
+        p[P_EXACT] = 1.0 if fabric.stiffness == "exact" else 0.0
+        if fabric.stiffness not in ("exact", "linear"):
+            raise ValueError(f"fabric stiffness must be 'linear' or 'exact', got {fabric.stiffness!r}")
+        p[P_CLOSURE] = 1.0 if crack_closure else 0.0
+        if griffith is not None:
+            p[P_GRIFFITH], p[P_T], p[P_VMAX], p[P_DBETA] = 1.0, griffith.T, griffith.v_max, griffith.dbeta_max
+        else:
+            p[P_T] = p[P_VMAX] = p[P_DBETA] = 1.0
+        self.params = p
+        self.voigt = np.zeros((beta.shape[0], 6))
+        self.bound = np.zeros((beta.shape[0], 2 + 2 * n_theta))
+        _refresh_all(self.beta, self.voigt, self.bound, self.params, self.cos, self.sin, self.weights)
+        intact = np.zeros((1, n_theta))
+        v1, b1 = np.zeros((1, 6)), np.zeros((1, 2 + 2 * n_theta))
+        refresh_element(0, intact, v1, b1, self.params, self.cos, self.sin, self.weights)
+        self.voigt_max = _voigt_matrix(v1[0])
+
+    @property
+    def n_elements(self):
+        return self.beta.shape[0]
+
+
+def _voigt_matrix(v):
+    return np.array([[v[0], v[3], v[4]], [v[3], v[1], v[5]], [v[4], v[5], v[2]]])
+
+
+def voigt_array(mat: GranularLaw):
+    """(n_el, 3, 3) current Voigt moduli of every element."""
+    v = mat.voigt
+    return np.stack([np.stack([v[:, 0], v[:, 3], v[:, 4]], -1), np.stack([v[:, 3], v[:, 1], v[:, 5]], -1),
+                     np.stack([v[:, 4], v[:, 5], v[:, 2]], -1)], axis=1)
+
+
+def damage_scalar(mat: GranularLaw):
+    """Mean beta/alpha per element (fabric-weighted): 0 intact, 1 all bonds severed."""
+    return mat.beta @ mat.weights / mat.fabric.alpha
+
+
+def damage_direction(mat: GranularLaw):
+    """Bond angle (rad, from x) of each element's most damaged bin."""
+    return mat.theta[np.argmax(mat.beta, axis=1)]
