@@ -16,9 +16,11 @@ principal strains; A, B the largest per-bin coefficients), so an element whose b
 costs one 3x3 product.  Only elements that may crack loop over their bins.
 
 State per element (structure of arrays, float64, C-contiguous):
-    beta   (n_el, n_theta)          crack half-width over R per bin
-    voigt  (n_el, 6)                C11, C22, C33, C12, C13, C23 of S = C [E11, E22, 2 E12]
-    bound  (n_el, 2 + 2 n_theta)    A, B of the Griffith bound, then k_n and k_s per bin (a cache)
+    beta   (n_el, n_theta)      crack half-width over R per bin
+    voigt  (n_el, 8)            C11, C22, C33, C12, C13, C23 of S = C [E11, E22, 2 E12], then the
+                                Griffith bound's A, B: everything the fast path reads, in one row
+    kbins  (n_el, 2 n_theta)    k_n then k_s per bin (a cache for the bin loops); `GranularLaw.bound`
+                                is the same array (the name the continuum's kernels pass it by)
 """
 import math
 from dataclasses import dataclass
@@ -77,7 +79,7 @@ def bin_stiffness(beta, params):
 
 
 @njit(cache=True)
-def refresh_element(e, beta, voigt, bound, params, cs, sn, w):
+def refresh_element(e, beta, voigt, kbins, params, cs, sn, w):
     """Recompute element e's cached moduli (Eq. 8 bin sum) and Griffith bound from its beta."""
     n = cs.shape[0]
     scale = params[P_NB] * params[P_D] * params[P_D]
@@ -88,8 +90,8 @@ def refresh_element(e, beta, voigt, bound, params, cs, sn, w):
     bmax = 0.0
     for k in range(n):
         kn, ks = bin_stiffness(beta[e, k], params)
-        bound[e, 2 + k] = kn
-        bound[e, 2 + n + k] = ks
+        kbins[e, k] = kn
+        kbins[e, n + k] = ks
         c, s = cs[k], sn[k]
         a1, a2, a3 = c * c, s * s, c * s                  # tau tau in Voigt
         b1, b2, b3 = -c * s, c * s, 0.5 * (c * c - s * s)  # sym(n tau)
@@ -114,8 +116,8 @@ def refresh_element(e, beta, voigt, bound, params, cs, sn, w):
             bmax = max(bmax, bk)
     voigt[e, 0], voigt[e, 1], voigt[e, 2] = c11, c22, c33
     voigt[e, 3], voigt[e, 4], voigt[e, 5] = c12, c13, c23
-    bound[e, 0] = amax
-    bound[e, 1] = bmax
+    voigt[e, 6] = amax
+    voigt[e, 7] = bmax
 
 
 @njit(cache=True)
@@ -128,17 +130,17 @@ def voigt_stress(voigt, e, E11, E22, G12):
 
 
 @njit(cache=True)
-def griffith_bound(bound, e, E11, E22, G12):
+def griffith_bound(voigt, e, E11, E22, G12):
     """Upper bound of the Griffith ratio over all bins of element e (see module docstring)."""
     m = 0.5 * (E11 + E22)
     r = math.sqrt(0.25 * (E11 - E22) ** 2 + 0.25 * G12 * G12)
     e1 = m + r
     en = e1 if e1 > 0.0 else 0.0
-    return bound[e, 0] * en * en + bound[e, 1] * r * r
+    return voigt[e, 6] * en * en + voigt[e, 7] * r * r
 
 
 @njit(cache=True)
-def closure_stress(e, E11, E22, G12, beta, bound, params, cs, sn, w):
+def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
     """Bin-sum stress with crack closure: a compressed bond carries its intact (beta = 0) normal stiffness."""
     n = cs.shape[0]
     scale = params[P_NB] * params[P_D] * params[P_D]
@@ -148,9 +150,9 @@ def closure_stress(e, E11, E22, G12, beta, bound, params, cs, sn, w):
         c, s = cs[k], sn[k]
         en = c * c * E11 + s * s * E22 + c * s * G12
         gam = -c * s * E11 + c * s * E22 + 0.5 * (c * c - s * s) * G12
-        kn = bound[e, 2 + k] if en >= 0.0 else kn0
+        kn = kbins[e, k] if en >= 0.0 else kn0
         fn = scale * w[k] * kn * en
-        fs = scale * w[k] * bound[e, 2 + n + k] * gam
+        fs = scale * w[k] * kbins[e, n + k] * gam
         S11 += fn * c * c - fs * c * s
         S22 += fn * s * s + fs * c * s
         S12 += fn * c * s + fs * 0.5 * (c * c - s * s)
@@ -158,7 +160,7 @@ def closure_stress(e, E11, E22, G12, beta, bound, params, cs, sn, w):
 
 
 @njit(cache=True)
-def grow_element_cracks(e, E11, E22, G12, dt, beta, bound, params, cs, sn):
+def grow_element_cracks(e, E11, E22, G12, dt, beta, params, cs, sn):
     """Step 3 of the constitutive cycle: Griffith growth (Eq. 2, subcycled) in every bin of e.
     Returns True if any beta changed."""
     n = cs.shape[0]
@@ -188,39 +190,59 @@ def strain_energy(voigt, e, E11, E22, G12):
 
 
 @njit(cache=True)
-def granular_stress(e, E11, E22, G12, dt, beta, voigt, bound, params, cs, sn, w):
-    """The constitutive update of element e for Green-Lagrange strain (E11, E22, G12 = 2 E12):
-    returns (S11, S22, S12, w_frac), the 2nd Piola-Kirchhoff stress after this step's crack
-    growth and the strain energy per reference area released by it (fracture dissipation)."""
+def needs_bins(e, E11, E22, G12, voigt, params):
+    """True if element e must loop over its bins: crack closure on, or its Griffith bound above 1."""
+    return params[P_CLOSURE] > 0.5 or (params[P_GRIFFITH] > 0.5 and griffith_bound(voigt, e, E11, E22, G12) > 1.0)
+
+
+@njit(cache=True)
+def granular_stress_bins(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w):
+    """The slow path of `granular_stress`: Griffith growth in the bins, then the stress."""
     w_frac = 0.0
-    if params[P_GRIFFITH] > 0.5 and griffith_bound(bound, e, E11, E22, G12) > 1.0:
+    if params[P_GRIFFITH] > 0.5 and griffith_bound(voigt, e, E11, E22, G12) > 1.0:
         before = strain_energy(voigt, e, E11, E22, G12)
-        if grow_element_cracks(e, E11, E22, G12, dt, beta, bound, params, cs, sn):
-            refresh_element(e, beta, voigt, bound, params, cs, sn, w)
+        if grow_element_cracks(e, E11, E22, G12, dt, beta, params, cs, sn):
+            refresh_element(e, beta, voigt, kbins, params, cs, sn, w)
             w_frac = before - strain_energy(voigt, e, E11, E22, G12)
     if params[P_CLOSURE] > 0.5:
-        S11, S22, S12 = closure_stress(e, E11, E22, G12, beta, bound, params, cs, sn, w)
+        S11, S22, S12 = closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
     else:
         S11, S22, S12 = voigt_stress(voigt, e, E11, E22, G12)
     return S11, S22, S12, w_frac
 
 
+@njit(cache=True, inline="always")
+def granular_stress(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w):
+    """The constitutive update of element e for Green-Lagrange strain (E11, E22, G12 = 2 E12):
+    returns (S11, S22, S12, w_frac), the 2nd Piola-Kirchhoff stress after this step's crack
+    growth and the strain energy per reference area released by it (fracture dissipation).
+
+    Kept small so that it inlines into the solvers' element loops: only an element whose
+    Griffith bound exceeds 1 (or with crack closure on) takes the bin loop."""
+    if needs_bins(e, E11, E22, G12, voigt, params):
+        S11, S22, S12, w_frac = granular_stress_bins(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w)
+    else:
+        S11, S22, S12 = voigt_stress(voigt, e, E11, E22, G12)
+        w_frac = 0.0
+    return S11, S22, S12, w_frac
+
+
 @njit(cache=True, parallel=True)
-def granular_stress_many(E, dt, beta, voigt, bound, params, cs, sn, w, S):
+def granular_stress_many(E, dt, beta, voigt, kbins, params, cs, sn, w, S):
     """granular_stress over all elements (E and S of shape (n_el, 3)); returns fracture energy per area summed."""
     n_el = E.shape[0]
     wf = np.zeros(n_el)
     for e in prange(n_el):
-        s11, s22, s12, wfe = granular_stress(e, E[e, 0], E[e, 1], E[e, 2], dt, beta, voigt, bound, params, cs, sn, w)
+        s11, s22, s12, wfe = granular_stress(e, E[e, 0], E[e, 1], E[e, 2], dt, beta, voigt, kbins, params, cs, sn, w)
         S[e, 0], S[e, 1], S[e, 2] = s11, s22, s12
         wf[e] = wfe
     return wf.sum()
 
 
 @njit(cache=True, parallel=True)
-def _refresh_all(beta, voigt, bound, params, cs, sn, w):
+def _refresh_all(beta, voigt, kbins, params, cs, sn, w):
     for e in prange(beta.shape[0]):
-        refresh_element(e, beta, voigt, bound, params, cs, sn, w)
+        refresh_element(e, beta, voigt, kbins, params, cs, sn, w)
 
 
 class GranularLaw:
@@ -263,11 +285,12 @@ class GranularLaw:
         else:
             p[P_T] = p[P_VMAX] = p[P_DBETA] = 1.0
         self.params = p
-        self.voigt = np.zeros((beta.shape[0], 6))
-        self.bound = np.zeros((beta.shape[0], 2 + 2 * n_theta))
-        _refresh_all(self.beta, self.voigt, self.bound, self.params, self.cos, self.sin, self.weights)
+        self.voigt = np.zeros((beta.shape[0], 8))
+        self.kbins = np.zeros((beta.shape[0], 2 * n_theta))
+        self.bound = self.kbins
+        _refresh_all(self.beta, self.voigt, self.kbins, self.params, self.cos, self.sin, self.weights)
         intact = np.zeros((1, n_theta))
-        v1, b1 = np.zeros((1, 6)), np.zeros((1, 2 + 2 * n_theta))
+        v1, b1 = np.zeros((1, 8)), np.zeros((1, 2 * n_theta))
         refresh_element(0, intact, v1, b1, self.params, self.cos, self.sin, self.weights)
         self.voigt_max = _voigt_matrix(v1[0])
 

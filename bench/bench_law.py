@@ -1,0 +1,65 @@
+"""Benchmark of the per-element granular law kernel (constitutive.law), N_theta = 36.
+
+Prints element-updates per second on 1 and 2 threads for three regimes:
+  fast      Griffith on, strains below the bound: one cached 3x3 product per element (the
+            common case in a wave run)
+  bins      crack closure on: the 36-bin stress sum every update (the law's full cost)
+  growing   Griffith on with strains above threshold in every element: bins + subcycled
+            growth + moduli refresh (the worst case, a fracturing region)
+Usage: python bench/bench_law.py [--elements N] [--repeats R]
+"""
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+
+
+def run_one(n_el, repeats, regime):
+    import numpy as np
+    import numba
+    from constitutive import damage, law, theory
+
+    fab = theory.BondFabric(alpha=0.5, delta=0.2, R=1e-3, E_b=10e9, nu_b=0.2, bond_density=2.0e5,
+                            stiffness="exact", shear=True)
+    gp = law.GriffithParams(T=5.0, v_max=300.0, dbeta_max=0.01)
+    mat = law.GranularLaw(fab, n_el, damage.case1(0.05, 0.3, 0.0), n_theta=36, griffith=gp,
+                          crack_closure=(regime == "bins"))
+    rng = np.random.default_rng(0)
+    scale = 2e-3 if regime == "growing" else 1e-6
+    E = np.ascontiguousarray(rng.normal(scale=scale, size=(n_el, 3)))
+    S = np.zeros((n_el, 3))
+    args = (mat.beta, mat.voigt, mat.bound, mat.params, mat.cos, mat.sin, mat.weights, S)
+    law.granular_stress_many(E, 1e-9, *args)  # compile / warm
+    times = []
+    for _ in range(repeats):
+        if regime == "growing":   # fresh, undamaged state each repeat so every element grows
+            mat = law.GranularLaw(fab, n_el, damage.case1(0.05, 0.3, 0.0), n_theta=36, griffith=gp)
+            args = (mat.beta, mat.voigt, mat.bound, mat.params, mat.cos, mat.sin, mat.weights, S)
+        t0 = time.perf_counter()
+        law.granular_stress_many(E, 1e-9, *args)
+        times.append(time.perf_counter() - t0)
+    med = statistics.median(times)
+    print(f"law regime={regime:8s} threads={numba.get_num_threads()} elements={n_el} "
+          f"median_s={med:.4f} element_updates_per_s={n_el / med:.3e} ns_per_update={1e9 * med / n_el:.1f}")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--elements", type=int, default=200_000)
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--child", nargs=2, metavar=("REGIME", "N"), help=argparse.SUPPRESS)
+    a = ap.parse_args()
+    if a.child:
+        run_one(int(a.child[1]), a.repeats, a.child[0])
+        return
+    for regime, n in (("fast", a.elements), ("bins", a.elements), ("growing", a.elements // 20)):
+        for threads in (1, 2):
+            env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
+            subprocess.run([sys.executable, __file__, "--child", regime, str(n), "--repeats", str(a.repeats)],
+                           env=env, check=True)
+
+
+if __name__ == "__main__":
+    main()

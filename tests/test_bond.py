@@ -1,0 +1,77 @@
+"""Eq. 1 and its shear/bending analogues against direct quadrature of the fibre model."""
+import math
+
+import numpy as np
+import pytest
+from scipy import integrate
+
+from constitutive import bond
+
+
+def _quad_fibres(R_i, R_j, d, y0, y1, power):
+    h = lambda y: d - math.sqrt(R_i ** 2 - y ** 2) - math.sqrt(R_j ** 2 - y ** 2)
+    return integrate.quad(lambda y: y ** power / h(y), y0, y1, epsabs=0, epsrel=1e-13, limit=200)[0]
+
+
+@pytest.mark.parametrize("delta", [0.02, 0.05, 0.2, 0.5, 1.0])
+@pytest.mark.parametrize("alpha", [0.1, 0.5, 0.9])
+def test_eq1_equals_fibre_quadrature(alpha, delta):
+    """k_n / E_b = int cos p / (a - cos p) over the intact fibres, both sides of the crack."""
+    beta = 0.3 * alpha
+    a = 1 + delta
+    exact = integrate.quad(lambda p: math.cos(p) / (a - math.cos(p)), math.asin(beta), math.asin(alpha),
+                           epsabs=0, epsrel=1e-13)[0]
+    assert bond.bond_normal_stiffness(alpha, beta, delta, 1.0) == pytest.approx(exact, rel=1e-11)
+
+
+@pytest.mark.parametrize("delta", [0.05, 0.4, 1.0])
+def test_eq1_matches_paper_arccos_form(delta):
+    """The paper's printed Eq. 1 (with the arccos restored) equals our atan evaluation."""
+    a = 1 + delta
+    paper = lambda w: -w + a / math.sqrt(a * a - 1) * math.acos((a * math.cos(w) - 1) / (a - math.cos(w)))
+    for w in (0.1, 0.3, math.asin(0.5), 1.2):
+        assert bond.fibre_integral_normal(w, a) == pytest.approx(paper(w), rel=1e-12)
+
+
+def test_eq1_small_alpha_limit_and_large_alpha_correction():
+    """S ~ alpha/delta for small alpha; at alpha = 0.5, delta = 0.05 the exact value is 37% below (PHYSICS.md 2)."""
+    assert bond.bond_normal_stiffness(1e-3, 0.0, 0.3, 1.0) == pytest.approx(1e-3 / 0.3, rel=1e-3)
+    ratio = bond.bond_normal_stiffness(0.5, 0.0, 0.05, 1.0) / (0.5 / 0.05)
+    assert ratio == pytest.approx(0.63, abs=0.01)
+
+
+@pytest.mark.parametrize("delta", [0.05, 0.3, 1.0])
+def test_bending_and_shear_analogues(delta):
+    R, E, nu, alpha, beta = 2e-3, 7e9, 0.25, 0.6, 0.2
+    a = 1 + delta
+    kb_quad = E * R * R * integrate.quad(lambda p: math.sin(p) ** 2 * math.cos(p) / (a - math.cos(p)),
+                                         math.asin(beta), math.asin(alpha), epsrel=1e-13)[0]
+    assert bond.bond_bending_stiffness(alpha, beta, delta, R, E) == pytest.approx(kb_quad, rel=1e-10)
+    ks = bond.bond_shear_stiffness(alpha, beta, delta, E, nu)
+    assert ks == pytest.approx(bond.bond_normal_stiffness(alpha, beta, delta, E) / (2 * (1 + nu)), rel=1e-14)
+
+
+def test_unequal_radii_quadrature():
+    """Gauss-Legendre fibre integrals: exact h(y) for unequal radii, and the closed form in the equal limit."""
+    E, nu, alpha, beta = 1.0, 0.2, 0.5, 0.1
+    R_i, R_j = 0.8e-3, 1.2e-3
+    d = R_i + R_j + 2 * 0.05 * R_i
+    kn, ks, kb = bond.pair_stiffnesses(alpha, beta, R_i, R_j, d, E, nu)
+    y0, y1 = beta * R_i, alpha * R_i
+    assert kn == pytest.approx(2 * E * _quad_fibres(R_i, R_j, d, y0, y1, 0), rel=1e-10)
+    assert kb == pytest.approx(2 * E * _quad_fibres(R_i, R_j, d, y0, y1, 2), rel=1e-10)
+    assert ks == pytest.approx(kn / (2 * (1 + nu)), rel=1e-14)
+    # nearly equal radii take the quadrature branch and must agree with the closed forms
+    R = 1e-3
+    for delta in (0.02, 0.05, 0.5):
+        dd = 2 * R * (1 + delta)
+        q = bond.pair_stiffnesses(alpha, beta, R, R * (1 + 1e-10), dd + 1e-13, E, nu)
+        c = bond.pair_stiffnesses(alpha, beta, R, R, dd, E, nu)
+        np.testing.assert_allclose(q, c, rtol=1e-8)
+    assert bond.pair_delta(R_i, R_j, d) == pytest.approx(0.05)
+
+
+def test_severed_bond_has_no_stiffness_and_array_wrapper():
+    assert bond.pair_stiffnesses(0.5, 0.5, 1.0, 1.0, 2.2, 1.0, 0.2) == (0.0, 0.0, 0.0)
+    kn, ks, kb = bond.bond_stiffnesses_array([0.5, 0.5], [0.0, 0.25], [0.1, 0.1], 1e-3, 1e9, 0.2)
+    assert kn[0] > kn[1] > 0 and kn[0] == pytest.approx(bond.bond_normal_stiffness(0.5, 0.0, 0.1, 1e9))

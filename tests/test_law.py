@@ -1,0 +1,114 @@
+"""The per-element law kernel of the continuum: Eq. 8 stress, the Griffith bound, growth, closure."""
+import numpy as np
+import pytest
+
+from constitutive import bond, damage, griffith, law, theory
+
+FAB = theory.BondFabric(alpha=0.5, delta=0.2, R=1e-3, E_b=10e9, nu_b=0.2, bond_density=2.0e5,
+                        stiffness="exact", shear=True)
+GP = law.GriffithParams(T=5.0, v_max=300.0, dbeta_max=0.005)
+
+
+def _call(mat, e, E, dt=1e-7):
+    return law.granular_stress(e, E[0], E[1], E[2], dt, mat.beta, mat.voigt, mat.bound, mat.params,
+                               mat.cos, mat.sin, mat.weights)
+
+
+def test_stress_is_eq8_tensor_times_strain():
+    pat = damage.case1(0.05, 0.4, 30.0)
+    mat = law.GranularLaw(FAB, 3, pat, n_theta=36)
+    C = theory.voigt(theory.moduli_tensor(FAB, pat.bins(36)[1]))
+    rng = np.random.default_rng(1)
+    for _ in range(5):
+        E = rng.normal(scale=1e-4, size=3)
+        S = np.array(_call(mat, 1, E)[:3])
+        np.testing.assert_allclose(S, C @ E, rtol=0, atol=1e-12 * abs(C).max() * abs(E).max())
+    C0 = theory.voigt(theory.moduli_tensor(FAB, np.zeros(36)))
+    np.testing.assert_allclose(mat.voigt_max, C0, rtol=0, atol=1e-12 * abs(C0).max())
+
+
+def test_griffith_bound_is_conservative():
+    """The cheap bound is never below the largest per-bin Eq. 2 ratio."""
+    mat = law.GranularLaw(FAB, 1, damage.case2(0.05, 0.3, 40.0), n_theta=36, griffith=GP)
+    d, R = FAB.centre_distance, FAB.R
+    rng = np.random.default_rng(7)
+    for _ in range(200):
+        E11, E22, G12 = rng.normal(scale=1e-4, size=3)
+        fmax = 0.0
+        for k in range(36):
+            c, s = mat.cos[k], mat.sin[k]
+            en = c * c * E11 + s * s * E22 + c * s * G12
+            gam = -c * s * E11 + c * s * E22 + 0.5 * (c * c - s * s) * G12
+            kn, ks, _ = bond.pair_stiffnesses(0.5, mat.beta[0, k], R, R, d, FAB.E_b, FAB.nu_b)
+            fmax = max(fmax, griffith.bond_griffith_ratio(d * en, d * gam, kn, ks, 0.5, mat.beta[0, k], R,
+                                                          FAB.E_b, FAB.nu_b, GP.T))
+        bound = law.griffith_bound(mat.voigt, 0, E11, E22, G12)
+        assert bound >= fmax * (1 - 1e-12)
+    # tight where it can be: central bonds, isotropic damage, uniaxial strain along a bin direction
+    fab = theory.BondFabric(alpha=0.5, delta=0.2, R=1e-3, E_b=10e9, nu_b=0.2, bond_density=2.0e5, stiffness="exact")
+    m2 = law.GranularLaw(fab, 1, damage.isotropic(0.1), n_theta=36, griffith=GP)
+    kn = bond.bond_normal_stiffness(0.5, 0.1, 0.2, fab.E_b)
+    eps = 1e-4
+    c, s = m2.cos[0], m2.sin[0]
+    E11, E22, G12 = c * c * eps, s * s * eps, 2 * c * s * eps
+    f = griffith.bond_griffith_ratio(d * eps, 0.0, kn, 0.0, 0.5, 0.1, R, fab.E_b, fab.nu_b, GP.T)
+    assert law.griffith_bound(m2.voigt, 0, E11, E22, G12) == pytest.approx(f, rel=1e-10)
+
+
+def test_tension_grows_cracks_normal_to_load_and_dissipates():
+    """Uniaxial vertical stretch beyond the threshold damages the near-vertical bonds first;
+    the released energy equals the drop of strain energy at fixed strain."""
+    mat = law.GranularLaw(FAB, 1, damage.isotropic(0.05), n_theta=36, griffith=GP)
+    eps = np.sqrt(1.5 / mat.voigt[0, 6])        # f = 1.5 in the vertical bins (shear free there)
+    E = np.array([0.0, eps, 0.0])
+    C0 = law.voigt_array(mat)[0].copy()
+    beta0 = mat.beta[0].copy()
+    S0 = C0 @ E
+    s11, s22, s12, wf = _call(mat, 0, E, dt=2e-7)
+    C1 = law.voigt_array(mat)[0]
+    assert wf > 0.0
+    assert wf == pytest.approx(0.5 * E @ (C0 - C1) @ E, rel=1e-10)
+    assert s22 < S0[1] and C1[1, 1] < C0[1, 1]
+    grown = mat.beta[0] - beta0
+    vertical = np.abs(np.abs(mat.theta) - np.pi / 2) < 0.2
+    horizontal = np.abs(mat.theta) < 0.2
+    assert grown[vertical].min() > 0.0 and np.all(grown[horizontal] == 0.0)
+    assert abs(abs(law.damage_direction(mat)[0]) - np.pi / 2) < 0.1
+    assert law.damage_scalar(mat)[0] > 0.1
+
+
+def test_below_threshold_nothing_changes():
+    mat = law.GranularLaw(FAB, 1, damage.isotropic(0.05), n_theta=36, griffith=GP)
+    before = mat.beta.copy()
+    *_, wf = _call(mat, 0, np.array([1e-6, 1e-6, 0.0]))
+    assert wf == 0.0 and np.array_equal(before, mat.beta)
+
+
+def test_crack_closure_option():
+    """With closure, a damaged element in compression has the intact normal stiffness; without, the damaged one."""
+    pat = damage.isotropic(0.3)
+    fab = theory.BondFabric(alpha=0.5, delta=0.2, R=1e-3, E_b=10e9, nu_b=0.2, bond_density=2.0e5, stiffness="exact")
+    shut = law.GranularLaw(fab, 1, pat, crack_closure=True)
+    open_ = law.GranularLaw(fab, 1, pat, crack_closure=False)
+    Ec = np.array([-1e-4, -1e-4, 0.0])
+    intact = law.voigt_array(law.GranularLaw(fab, 1, damage.isotropic(0.0)))[0] @ Ec
+    tol = 1e-12 * abs(intact).max()
+    np.testing.assert_allclose(_call(shut, 0, Ec)[:3], intact, rtol=0, atol=tol)
+    np.testing.assert_allclose(_call(open_, 0, Ec)[:3], law.voigt_array(open_)[0] @ Ec, rtol=0, atol=tol)
+    # in tension closure changes nothing
+    Et = -Ec
+    np.testing.assert_allclose(_call(shut, 0, Et)[:3], _call(open_, 0, Et)[:3], rtol=0, atol=tol)
+
+
+def test_many_elements_kernel_matches_single():
+    mat = law.GranularLaw(FAB, 50, damage.case1(0.05, 0.4, 0.0), griffith=GP)
+    rng = np.random.default_rng(3)
+    E = np.ascontiguousarray(rng.normal(scale=3e-4, size=(50, 3)))
+    ref = law.GranularLaw(FAB, 50, damage.case1(0.05, 0.4, 0.0), griffith=GP)
+    S = np.zeros((50, 3))
+    wsum = law.granular_stress_many(E, 1e-7, mat.beta, mat.voigt, mat.bound, mat.params, mat.cos, mat.sin,
+                                    mat.weights, S)
+    single = np.array([_call(ref, e, E[e]) for e in range(50)])
+    np.testing.assert_allclose(S, single[:, :3], rtol=1e-12, atol=1e-3)
+    assert wsum == pytest.approx(single[:, 3].sum(), rel=1e-12)
+    np.testing.assert_array_equal(mat.beta, ref.beta)
