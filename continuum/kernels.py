@@ -1,0 +1,479 @@
+"""numba kernels of the explicit cycle (total Lagrangian constant-strain triangles, lumped mass,
+central difference).  Plain functions over structure-of-arrays state; no Python objects inside.
+
+One time step is the paper's cycle (Trent & Margolin 1994, "Background": stress divergence ->
+velocity -> strain rate -> constitutive update), here
+
+    node_stage      stress divergence: gather the element force contributions of each node
+                    (CSR node -> element incidences: race-free under prange), then
+                    v^{n+1/2} = v^{n-1/2} + dt M^-1 f^n,   u^{n+1} = u^n + dt v^{n+1/2}
+    fixups          the few boundary nodes: tractions, Lysmer-Kuhlemeyer dashpots, contact,
+                    prescribed velocities (serial, small lists)
+    element_stage   strain: F = I + grad_X u, Green-Lagrange E = (F^T F - I)/2;
+                    constitutive update S(E) (elastic or the granular law), bulk viscosity,
+                    first Piola-Kirchhoff P = F S, element nodal forces -A P grad_X N_a
+
+Belytschko, Liu & Moran (2000), "Nonlinear Finite Elements for Continua and Structures",
+Box 6.1 (explicit central difference) and section 4.9 (total Lagrangian); Abaqus/Explicit
+bulk viscosity (linear b1, quadratic b2) for the shock terms.
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from constitutive import law
+
+ELASTIC = 0
+GRANULAR = 1
+
+# status codes returned by run_steps
+OK = 0
+NOT_FINITE = 1       # NaN / inf strain or an inverted element (J <= 0)
+DT_UNSTABLE = 2      # the time step exceeds the current critical step of some element
+
+
+# --- set-up kernels ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def reference_gradients(X, tri):
+    """Reference shape-function gradients of P1 triangles: gx, gy (n_el, 3) and area (n_el,).
+
+    grad N_a = (y_b - y_c, x_c - x_b) / (2 A) for the cyclic (a, b, c); A > 0 for
+    counter-clockwise triangles (the caller orients them)."""
+    n = tri.shape[0]
+    gx = np.empty((n, 3))
+    gy = np.empty((n, 3))
+    area = np.empty(n)
+    for e in range(n):
+        x0, y0 = X[tri[e, 0], 0], X[tri[e, 0], 1]
+        x1, y1 = X[tri[e, 1], 0], X[tri[e, 1], 1]
+        x2, y2 = X[tri[e, 2], 0], X[tri[e, 2], 1]
+        a2 = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+        area[e] = 0.5 * a2
+        gx[e, 0], gy[e, 0] = (y1 - y2) / a2, (x2 - x1) / a2
+        gx[e, 1], gy[e, 1] = (y2 - y0) / a2, (x0 - x2) / a2
+        gx[e, 2], gy[e, 2] = (y0 - y1) / a2, (x1 - x0) / a2
+    return gx, gy, area
+
+
+@njit(cache=True)
+def smallest_heights(X, tri, area):
+    """Each triangle's smallest height 2A / (longest edge): the CFL length of a P1 element."""
+    n = tri.shape[0]
+    h = np.empty(n)
+    for e in range(n):
+        lmax = 0.0
+        for a in range(3):
+            i, j = tri[e, a], tri[e, (a + 1) % 3]
+            dx, dy = X[j, 0] - X[i, 0], X[j, 1] - X[i, 1]
+            lmax = max(lmax, dx * dx + dy * dy)
+        h[e] = 2.0 * area[e] / math.sqrt(lmax)
+    return h
+
+
+@njit(cache=True)
+def node_incidence_csr(tri, n_nodes):
+    """CSR of node -> (3 e + a) incidences, so each node gathers its element forces."""
+    n = tri.shape[0]
+    count = np.zeros(n_nodes + 1, dtype=np.int64)
+    for e in range(n):
+        for a in range(3):
+            count[tri[e, a] + 1] += 1
+    ptr = np.cumsum(count)
+    fill = ptr[:-1].copy()
+    idx = np.empty(3 * n, dtype=np.int32)
+    for e in range(n):
+        for a in range(3):
+            i = tri[e, a]
+            idx[fill[i]] = 3 * e + a
+            fill[i] += 1
+    return ptr, idx
+
+
+@njit(cache=True)
+def lumped_mass(tri, area, rho, n_nodes):
+    """Row-sum lumped mass of P1 triangles: rho A / 3 to each vertex."""
+    m = np.zeros(n_nodes)
+    for e in range(tri.shape[0]):
+        for a in range(3):
+            m[tri[e, a]] += rho[e] * area[e] / 3.0
+    return m
+
+
+# --- the three stages ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def deformation_gradient(e, tri, gx, gy, u):
+    """F = I + sum_a u_a (x) grad_X N_a (total Lagrangian, BLM section 4.9)."""
+    F11 = 1.0
+    F12 = 0.0
+    F21 = 0.0
+    F22 = 1.0
+    for a in range(3):
+        i = tri[e, a]
+        F11 += u[i, 0] * gx[e, a]
+        F12 += u[i, 0] * gy[e, a]
+        F21 += u[i, 1] * gx[e, a]
+        F22 += u[i, 1] * gy[e, a]
+    return F11, F12, F21, F22
+
+
+@njit(cache=True)
+def previous_strain(e, tri, gx, gy, u, v, dt):
+    """Green-Lagrange strain of the previous step, from u^n = u^{n+1} - dt v^{n+1/2}."""
+    F11 = 1.0
+    F12 = 0.0
+    F21 = 0.0
+    F22 = 1.0
+    for a in range(3):
+        i = tri[e, a]
+        ux = u[i, 0] - dt * v[i, 0]
+        uy = u[i, 1] - dt * v[i, 1]
+        F11 += ux * gx[e, a]
+        F12 += ux * gy[e, a]
+        F21 += uy * gx[e, a]
+        F22 += uy * gy[e, a]
+    return green_lagrange(F11, F12, F21, F22)
+
+
+@njit(cache=True)
+def fracture_work(e, tri, gx, gy, u, v, dt, E11, E22, G12, Sb11, Sb22, Sb12, S11, S22, S12):
+    """Energy released by this step's crack growth, consistent with the central-difference
+    work: the forces do (S^n + S^{n+1})/2 : (E^{n+1} - E^n) over the step, the secant energy
+    changes by (C^{n+1} E^{n+1} E^{n+1} - C^n E^n E^n)/2, the difference is
+    E^n (C^n - C^{n+1}) E^{n+1} / 2 = E^n . (S_before - S_after) / 2 (C symmetric).  The law's
+    own w_frac, E^{n+1} (C^n - C^{n+1}) E^{n+1} / 2, differs from it by O(dt)."""
+    P11, P22, P12 = previous_strain(e, tri, gx, gy, u, v, dt)
+    return 0.5 * (P11 * (Sb11 - S11) + P22 * (Sb22 - S22) + P12 * (Sb12 - S12))
+
+
+@njit(cache=True)
+def green_lagrange(F11, F12, F21, F22):
+    """E = (F^T F - I) / 2, returned as (E11, E22, G12 = 2 E12)."""
+    E11 = 0.5 * (F11 * F11 + F21 * F21 - 1.0)
+    E22 = 0.5 * (F12 * F12 + F22 * F22 - 1.0)
+    G12 = F11 * F12 + F21 * F22
+    return E11, E22, G12
+
+
+@njit(cache=True)
+def bulk_viscosity_pressure(e, tri, gx, gy, v, F11, F12, F21, F22, J, rho, c, L, b1, b2):
+    """Artificial bulk-viscosity pressure q and the volumetric strain rate tr(D) = J'/J
+    (Abaqus/Explicit: q = b1 rho c L (-tr D) + rho (b2 L tr D)^2 for tr D < 0, the linear
+    term for any sign; q > 0 acts as a compressive pressure)."""
+    Fd11 = 0.0
+    Fd12 = 0.0
+    Fd21 = 0.0
+    Fd22 = 0.0
+    for a in range(3):
+        i = tri[e, a]
+        Fd11 += v[i, 0] * gx[e, a]
+        Fd12 += v[i, 0] * gy[e, a]
+        Fd21 += v[i, 1] * gx[e, a]
+        Fd22 += v[i, 1] * gy[e, a]
+    # tr(F' F^-1) with F^-1 = adj(F) / J
+    trD = (Fd11 * F22 - Fd12 * F21 - Fd21 * F12 + Fd22 * F11) / J
+    q = -b1 * rho * c * L * trD
+    if trD < 0.0:
+        q += rho * (b2 * L * trD) ** 2
+    return q, trD
+
+
+@njit(cache=True, parallel=True)
+def element_stage(tri, gx, gy, area, hinv2, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
+                  S0, dt, rho, c, b1, b2, c2dt2, S_out, store):
+    """Strain -> constitutive update -> element nodal forces fe[3e + a] = -A P grad_X N_a.
+
+    Also checks each element: finite and J > 0, and the current critical step: the smallest
+    height shrinks at most by the smallest singular value of F, so dt c / h_ref > sigma_min(F)
+    flags an unstable step.  Returns (status, viscous power, fracture energy released)."""
+    n = tri.shape[0]
+    bad_finite = 0
+    bad_dt = 0
+    p_visc = 0.0
+    w_frac = 0.0
+    has_s0 = S0.shape[0] == n
+    visc = b1 > 0.0 or b2 > 0.0
+    # with crack closure the law is bilinear (not C E): use its own release then
+    exact_frac = kind == GRANULAR and params[law.P_CLOSURE] < 0.5
+    for e in prange(n):
+        F11, F12, F21, F22 = deformation_gradient(e, tri, gx, gy, u)
+        E11, E22, G12 = green_lagrange(F11, F12, F21, F22)
+        J = F11 * F22 - F12 * F21
+        if not (J > 0.0):
+            bad_finite += 1
+            J = 1.0
+        # stability: sigma_min(F)^2 = smallest eigenvalue of C = F^T F
+        C11 = 2.0 * E11 + 1.0
+        C22 = 2.0 * E22 + 1.0
+        hm = 0.5 * (C11 + C22)
+        sig2 = hm - math.sqrt(max(hm * hm - J * J, 0.0))
+        if c2dt2 * hinv2[e] > sig2:
+            bad_dt += 1
+        if kind == ELASTIC:
+            S11, S22, S12 = law.voigt_stress(voigt, 0, E11, E22, G12)
+        elif exact_frac and law.needs_bins(e, E11, E22, G12, gvoigt, params):
+            # an element that may crack: keep the stress before growth for the release
+            Sb11, Sb22, Sb12 = law.voigt_stress(gvoigt, e, E11, E22, G12)
+            S11, S22, S12, wf = law.granular_stress(e, E11, E22, G12, dt, beta, gvoigt, bound, params, cs, sn, w)
+            if wf != 0.0:
+                w_frac += area[e] * fracture_work(e, tri, gx, gy, u, v, dt, E11, E22, G12,
+                                                  Sb11, Sb22, Sb12, S11, S22, S12)
+        else:
+            S11, S22, S12, wf = law.granular_stress(e, E11, E22, G12, dt, beta, gvoigt, bound, params, cs, sn, w)
+            w_frac += wf * area[e]
+        if has_s0:
+            S11 += S0[e, 0]
+            S22 += S0[e, 1]
+            S12 += S0[e, 2]
+        if store:
+            S_out[e, 0] = S11
+            S_out[e, 1] = S22
+            S_out[e, 2] = S12
+        P11 = F11 * S11 + F12 * S12
+        P12 = F11 * S12 + F12 * S22
+        P21 = F21 * S11 + F22 * S12
+        P22 = F21 * S12 + F22 * S22
+        if visc:
+            L = 1.0 / math.sqrt(hinv2[e])
+            q, trD = bulk_viscosity_pressure(e, tri, gx, gy, v, F11, F12, F21, F22, J, rho, c, L, b1, b2)
+            # Cauchy -q I pulled back: P_visc = -q J F^-T = -q adj(F)^T
+            P11 -= q * F22
+            P12 += q * F21
+            P21 += q * F12
+            P22 -= q * F11
+            p_visc -= q * trD * J * area[e]
+        A = area[e]
+        for a in range(3):
+            fe[3 * e + a, 0] = -A * (P11 * gx[e, a] + P12 * gy[e, a])
+            fe[3 * e + a, 1] = -A * (P21 * gx[e, a] + P22 * gy[e, a])
+    status = OK
+    if bad_finite > 0:
+        status = NOT_FINITE
+    elif bad_dt > 0:
+        status = DT_UNSTABLE
+    return status, p_visc, w_frac
+
+
+@njit(cache=True, parallel=True)
+def node_stage(ptr, idx, fe, minv, gravity, v, u, dt):
+    """Stress divergence and the central-difference update of every node (BLM Box 6.1):
+    f = sum of element contributions (+ m g), v += dt f / m, u += dt v."""
+    n = minv.shape[0]
+    gx_, gy_ = gravity[0], gravity[1]
+    for i in prange(n):
+        fx = 0.0
+        fy = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            j = idx[k]
+            fx += fe[j, 0]
+            fy += fe[j, 1]
+        vx = v[i, 0] + dt * (fx * minv[i] + gx_)
+        vy = v[i, 1] + dt * (fy * minv[i] + gy_)
+        v[i, 0] = vx
+        v[i, 1] = vy
+        u[i, 0] += dt * vx
+        u[i, 1] += dt * vy
+
+
+# --- boundary fix-ups (small serial loops over boundary nodes) ----------------------------------
+
+@njit(cache=True)
+def table_value(tab_t, tab_v, k0, k1, t):
+    """Piecewise-linear time function number k (rows k0:k1 of the stacked tables); constant
+    beyond its ends; a repeated time is a jump (the later value holds after it)."""
+    if t <= tab_t[k0]:
+        return tab_v[k0]
+    for k in range(k0 + 1, k1):
+        if t < tab_t[k]:
+            t0, t1 = tab_t[k - 1], tab_t[k]
+            if t1 <= t0:
+                return tab_v[k]
+            return tab_v[k - 1] + (tab_v[k] - tab_v[k - 1]) * (t - t0) / (t1 - t0)
+    return tab_v[k1 - 1]
+
+
+@njit(cache=True)
+def eval_tables(tab_ptr, tab_t, tab_v, t, out):
+    for k in range(tab_ptr.shape[0] - 1):
+        out[k] = table_value(tab_t, tab_v, tab_ptr[k], tab_ptr[k + 1], t)
+
+
+@njit(cache=True)
+def apply_tractions(tr_node, tr_vec, tr_tab, tabval_n, minv, v, u, v_old, dt):
+    """Nodal traction loads f = g(t^n) f_ref (dead loads, reference configuration).
+    Returns their work over the step, f . (v^{n-1/2} + v^{n+1/2})/2 dt."""
+    work = 0.0
+    for k in range(tr_node.shape[0]):
+        i = tr_node[k]
+        s = tabval_n[tr_tab[k]]
+        for d in range(2):
+            f = s * tr_vec[k, d]
+            dv = dt * f * minv[i]
+            v[i, d] += dv
+            u[i, d] += dt * dv
+            work += f * (v_old[i, d] + v[i, d]) * 0.5 * dt
+    return work
+
+
+@njit(cache=True)
+def apply_dashpots(dp_node, dp_coef, minv, v, u, v_old, dt):
+    """Lysmer-Kuhlemeyer dashpots f = -C v, C = rho c_p l (normal) and rho c_s l (tangential),
+    integrated at the half step, v = v_old + dt (f_rest - C (v_old + v)/2) / m, which stays
+    stable for any C.  Returns the energy they absorb."""
+    absorbed = 0.0
+    for k in range(dp_node.shape[0]):
+        i = dp_node[k]
+        for d in range(2):
+            cc = dp_coef[k, d]
+            if cc == 0.0:
+                continue
+            r = 0.5 * dt * cc * minv[i]
+            vo = v_old[i, d]
+            vp = v[i, d]
+            vn = (vp - r * vo) / (1.0 + r)
+            u[i, d] += dt * (vn - vp)
+            v[i, d] = vn
+            absorbed += cc * (0.5 * (vo + vn)) ** 2 * dt
+    return absorbed
+
+
+@njit(cache=True)
+def apply_contact(ct_a, ct_b, ct_n, ct_open, mass, X, v, u, v_old, dt, ct_force):
+    """Node-to-node, frictionless, unilateral contact of paired interface nodes (a on one body,
+    b on the other, n from a to b): while closed (gap <= 0) and the bodies approach, both get
+    the common normal velocity (momentum conserving, a kinematic constraint: BLM section 10.4);
+    a pair whose normal impulse would pull (tension) is left free, so the bodies separate.
+    ct_force[k] is the compressive normal force transmitted this step (>= 0).  Returns the
+    energy the contact dissipates, minus the work of the contact forces on both nodes with the
+    same mean-velocity rule as the other boundary terms: zero while a pair stays tied, the
+    inelastic loss of the nodal collision at first touch."""
+    lost = 0.0
+    for k in range(ct_a.shape[0]):
+        a, b = ct_a[k], ct_b[k]
+        nx, ny = ct_n[k, 0], ct_n[k, 1]
+        gap = ((X[b, 0] + u[b, 0]) - (X[a, 0] + u[a, 0])) * nx + ((X[b, 1] + u[b, 1]) - (X[a, 1] + u[a, 1])) * ny
+        va = v[a, 0] * nx + v[a, 1] * ny
+        vb = v[b, 0] * nx + v[b, 1] * ny
+        ct_force[k] = 0.0
+        if gap > 0.0 or vb >= va:
+            ct_open[k] = 1 if gap > 0.0 else ct_open[k]
+            continue
+        ma, mb = mass[a], mass[b]
+        vc = (ma * va + mb * vb) / (ma + mb)
+        ct_open[k] = 0
+        dva, dvb = vc - va, vc - vb
+        v[a, 0] += dva * nx
+        v[a, 1] += dva * ny
+        v[b, 0] += dvb * nx
+        v[b, 1] += dvb * ny
+        u[a, 0] += dt * dva * nx
+        u[a, 1] += dt * dva * ny
+        u[b, 0] += dt * dvb * nx
+        u[b, 1] += dt * dvb * ny
+        ct_force[k] = mb * dvb / dt
+        va_old = v_old[a, 0] * nx + v_old[a, 1] * ny
+        vb_old = v_old[b, 0] * nx + v_old[b, 1] * ny
+        lost -= 0.5 * (ma * dva * (va_old + vc) + mb * dvb * (vb_old + vc))
+    return lost
+
+
+@njit(cache=True)
+def apply_velocity_bcs(vb_node, vb_dir, vb_tab, tabval_h, mass, v, u, v_old, dt):
+    """Prescribed velocity components (fixed = 0): v^{n+1/2} set, u corrected; the reaction
+    r = m (v_set - v_free) / dt does work r . (v^{n-1/2} + v^{n+1/2})/2 dt."""
+    work = 0.0
+    for k in range(vb_node.shape[0]):
+        i = vb_node[k]
+        d = vb_dir[k]
+        vs = tabval_h[vb_tab[k]]
+        vp = v[i, d]
+        r = mass[i] * (vs - vp) / dt
+        u[i, d] += dt * (vs - vp)
+        v[i, d] = vs
+        work += r * 0.5 * (v_old[k] + vs) * dt
+    return work
+
+
+@njit(cache=True)
+def save_old_dir(nodes, dirs, v, out):
+    for k in range(nodes.shape[0]):
+        out[k] = v[nodes[k], dirs[k]]
+
+
+# --- the time loop ----------------------------------------------------------------------------
+
+@njit(cache=True)
+def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
+    """Run up to n_steps explicit cycles from time t0 in one compiled call.
+
+    geo   = (tri, gx, gy, area, hinv2, ptr, idx, minv, mass, X, gravity)
+    state = (u, v, fe, S_out, vold_nodes)
+    mat   = (kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2)
+    bc    = (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_coef,
+             ct_a, ct_b, ct_n, ct_open, ct_force, vb_node, vb_dir, vb_tab, vb_old)
+    out   = energies (5,): external work, viscous, fracture, boundary-absorbed, contact (accumulated)
+    Returns (steps done, status of the last step)."""
+    tri, gx, gy, area, hinv2, ptr, idx, minv, mass, X, gravity = geo
+    u, v, fe, S_out, vold = state
+    kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2 = mat
+    (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_coef,
+     ct_a, ct_b, ct_n, ct_open, ct_force, vb_node, vb_dir, vb_tab, vb_old) = bc
+    status = OK
+    done = 0
+    for s in range(n_steps):
+        t = t0 + s * dt
+        # keep v^{n-1/2} of the boundary nodes for the fix-ups' work and dashpot terms
+        for k in range(fix_nodes.shape[0]):
+            i = fix_nodes[k]
+            vold[i, 0] = v[i, 0]
+            vold[i, 1] = v[i, 1]
+        save_old_dir(vb_node, vb_dir, v, vb_old)
+        # 1) stress divergence -> 2) velocity (and displacement)
+        node_stage(ptr, idx, fe, minv, gravity, v, u, dt)
+        if tr_node.shape[0] > 0:
+            eval_tables(tab_ptr, tab_t, tab_v, t, tabval)
+            out[0] += apply_tractions(tr_node, tr_vec, tr_tab, tabval, minv, v, u, vold, dt)
+        if dp_node.shape[0] > 0:
+            out[3] += apply_dashpots(dp_node, dp_coef, minv, v, u, vold, dt)
+        if ct_a.shape[0] > 0:
+            out[4] += apply_contact(ct_a, ct_b, ct_n, ct_open, mass, X, v, u, vold, dt, ct_force)
+        if vb_node.shape[0] > 0:
+            eval_tables(tab_ptr, tab_t, tab_v, t + 0.5 * dt, tabval)
+            out[0] += apply_velocity_bcs(vb_node, vb_dir, vb_tab, tabval, mass, v, u, vb_old, dt)
+        # 3) strain -> constitutive update (stress, damage) -> element forces for the next step
+        status, pv, wf = element_stage(tri, gx, gy, area, hinv2, u, v, fe, kind, voigt, beta, gvoigt, bound,
+                                       params, cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2, S_out,
+                                       s == n_steps - 1)
+        out[1] += pv * dt
+        out[2] += wf
+        done = s + 1
+        if status != OK:
+            break
+    return done, status
+
+
+@njit(cache=True, parallel=True)
+def nodal_forces(ptr, idx, fe, f):
+    """f_i = sum of element contributions (the stress divergence alone, for output/energy)."""
+    for i in prange(ptr.shape[0] - 1):
+        fx = 0.0
+        fy = 0.0
+        for k in range(ptr[i], ptr[i + 1]):
+            fx += fe[idx[k], 0]
+            fy += fe[idx[k], 1]
+        f[i, 0] = fx
+        f[i, 1] = fy
+
+
+@njit(cache=True, parallel=True)
+def strain_energy_total(tri, gx, gy, area, u, S):
+    """Stored energy sum_e A (S : E)/2 for a law linear in E at fixed damage (secant form; with an
+    initial stress S0 this is the energy measured from the pre-stressed state, to first order)."""
+    total = 0.0
+    for e in prange(tri.shape[0]):
+        F11, F12, F21, F22 = deformation_gradient(e, tri, gx, gy, u)
+        E11, E22, G12 = green_lagrange(F11, F12, F21, F22)
+        total += 0.5 * area[e] * (S[e, 0] * E11 + S[e, 1] * E22 + S[e, 2] * G12)
+    return total

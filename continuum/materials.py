@@ -1,0 +1,106 @@
+"""Materials of the explicit solver: isotropic linear elastic (St Venant-Kirchhoff in the total
+Lagrangian form, for verification) and the cemented-granular law of constitutive.law.
+
+Both give the 2nd Piola-Kirchhoff stress from the Green-Lagrange strain through a Voigt
+matrix [S11, S22, S12] = C [E11, E22, 2 E12]; the granular law carries its own per-element C
+(Eq. 8 on N_theta bins) and updates it as the bonds crack (Eq. 2).
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from constitutive import damage, law, theory
+
+
+def voigt6(C):
+    """3x3 Voigt matrix -> the law's packed (C11, C22, C33, C12, C13, C23)."""
+    C = np.asarray(C, dtype=np.float64)
+    return np.array([C[0, 0], C[1, 1], C[2, 2], C[0, 1], C[0, 2], C[1, 2]])
+
+
+def christoffel(C, direction_rad):
+    """Acoustic tensor A_ik = C_ijkl n_j n_l of a 2D Voigt matrix (engineering shear)."""
+    n1, n2 = np.cos(direction_rad), np.sin(direction_rad)
+    A11 = C[0, 0] * n1 * n1 + 2 * C[0, 2] * n1 * n2 + C[2, 2] * n2 * n2
+    A22 = C[1, 1] * n2 * n2 + 2 * C[1, 2] * n1 * n2 + C[2, 2] * n1 * n1
+    A12 = C[0, 2] * n1 * n1 + (C[0, 1] + C[2, 2]) * n1 * n2 + C[1, 2] * n2 * n2
+    return np.array([[A11, A12], [A12, A22]])
+
+
+def wave_moduli(C, direction_rad):
+    """(rho c_qp^2, rho c_qs^2) for plane waves travelling along direction_rad."""
+    lam = np.linalg.eigvalsh(christoffel(C, direction_rad))
+    return float(lam[1]), float(max(lam[0], 0.0))
+
+
+def max_p_modulus(C, n_dir=360):
+    """Largest rho c^2 over all propagation directions (it sets the stable time step)."""
+    return max(wave_moduli(C, a)[0] for a in np.linspace(0.0, np.pi, n_dir, endpoint=False))
+
+
+@dataclass
+class Elastic:
+    """Isotropic linear elastic, plane strain."""
+    E: float
+    nu: float
+    density: float
+    kind = 0
+
+    @property
+    def C(self):
+        return law.elastic_voigt(self.E, self.nu)
+
+    def voigt_max(self):
+        return self.C
+
+    def kernel_arrays(self, n_el):
+        z2 = np.zeros((1, 1))
+        return (voigt6(self.C)[None, :].copy(), z2, np.zeros((1, 6)), z2.copy(), np.zeros(law.N_PARAMS),
+                np.zeros(1), np.zeros(1), np.zeros(1))
+
+    def fields(self, n_el):
+        """Cell fields for output: damage, damage direction, effective moduli (n_el, 6)."""
+        return np.zeros(n_el), np.zeros(n_el), np.tile(voigt6(self.C), (n_el, 1))
+
+
+@dataclass
+class Granular:
+    """The cemented-granular law (constitutive.law.GranularLaw) and the grains' mass density."""
+    law: law.GranularLaw
+    density: float
+    kind = 1
+
+    def voigt_max(self):
+        return self.law.voigt_max
+
+    def kernel_arrays(self, n_el):
+        m = self.law
+        if m.n_elements != n_el:
+            raise ValueError(f"granular law has {m.n_elements} elements, the mesh {n_el}")
+        return (np.zeros((1, 6)), m.beta, m.voigt, m.bound, m.params, m.cos, m.sin, m.weights)
+
+    def fields(self, n_el):
+        return law.damage_scalar(self.law), law.damage_direction(self.law), self.law.voigt[:, :6].copy()
+
+
+def granular_from_spec(spec, n_el, beta_init):
+    """Build the GranularLaw from a validated [material] table (see docs/continuum.md)."""
+    g = spec.get("griffith", "off")
+    griffith = None if g == "off" else law.GriffithParams(g["T"], g["v_max"], g.get("dbeta_max", 0.01))
+    fabric = theory.BondFabric(alpha=spec["alpha"], delta=spec["delta"], R=spec["R"], E_b=spec["E_b"],
+                               nu_b=spec["nu_b"], bond_density=bond_density(spec),
+                               stiffness=spec.get("stiffness", "linear"), shear=spec.get("shear", False))
+    return law.GranularLaw(fabric, n_el, beta_init, n_theta=spec.get("n_theta", 36), griffith=griffith,
+                           crack_closure=spec.get("crack_closure", False))
+
+
+def bond_density(spec):
+    """Bonds per unit area: given, or n_b = coordination * phi / (2 pi R^2) (each bond shared by
+    two grains; phi the solid (area) fraction of disks of radius R)."""
+    if "bond_density" in spec:
+        return float(spec["bond_density"])
+    return float(spec["coordination"] * spec["solid_fraction"] / (2 * np.pi * spec["R"] ** 2))
+
+
+def damage_pattern(spec):
+    return damage.from_spec(spec)

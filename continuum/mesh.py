@@ -1,0 +1,321 @@
+"""Triangle meshes for the explicit solver: generation (scikit-fem), reading (meshio), named
+node / edge / element sets (physical groups or geometric predicates), periodic pairing and the
+splitting of a mesh into bodies that touch at an interface (for contact).
+
+A Mesh is plain arrays (scikit-fem style): X (n_nodes, 2) float64, tri (n_el, 3) int32,
+counter-clockwise; node_sets / edge_sets / elem_sets are dicts of index arrays.
+"""
+import ast
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+class MeshError(ValueError):
+    """Bad mesh input or set definition (the message names what and where)."""
+
+
+@dataclass
+class Mesh:
+    X: np.ndarray
+    tri: np.ndarray
+    node_sets: dict = field(default_factory=dict)
+    edge_sets: dict = field(default_factory=dict)
+    elem_sets: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        self.X = np.ascontiguousarray(self.X[:, :2], dtype=np.float64)
+        self.tri = np.ascontiguousarray(self.tri, dtype=np.int32)
+        orient_ccw(self.X, self.tri)
+
+    @property
+    def n_nodes(self):
+        return self.X.shape[0]
+
+    @property
+    def n_elements(self):
+        return self.tri.shape[0]
+
+    def centroids(self):
+        return self.X[self.tri].mean(axis=1)
+
+    def boundary_edges(self):
+        return boundary_edges(self.tri)
+
+
+def orient_ccw(X, tri):
+    """Make every triangle counter-clockwise (positive reference area), in place."""
+    p = X[tri]
+    a2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1])
+    if np.any(a2 == 0.0):
+        raise MeshError(f"mesh has {int(np.sum(a2 == 0))} degenerate (zero-area) triangles")
+    flip = a2 < 0
+    tri[flip, 1], tri[flip, 2] = tri[flip, 2].copy(), tri[flip, 1].copy()
+
+
+def boundary_edges(tri):
+    """Edges (k, 2) that belong to a single triangle, oriented as in that (ccw) triangle, so the
+    outward normal of edge (i, j) is (y_j - y_i, x_i - x_j) / length."""
+    e = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
+    key = np.sort(e, axis=1)
+    _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    return np.ascontiguousarray(e[cnt[inv.ravel()] == 1])
+
+
+# --- generators -----------------------------------------------------------------------------
+
+def rectangle(x0, x1, y0, y1, nx, ny):
+    """nx x ny squares (rectangles), two triangles each (scikit-fem MeshTri.init_tensor)."""
+    import skfem
+    m = skfem.MeshTri.init_tensor(np.linspace(x0, x1, int(nx) + 1), np.linspace(y0, y1, int(ny) + 1))
+    return Mesh(m.p.T.copy(), m.t.T.copy())
+
+
+def disk(radius, n_rings, x0=0.0, y0=0.0):
+    """Structured polar disk: n_rings rings, ring k has 6 k nodes (near-equilateral triangles
+    of size radius / n_rings everywhere), triangulated ring by ring."""
+    n_rings = int(n_rings)
+    if n_rings < 1:
+        raise MeshError(f"disk needs n_rings >= 1, got {n_rings}")
+    pts = [np.zeros((1, 2))]
+    for k in range(1, n_rings + 1):
+        a = 2 * np.pi * np.arange(6 * k) / (6 * k)
+        pts.append(k / n_rings * radius * np.column_stack([np.cos(a), np.sin(a)]))
+    X = np.concatenate(pts) + np.array([x0, y0])
+    import scipy.spatial
+    tri = scipy.spatial.Delaunay(X).simplices
+    return Mesh(X, tri)
+
+
+_GMSH_DIM = {"line": 1, "triangle": 2, "vertex": 0}
+
+
+def read(path):
+    """Any 2D triangle mesh meshio reads (.msh with physical groups, .vtu, ...).  Physical
+    groups become sets: lines -> edge and node sets, triangles -> element sets, points -> node sets."""
+    import meshio
+    try:
+        m = meshio.read(str(path))
+    except Exception as exc:  # meshio raises several types
+        raise MeshError(f"{path}: cannot read mesh: {exc}") from None
+    names = {}
+    for name, (tag, dim) in (m.field_data or {}).items():
+        names[(int(dim), int(tag))] = name
+    phys = m.cell_data.get("gmsh:physical")
+    tris, tri_tags, line_sets, node_sets = [], [], {}, {}
+    n_tri = 0
+    for b, block in enumerate(m.cells):
+        tags = phys[b] if phys is not None else None
+        if block.type == "triangle":
+            tris.append(block.data)
+            if tags is not None:
+                tri_tags.append((n_tri, tags))
+            n_tri += len(block.data)
+        elif block.type == "line" and tags is not None:
+            for tag in np.unique(tags):
+                nm = names.get((1, int(tag)), f"line_{int(tag)}")
+                line_sets.setdefault(nm, []).append(block.data[tags == tag])
+        elif block.type == "vertex" and tags is not None:
+            for tag in np.unique(tags):
+                nm = names.get((0, int(tag)), f"point_{int(tag)}")
+                node_sets.setdefault(nm, []).append(block.data[tags == tag].ravel())
+    if not tris:
+        raise MeshError(f"{path}: no triangles in the mesh (only 3-node triangles are supported)")
+    mesh = Mesh(m.points, np.concatenate(tris))
+    for off, tags in tri_tags:
+        for tag in np.unique(tags):
+            nm = names.get((2, int(tag)), f"region_{int(tag)}")
+            mesh.elem_sets[nm] = np.concatenate([mesh.elem_sets.get(nm, np.empty(0, int)),
+                                                 off + np.nonzero(tags == tag)[0]])
+    for nm, parts in line_sets.items():
+        ed = np.concatenate(parts)
+        mesh.edge_sets[nm] = _orient_edges(mesh, ed)
+        mesh.node_sets[nm] = np.unique(ed)
+    for nm, parts in node_sets.items():
+        mesh.node_sets[nm] = np.unique(np.concatenate(parts))
+    return mesh
+
+
+def _orient_edges(mesh, edges):
+    """Orient given boundary edges like the boundary edges of the mesh (outward normal rule)."""
+    bnd = mesh.boundary_edges()
+    lookup = {(int(a), int(b)): True for a, b in bnd}
+    out = []
+    for a, b in edges:
+        out.append((a, b) if (int(a), int(b)) in lookup else (b, a))
+    return np.array(out, dtype=np.int64).reshape(-1, 2)
+
+
+# --- sets from predicates -------------------------------------------------------------------
+
+_ALLOWED_FUNCS = {"abs": np.abs, "sqrt": np.sqrt, "hypot": np.hypot, "minimum": np.minimum, "maximum": np.maximum}
+_ALLOWED_NODES = (ast.Expression, ast.BoolOp, ast.BinOp, ast.UnaryOp, ast.Compare, ast.Name, ast.Load,
+                  ast.Constant, ast.Call, ast.And, ast.Or, ast.Not, ast.Add, ast.Sub, ast.Mult, ast.Div,
+                  ast.Pow, ast.USub, ast.UAdd, ast.Lt, ast.LtE, ast.Gt, ast.GtE, ast.Eq, ast.NotEq)
+
+
+def parse_expression(text, where="expression"):
+    """Check a restricted arithmetic/boolean expression in x, y (numbers, + - * / **, comparisons,
+    and/or/not, abs sqrt hypot minimum maximum).  Returns a function (x, y) -> bool array."""
+    try:
+        tree = ast.parse(text, mode="eval")
+    except SyntaxError as exc:
+        raise MeshError(f"{where}: cannot parse {text!r}: {exc.msg}") from None
+    for node in ast.walk(tree):
+        if not isinstance(node, _ALLOWED_NODES):
+            raise MeshError(f"{where}: {type(node).__name__} is not allowed in {text!r}")
+        if isinstance(node, ast.Name) and node.id not in ("x", "y") and node.id not in _ALLOWED_FUNCS:
+            raise MeshError(f"{where}: unknown name {node.id!r} in {text!r} (use x, y, "
+                            f"{', '.join(sorted(_ALLOWED_FUNCS))})")
+        if isinstance(node, ast.Call) and not (isinstance(node.func, ast.Name) and node.func.id in _ALLOWED_FUNCS):
+            raise MeshError(f"{where}: only {sorted(_ALLOWED_FUNCS)} may be called in {text!r}")
+        if isinstance(node, ast.Constant) and not isinstance(node.value, (int, float)):
+            raise MeshError(f"{where}: constant {node.value!r} is not a number in {text!r}")
+
+    def ev(node, x, y):
+        if isinstance(node, ast.Expression):
+            return ev(node.body, x, y)
+        if isinstance(node, ast.Constant):
+            return node.value
+        if isinstance(node, ast.Name):
+            return {"x": x, "y": y}[node.id]
+        if isinstance(node, ast.UnaryOp):
+            o = ev(node.operand, x, y)
+            return np.logical_not(o) if isinstance(node.op, ast.Not) else (-o if isinstance(node.op, ast.USub) else o)
+        if isinstance(node, ast.BinOp):
+            a, b = ev(node.left, x, y), ev(node.right, x, y)
+            return {ast.Add: np.add, ast.Sub: np.subtract, ast.Mult: np.multiply, ast.Div: np.divide,
+                    ast.Pow: np.power}[type(node.op)](a, b)
+        if isinstance(node, ast.BoolOp):
+            vals = [ev(v, x, y) for v in node.values]
+            f = np.logical_and if isinstance(node.op, ast.And) else np.logical_or
+            r = vals[0]
+            for v in vals[1:]:
+                r = f(r, v)
+            return r
+        if isinstance(node, ast.Compare):
+            left = ev(node.left, x, y)
+            r = True
+            for op, comp in zip(node.ops, node.comparators):
+                right = ev(comp, x, y)
+                r = np.logical_and(r, {ast.Lt: np.less, ast.LtE: np.less_equal, ast.Gt: np.greater,
+                                       ast.GtE: np.greater_equal, ast.Eq: np.equal,
+                                       ast.NotEq: np.not_equal}[type(op)](left, right))
+                left = right
+            return r
+        if isinstance(node, ast.Call):
+            return _ALLOWED_FUNCS[node.func.id](*[ev(a, x, y) for a in node.args])
+        raise MeshError(f"{where}: unsupported {type(node).__name__}")
+
+    def fn(x, y):
+        return np.broadcast_to(np.asarray(ev(tree, x, y), dtype=bool), np.shape(x))
+
+    return fn
+
+
+BOX_KEYS = ("x_min", "x_max", "y_min", "y_max")
+
+
+def predicate(spec, where, tol):
+    """A set predicate from a case-file spec: {x_min, x_max, y_min, y_max} box (any subset; the
+    bounds are widened by tol so that nodes on them count) or {expr = "..."}."""
+    if "expr" in spec:
+        return parse_expression(spec["expr"], where)
+
+    def fn(x, y):
+        m = np.ones(np.shape(x), dtype=bool)
+        if "x_min" in spec:
+            m &= x >= spec["x_min"] - tol
+        if "x_max" in spec:
+            m &= x <= spec["x_max"] + tol
+        if "y_min" in spec:
+            m &= y >= spec["y_min"] - tol
+        if "y_max" in spec:
+            m &= y <= spec["y_max"] + tol
+        return m
+
+    return fn
+
+
+def typical_size(mesh):
+    p = mesh.X[mesh.tri]
+    return float(np.median(np.linalg.norm(p[:, 1] - p[:, 0], axis=1)))
+
+
+def add_set(mesh, name, spec, where):
+    """Define node set `name` (and its boundary edges, and the elements whose centroid matches)
+    from a predicate spec."""
+    fn = predicate(spec, where, 1e-6 * typical_size(mesh))
+    nodes = np.nonzero(fn(mesh.X[:, 0], mesh.X[:, 1]))[0]
+    c = mesh.centroids()
+    elems = np.nonzero(fn(c[:, 0], c[:, 1]))[0]
+    bnd = mesh.boundary_edges()
+    inside = np.zeros(mesh.n_nodes, dtype=bool)
+    inside[nodes] = True
+    edges = bnd[inside[bnd[:, 0]] & inside[bnd[:, 1]]]
+    if nodes.size == 0 and elems.size == 0:
+        raise MeshError(f"{where}: set {name!r} selects no node and no element")
+    mesh.node_sets[name] = nodes
+    mesh.edge_sets[name] = edges
+    mesh.elem_sets[name] = elems
+
+
+# --- periodic sides and bodies --------------------------------------------------------------
+
+def periodic_pairs(mesh, tol=None):
+    """Pairs (left, right) of nodes on the mesh's x_min and x_max sides at equal y."""
+    tol = 1e-6 * typical_size(mesh) if tol is None else tol
+    x = mesh.X[:, 0]
+    left = np.nonzero(np.abs(x - x.min()) <= tol)[0]
+    right = np.nonzero(np.abs(x - x.max()) <= tol)[0]
+    # equal y (nodes duplicated at a contact interface): the lower id first on both sides
+    left = left[np.lexsort((left, mesh.X[left, 1]))]
+    right = right[np.lexsort((right, mesh.X[right, 1]))]
+    if left.size != right.size or np.any(np.abs(mesh.X[left, 1] - mesh.X[right, 1]) > tol):
+        raise MeshError("periodic sides: the nodes on x_min and x_max do not pair up at equal y "
+                        f"({left.size} and {right.size} nodes)")
+    return np.column_stack([left, right])
+
+
+def split_body(mesh, elems):
+    """Duplicate the nodes shared by element set `elems` (a body) and the other elements, so the
+    body can separate.  Returns (new mesh, pairs (k, 2): (node of the rest, node of the body),
+    normals (k, 2) pointing out of the rest into the body)."""
+    elems = np.asarray(elems)
+    in_body = np.zeros(mesh.n_elements, dtype=bool)
+    in_body[elems] = True
+    n_rest = np.zeros(mesh.n_nodes, dtype=bool)
+    n_body = np.zeros(mesh.n_nodes, dtype=bool)
+    n_rest[mesh.tri[~in_body].ravel()] = True
+    n_body[mesh.tri[in_body].ravel()] = True
+    shared = np.nonzero(n_rest & n_body)[0]
+    if shared.size == 0:
+        raise MeshError("contact body: the body shares no node with the rest of the mesh")
+    new_id = np.arange(mesh.n_nodes)
+    new_id[shared] = mesh.n_nodes + np.arange(shared.size)
+    tri = mesh.tri.copy()
+    tri[in_body] = new_id[tri[in_body]]
+    X = np.concatenate([mesh.X, mesh.X[shared]])
+    # normals: outward normals of the rest's boundary edges on the interface, averaged per node
+    rest_edges = boundary_edges(tri[~in_body])
+    on = np.zeros(X.shape[0], dtype=bool)
+    on[shared] = True
+    ie = rest_edges[on[rest_edges[:, 0]] & on[rest_edges[:, 1]]]
+    nrm = np.zeros((X.shape[0], 2))
+    d = X[ie[:, 1]] - X[ie[:, 0]]
+    en = np.column_stack([d[:, 1], -d[:, 0]])
+    np.add.at(nrm, ie[:, 0], en)
+    np.add.at(nrm, ie[:, 1], en)
+    nn = nrm[shared]
+    nn /= np.linalg.norm(nn, axis=1, keepdims=True)
+    out = Mesh(X, tri)
+    out.X, out.tri = X, tri
+    for nm, s in mesh.elem_sets.items():
+        out.elem_sets[nm] = s
+    for nm, s in mesh.node_sets.items():
+        # a set node on the interface belongs to both sides
+        extra = new_id[np.intersect1d(s, shared)]
+        out.node_sets[nm] = np.concatenate([s, extra])
+    for nm, ed in mesh.edge_sets.items():
+        out.edge_sets[nm] = ed
+    return out, np.column_stack([shared, new_id[shared]]), nn

@@ -1,0 +1,299 @@
+"""A validated case -> mesh, material, solver, boundary conditions -> a run with output.
+
+    from continuum import case, runner
+    c = case.load("cases/plane_wave_p", ["material.density=2000"])
+    summary = runner.run(c, out_dir="results")
+"""
+import math
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+from . import case as case_mod
+from . import materials, mesh as mesh_mod, picking, probes
+from .case import CaseError
+from .output import Output, cell_fields
+from .solver import InstabilityError, Solver
+
+
+def build_mesh(c):
+    m = c["mesh"]
+    if m["kind"] == "rectangle":
+        msh = mesh_mod.rectangle(m["x_min"], m["x_max"], m["y_min"], m["y_max"], m["nx"], m["ny"])
+    elif m["kind"] == "disk":
+        msh = mesh_mod.disk(m["radius"], m["n_rings"], m["x0"], m["y0"])
+    else:
+        path = Path(c["_dir"]) / m["file"]
+        if not path.exists():
+            raise CaseError(f"{c['_file']}: [mesh] key 'file': no such file {str(path)!r}")
+        try:
+            msh = mesh_mod.read(path)
+        except mesh_mod.MeshError as exc:
+            raise CaseError(f"{c['_file']}: [mesh] {exc}") from None
+    return msh
+
+
+def define_sets(c, msh):
+    for name, spec in c["sets"].items():
+        try:
+            mesh_mod.add_set(msh, name, spec, f"{c['_file']}: [sets.{name}]")
+        except mesh_mod.MeshError as exc:
+            raise CaseError(str(exc)) from None
+
+
+def _set(c, msh, name, where, kind):
+    table = {"node": msh.node_sets, "edge": msh.edge_sets, "element": msh.elem_sets}[kind]
+    if name not in table:
+        raise CaseError(f"{c['_file']}: [{where}] key 'set': unknown {kind} set {name!r}; defined: "
+                        f"{sorted(set(msh.node_sets) | set(msh.elem_sets))}")
+    s = table[name]
+    if len(s) == 0:
+        raise CaseError(f"{c['_file']}: [{where}] set {name!r} has no {kind}s"
+                        + (" on the boundary" if kind == "edge" else ""))
+    return s
+
+
+def build_material(c, msh):
+    mat = c["material"]
+    if mat["model"] == "elastic":
+        return materials.Elastic(mat["E"], mat["nu"], mat["density"])
+    n_theta = mat["n_theta"]
+    pat = materials.damage_pattern(mat["damage"])
+    _, bb = pat.bins(n_theta)
+    beta = np.tile(bb, (msh.n_elements, 1))
+    for i, r in enumerate(mat.get("damage_region", [])):
+        els = _set(c, msh, r["set"], f"material.damage_region.{i}", "element")
+        beta[els] = materials.damage_pattern(r["damage"]).bins(n_theta)[1]
+    try:
+        law_obj = materials.granular_from_spec(mat, msh.n_elements, beta)
+    except ValueError as exc:
+        raise CaseError(f"{c['_file']}: [material] {exc}") from None
+    return materials.Granular(law_obj, mat["density"])
+
+
+def initial_stress(c, msh, rho):
+    s = c.get("initial_stress")
+    if s is None:
+        return None
+    if s["kind"] == "uniform":
+        return np.tile(np.asarray(s["stress"], dtype=np.float64), (msh.n_elements, 1))
+    g = np.asarray(c["solver"]["gravity"], dtype=np.float64)
+    depth = np.maximum(s["surface_y"] - msh.centroids()[:, 1], 0.0)
+    syy = -rho * abs(g[1]) * depth           # compression negative; equilibrates gravity g_y < 0
+    return np.column_stack([s["k0"] * syy, syy, np.zeros_like(syy)])
+
+
+def build(c):
+    """Case -> (solver, recorders dict)."""
+    msh = build_mesh(c)
+    define_sets(c, msh)
+    pairs = normals = None
+    if "contact" in c:
+        body = _set(c, msh, c["contact"]["body"], "contact", "element")
+        try:
+            msh, pairs, normals = mesh_mod.split_body(msh, body)
+        except mesh_mod.MeshError as exc:
+            raise CaseError(f"{c['_file']}: [contact] {exc}") from None
+        define_sets(c, msh)                      # the duplicated interface nodes join the sets
+    material = build_material(c, msh)
+    sol = c["solver"]
+    try:
+        sim = Solver(msh, material, periodic=sol["periodic"], bulk_viscosity=(sol["b1"], sol["b2"]),
+                     safety=sol["safety"], gravity=sol.get("gravity") or (0.0, 0.0),
+                     initial_stress=initial_stress(c, msh, material.density))
+    except mesh_mod.MeshError as exc:
+        raise CaseError(f"{c['_file']}: [solver] {exc}") from None
+    if pairs is not None:
+        sim.contact(pairs, normals)
+    for i, b in enumerate(c["bc"]):
+        w = f"bc.{i}"
+        comps = ("x", "y") if b["component"] == "both" else (b["component"],)
+        if b["type"] in ("velocity", "fixed"):
+            nodes = _set(c, msh, b["set"], w, "node")
+            for comp in comps:
+                if b["type"] == "fixed":
+                    sim.fixed(nodes, comp)
+                else:
+                    sim.velocity_bc(nodes, comp, case_mod.function_table(b["function"]))
+        elif b["type"] == "traction":
+            sim.traction(_set(c, msh, b["set"], w, "edge"), b["vector"], case_mod.function_table(b["function"]))
+        elif b["type"] == "pressure":
+            sim.pressure(_set(c, msh, b["set"], w, "edge"), b["value"], case_mod.function_table(b["function"]))
+        else:
+            sim.dashpots(_set(c, msh, b["set"], w, "edge"), material.density)
+    for i, b in enumerate(c["initial"]):
+        if b["set"] == "all":
+            nodes = np.arange(msh.n_nodes)
+        elif b["set"] in msh.elem_sets and len(msh.elem_sets[b["set"]]):
+            nodes = np.unique(msh.tri[msh.elem_sets[b["set"]]])   # the region's own nodes (its side of a contact)
+        else:
+            nodes = _set(c, msh, b["set"], f"initial.{i}", "node")
+        sim.set_velocity(nodes, b["velocity"])
+    rec = {}
+    if "wave" in c:
+        w = c["wave"]
+        rec["wave"] = probes.SlabRecorder(sim, w["n_slabs"], "y" if w["type"] == "p" else "x")
+    pts = c["output"].get("probes", [])
+    rec["probe_nodes"] = probes.nearest_nodes(msh.X, pts) if pts else np.zeros(0, int)
+    rec["probe_elems"] = probes.nearest_elements(msh.centroids(), pts) if pts else np.zeros(0, int)
+    return sim, rec
+
+
+def theory_speed(c, sim):
+    """The plane-wave speed the theory predicts for the case's material and direction:
+    constitutive.theory.wave_speeds on the Eq. 8 moduli (granular) or the elastic moduli."""
+    from constitutive import theory
+    w, mat = c["wave"], c["material"]
+    rho = mat["density"]
+    if mat["model"] == "granular":
+        m = sim.material.law
+        _, bb = materials.damage_pattern(mat["damage"]).bins(m.n_theta)
+        M = theory.moduli_tensor(m.fabric, bb)
+        cp, cs = theory.wave_speeds(M, rho, w["direction_deg"])
+    else:
+        Mp, Ms = materials.wave_moduli(sim.material.C, math.radians(w["direction_deg"]))
+        cp, cs = math.sqrt(Mp / rho), math.sqrt(Ms / rho)
+    return cp if w["type"] == "p" else cs
+
+
+def run(c, out_dir=None, progress=True):
+    """Run a validated case; returns the summary dict (also written to summary.json)."""
+    import constitutive
+    import numba
+    out_dir = Path(out_dir) if out_dir else Path(c["_dir"]) / "results"
+    t_wall0 = time.perf_counter()
+    sim, rec = build(c)
+    o, sol = c["output"], c["solver"]
+    t_end = sol["t_end"]
+    every = o.get("every") or t_end / 10
+    h_every = o.get("history_every") or every / 10
+    probe_cols = []
+    for k in range(len(rec["probe_nodes"])):
+        probe_cols += [f"p{k}_vx", f"p{k}_vy", f"p{k}_sxx", f"p{k}_syy", f"p{k}_sxy", f"p{k}_damage"]
+    out = Output(out_dir, sim, name=c["case"].get("name") or Path(c["_dir"]).name, vtu=o["vtu"], png=o["png"],
+                 png_field=o["png_field"], probe_cols=probe_cols)
+    summary = {"case": c["case"].get("name") or Path(c["_dir"]).name, "status": "running",
+               "n_elements": sim.n_el, "n_nodes": sim.n_nodes, "threads": numba.get_num_threads(),
+               "code_version": constitutive.__version__, "resolved_case": _public(c)}
+    max_contact = [0.0]
+    width = _contact_length(sim)
+
+    def history_row():
+        e = sim.energies()
+        cs = sim.contact_force() / width if width > 0 else 0.0
+        max_contact[0] = max(max_contact[0], cs)
+        row = [sim.t, e["kinetic"], e["internal"], e["fracture"], e["viscous"], e["absorbed"], e["contact"],
+               e["external"], e["balance"], cs, sim.dt]
+        if len(rec["probe_nodes"]):
+            vn = sim.velocity_now()
+            sig = sim.cauchy_stress()
+            dmg = sim.material.fields(sim.n_el)[0]
+            for n_, e_ in zip(rec["probe_nodes"], rec["probe_elems"]):
+                row += [vn[n_, 0], vn[n_, 1], sig[e_, 0], sig[e_, 1], sig[e_, 2], float(dmg[e_])]
+        out.history([float(x) for x in row])
+        if "wave" in rec:
+            rec["wave"](sim)
+        return e
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=round(t_end * 1e6, 3), unit="us", desc=summary["case"], leave=True,
+                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.4g}/{total:.4g} us [{elapsed}<{remaining}]")
+    status, message = "ok", ""
+    e0 = None
+    t_loop = 0.0
+    steps0 = 0
+    try:
+        sim._prepare()
+        e0 = history_row()
+        out.snapshot()
+        next_h, next_o = h_every, every
+        while sim.t < t_end * (1 - 1e-12):
+            if sim.step > sol["max_steps"]:
+                raise InstabilityError(f"stopped: more than max_steps = {sol['max_steps']} steps", sim.step, sim.t)
+            target = min(next_h, next_o, t_end)
+            n = max(1, min(sol["chunk"], int(math.ceil((target - sim.t) / sim.dt - 1e-9))))
+            t0 = time.perf_counter()
+            s0 = sim.step
+            try:
+                sim.advance(n)
+            finally:
+                t_loop += time.perf_counter() - t0
+                steps0 += sim.step - s0
+                if bar is not None:
+                    bar.update(round(min(sim.t, t_end) * 1e6, 3) - bar.n)
+            if sim.t >= next_h * (1 - 1e-9) or sim.t >= t_end * (1 - 1e-12):
+                history_row()
+                next_h = (math.floor(sim.t / h_every + 1e-9) + 1) * h_every
+            if sim.t >= next_o * (1 - 1e-9) or sim.t >= t_end * (1 - 1e-12):
+                out.snapshot()
+                next_o = (math.floor(sim.t / every + 1e-9) + 1) * every
+    except InstabilityError as exc:
+        status, message = "unstable", str(exc)
+        try:
+            history_row()
+            out.snapshot()
+        except Exception as exc2:  # the state may be NaN; the earlier output stays
+            message += f" (final snapshot not written: {exc2})"
+    finally:
+        if bar is not None:
+            bar.close()
+        out.close()
+    e = sim.energies()
+    summary.update({
+        "status": status, "message": message, "steps": sim.step, "t_final_s": sim.t, "dt_s": sim.dt,
+        "wall_s": time.perf_counter() - t_wall0, "loop_s": t_loop,
+        "ns_per_element_cycle": 1e9 * t_loop / max(steps0 * sim.n_el, 1),
+        "energy_J_per_m": {k: e[k] for k in ("kinetic", "internal", "fracture", "viscous", "absorbed",
+                                              "contact", "external")},
+        "energy_balance_error": (e["balance"] - e0["balance"]) / max(abs(e0["balance"]), abs(e["external"]),
+                                                                     e["kinetic"] + e["internal"], 1e-300)
+        if e0 else None,
+        "outputs": len(out.entries), "pvd": f"{out.name}.pvd" if out.vtu else None,
+        "png": out.pngs, "png_error": out.png_error,
+    })
+    if width > 0:
+        summary["max_contact_stress_Pa"] = max_contact[0]
+    dmg = sim.material.fields(sim.n_el)[0]
+    summary["max_damage"] = float(np.max(dmg)) if dmg.size else 0.0
+    summary["damaged_elements"] = int(np.sum(dmg > np.min(dmg) + 1e-9)) if c["material"]["model"] == "granular" and \
+        c["material"]["griffith"] != "off" else 0
+    if "wave" in rec and status == "ok":
+        w = c["wave"]
+        try:
+            r = picking.measure_wave_speed(rec["wave"].times, rec["wave"].signals, rec["wave"].positions,
+                                           w["fraction"], tuple(w["interior"]))
+            summary["measured_speed_m_s"] = r["speed"]
+            summary["pick_residual_m"] = r["residual"]
+        except ValueError as exc:
+            summary["measured_speed_m_s"] = None
+            summary["pick_error"] = str(exc)
+        summary["theory_speed_m_s"] = theory_speed(c, sim)
+        if summary.get("measured_speed_m_s"):
+            summary["measured_over_theory"] = summary["measured_speed_m_s"] / summary["theory_speed_m_s"]
+    out.summary(summary)
+    return summary
+
+
+def _contact_length(sim):
+    """Length of the contact interface (to turn the contact force into a stress)."""
+    if sim._ct is None:
+        return 0.0
+    a = sim._ct[0]
+    X = sim.mesh.X[a]
+    n = sim._ct[2]
+    # extent across the mean normal
+    t = np.array([-n[:, 1].mean(), n[:, 0].mean()])
+    s = X @ t
+    L = float(s.max() - s.min())
+    if sim.slaves.size:
+        # periodic: the interface wraps around, one more element width
+        L = float(np.ptp(sim.mesh.X[:, 0]))
+    return L
+
+
+def _public(c):
+    return {k: v for k, v in c.items() if not k.startswith("_")}
