@@ -34,8 +34,8 @@ from .griffith import grow_crack_subcycled
 from .theory import BondFabric
 
 # layout of the packed parameter vector
-P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_EXACT, P_DELTA = range(14)
-N_PARAMS = 14
+P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_EXACT, P_DELTA, P_KN0 = range(15)
+N_PARAMS = 15
 
 
 @dataclass(frozen=True)
@@ -139,12 +139,12 @@ def griffith_bound(voigt, e, E11, E22, G12):
     return voigt[e, 6] * en * en + voigt[e, 7] * r * r
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=True)  # reassociating the bin sums lets them vectorise
 def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
     """Bin-sum stress with crack closure: a compressed bond carries its intact (beta = 0) normal stiffness."""
     n = cs.shape[0]
     scale = params[P_NB] * params[P_D] * params[P_D]
-    kn0, _ = bin_stiffness(0.0, params)
+    kn0 = params[P_KN0]
     S11 = S22 = S12 = 0.0
     for k in range(n):
         c, s = cs[k], sn[k]
@@ -280,6 +280,7 @@ class GranularLaw:
         if fabric.stiffness not in ("exact", "linear"):
             raise ValueError(f"fabric stiffness must be 'linear' or 'exact', got {fabric.stiffness!r}")
         p[P_CLOSURE] = 1.0 if crack_closure else 0.0
+        p[P_KN0] = bin_stiffness(0.0, p)[0]   # the intact normal stiffness a closed crack carries
         if griffith is not None:
             p[P_GRIFFITH], p[P_T], p[P_VMAX], p[P_DBETA] = 1.0, griffith.T, griffith.v_max, griffith.dbeta_max
         else:
