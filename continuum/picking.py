@@ -5,9 +5,14 @@ Protocol: a slab signal is the mean velocity component (vertical for p, horizont
 the particles or nodes in a horizontal slab, sampled in time.  Its arrival is the first time
 |signal| reaches `fraction` of its first peak (linear interpolation between samples); the
 speed is the least-squares slope of slab position against arrival time over interior slabs.
-Picking on the front's early part keeps the speed close to the long-wave limit.
+The default fraction, 0.5 of the first peak, is the project's protocol for both solvers: a
+disordered bonded-disk medium is dispersive and an earlier pick runs ahead of the long-wave
+speed (docs/dem.md section 4: picks at 0.2 exceed the affine upper bound; at 0.5 a bonded chain
+gives its analytic long-wave speed within 0.6%).
 """
 import numpy as np
+
+PICK_FRACTION = 0.5
 
 
 def first_peak(signal):
@@ -23,7 +28,7 @@ def first_peak(signal):
     return k
 
 
-def pick_arrival(t, signal, fraction=0.2):
+def pick_arrival(t, signal, fraction=PICK_FRACTION):
     """First time |signal| reaches `fraction` of its first peak; NaN if the signal is flat."""
     t = np.asarray(t, dtype=np.float64)
     a = np.abs(np.asarray(signal, dtype=np.float64))
@@ -39,13 +44,13 @@ def pick_arrival(t, signal, fraction=0.2):
     return float(t[j - 1] + w * (t[j] - t[j - 1]))
 
 
-def arrival_times(t, signals, fraction=0.2):
+def arrival_times(t, signals, fraction=PICK_FRACTION):
     """Arrival time of each column of `signals` (shape (n_t, n_slabs))."""
     signals = np.asarray(signals, dtype=np.float64)
     return np.array([pick_arrival(t, signals[:, s], fraction) for s in range(signals.shape[1])])
 
 
-def measure_wave_speed(t, signals, positions, fraction=0.2, interior=(0.2, 0.8)):
+def measure_wave_speed(t, signals, positions, fraction=PICK_FRACTION, interior=(0.2, 0.8)):
     """Wave speed from slab signals: least-squares slope of position against arrival time.
 
     t          (n_t,) sample times
