@@ -118,6 +118,9 @@ def cmd_tables(args, explicit):
           f"(p {s['p']['percent']:.2f} %, s {s['s']['percent']:.2f} %); paper "
           + ("3477.9, 8.8 % (270 disks)" if smp.n == 270 else "3374.4, 7.24 % (1042 disks)"))
     print(f"wrote {out}/tables.csv, rows.json, summary.json, fig3..fig7 PNG")
+    failed = [r["error"] for r in res if r.get("error")]
+    if failed:
+        raise UnstableRunError(f"{len(failed)} of {len(res)} rows failed (NaN in tables.csv): " + "; ".join(failed))
 
 
 def cmd_study(args, explicit):
@@ -153,6 +156,9 @@ def cmd_study(args, explicit):
     agg = {k: {"mean": float(np.mean([p[k] for p in per_seed])), "std": float(np.std([p[k] for p in per_seed]))}
            for k in keys}
     (out / "study.json").write_text(json.dumps({"per_seed": per_seed, "over_seeds": agg, "preset": args.sample,
+                                                "seeds": seeds, "material": material.to_dict(),
+                                                "wave_settings": ws.to_dict(),
+                                                "sample_settings": SampleSettings.preset(args.sample).__dict__,
                                                 "code_version": code_version()}, indent=1))
     print(f"{'seed':>5} {'bonds':>6} {'bin std %':>9} {'K mean':>8} {'K std %':>8} {'vs exact+fabric %':>17} "
           f"{'vs affine bonds %':>17} {'vs relaxed %':>12}")
@@ -184,6 +190,7 @@ def make_summary(smp, material, ws, res, wall, args):
                 key="ff")["all"] for fr in (0.2, 0.35, 0.65)},
         "isotropic_cp_over_cs": ratios, "paper_isotropic_cp_over_cs": paper_ratios,
         "max_bonds_with_changed_beta": int(max(r["beta_changed"] for r in res)),
+        "failed_rows": [r["error"] for r in res if r.get("error")],
         "theory_comparison": tables.theory_comparison(smp, material, res),
         "sample": {k: v for k, v in smp.info.items()},
         "sample_settings": smp.settings,

@@ -13,6 +13,7 @@ unbalanced force below `force_tol` x the mean weight.
 """
 import json
 import math
+import zipfile
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
@@ -87,7 +88,7 @@ class Sample:
             z = np.load(path, allow_pickle=False)
             s = cls(pos=z["pos"], rad=z["rad"], width=float(z["width"]), bonds=z["bonds"].astype(np.int64),
                     settings=json.loads(str(z["settings"])), info=json.loads(str(z["info"])))
-        except (OSError, KeyError, ValueError) as exc:
+        except (OSError, KeyError, ValueError, zipfile.BadZipFile) as exc:
             raise DEMInputError(f"{path}: not a sample file (expected npz with pos, rad, width, bonds, "
                                 f"settings, info): {exc}") from None
         if s.pos.shape != (2, s.n) or s.bonds.shape[0] != 2 or (s.n_bonds and s.bonds.max() >= s.n):

@@ -15,7 +15,7 @@ import numpy as np
 from constitutive import damage, theory
 from continuum.picking import measure_wave_speed
 
-from .errors import DEMInputError
+from .errors import DEMInputError, UnstableRunError
 from .waves import WaveSettings, wave_run
 
 COLUMNS = ["table", "wave", "beta0", "beta1", "phi_deg", "mean_beta_over_alpha", "speed_m_s",
@@ -51,12 +51,22 @@ def row_pattern(row):
 
 # --- parallel runs: the sample travels to the workers once (fork) -----------------------------
 _JOB = {}
+ROW_KEYS = ("speed", "residual", "dt", "steps", "t0", "affine_c_p", "affine_c_s", "rho_bulk",
+            "beta_changed", "n_driven")
 
 
 def _run_row(k):
     smp, material, ws, rows = _JOB["smp"], _JOB["material"], _JOB["ws"], _JOB["rows"]
     row = rows[k]
-    r = wave_run(smp, material, row_pattern(row), row["wave"], ws)
+    try:
+        r = wave_run(smp, material, row_pattern(row), row["wave"], ws)
+    except (UnstableRunError, ValueError) as exc:
+        # a failed row is kept (NaN) and reported; the other rows still run and are written
+        nan = float("nan")
+        return k, {**{q: nan for q in ROW_KEYS}, "beta_changed": 0, "n_driven": 0, "steps": 0,
+                   "speed_at_fraction": {fr: nan for fr in (0.2, 0.35, 0.65)}, "relaxed_ratio": nan,
+                   "error": f"row {k + 1} ({row['wave']}, beta0={row['beta0']}, beta1={row['beta1']}, "
+                            f"phi={row['phi_deg']}): {exc}"}
     # the same signals picked at other fractions: the picking's share of the spread
     alt = {}
     for fr in (0.2, 0.35, 0.65):
@@ -65,9 +75,7 @@ def _run_row(k):
                                          fraction=fr, interior=ws.interior)["speed"]
         except ValueError:
             alt[fr] = float("nan")
-    keep = ("speed", "residual", "dt", "steps", "t0", "affine_c_p", "affine_c_s", "rho_bulk",
-            "beta_changed", "n_driven")
-    return k, {**{q: r[q] for q in keep}, "speed_at_fraction": alt,
+    return k, {**{q: r[q] for q in ROW_KEYS}, "speed_at_fraction": alt, "error": None,
                "relaxed_ratio": relaxed_ratio(smp, material, row_pattern(row), row["wave"], ws)}
 
 

@@ -66,3 +66,14 @@ def test_tables_cli_writes_outputs_and_refuses_a_mismatched_sample(tmp_path, cap
     assert main(["tables", "--sample", "270", "--out", str(out), "--seed", "9"]) == 2
     err = capsys.readouterr().err
     assert "sample.npz" in err and "seed" in err
+
+
+def test_a_failing_row_is_reported_and_the_others_run(small):
+    """A row whose time step is refused (safety 1.5 > the stability bound) comes back as NaN
+    with the reason; rows are independent."""
+    from dem_validation.tables import run_tables
+    rows = paper_rows()[:2]
+    bad = run_tables(small, MAT, WaveSettings(safety=1.5), workers=1, rows=rows)
+    assert all(math.isnan(r["speed"]) and "exceeds the stability bound" in r["error"] for r in bad)
+    good = run_tables(small, MAT, WaveSettings(), workers=1, rows=rows)
+    assert all(r["error"] is None and r["speed"] > 0 for r in good)
