@@ -83,6 +83,7 @@ SCHEMA = {
         "n_rings": K(int, None, "disk: rings of elements", positive=True),
         "x0": K(NUM, 0.0, "disk centre x (m)"), "y0": K(NUM, 0.0, "disk centre y (m)"),
         "file": K(str, None, "file: mesh path relative to the case directory (.msh, .vtu, ...)"),
+        "holes": K(list, None, "circular cavities [[xc, yc, r], ...]: elements with their centroid inside removed"),
     },
     "sets": "SETS",
     "material": {
@@ -207,7 +208,7 @@ def check_table(table, schema, where, file):
             raise CaseError(f"{file}: [{where}] key {k!r}: expected a value >= 0 ({key.doc}), got {v!r}")
         if key.length and isinstance(v, list) and len(v) != key.length:
             raise CaseError(f"{file}: [{where}] key {k!r}: expected a list of {key.length} values, got {v!r}")
-        if isinstance(v, list) and k not in ("damage_region", "probes") and not all(
+        if isinstance(v, list) and k not in ("damage_region", "probes", "holes") and not all(
                 isinstance(x, NUM) and not isinstance(x, bool) for x in v):
             raise CaseError(f"{file}: [{where}] key {k!r}: expected a list of numbers, got {v!r}")
         out[k] = v
@@ -282,6 +283,9 @@ def validate(raw, file="case.toml"):
     if m["kind"] == "rectangle":
         if not (m["x_max"] > m["x_min"] and m["y_max"] > m["y_min"]):
             raise CaseError(f"{file}: [mesh] expected x_max > x_min and y_max > y_min")
+    for i, hole in enumerate(m.get("holes") or []):
+        if not (isinstance(hole, list) and len(hole) == 3 and all(isinstance(x, NUM) for x in hole) and hole[2] > 0):
+            raise CaseError(f"{file}: [mesh] key 'holes': entry {i} must be [xc, yc, r] with r > 0, got {hole!r}")
     sets = raw.get("sets", {})
     if not isinstance(sets, dict):
         raise CaseError(f"{file}: [sets] must be a table of named sets")
@@ -428,6 +432,15 @@ def apply_overrides(raw, overrides):
     return raw
 
 
+def from_dict(raw, base_dir=".", name="<dict>", overrides=()):
+    """Validate a case given as a dict (e.g. built by dem_validation for a side-by-side run);
+    relative paths resolve against base_dir, errors name `name` as the file."""
+    case = validate(apply_overrides(raw, overrides), name)
+    case["_dir"] = str(Path(base_dir).resolve())
+    case["_file"] = name
+    return case
+
+
 def load(case_dir, overrides=()):
     """Read, override and validate CASE_DIR/case.toml (or a .toml path)."""
     p = Path(case_dir)
@@ -443,3 +456,29 @@ def load(case_dir, overrides=()):
     case["_dir"] = str(file.parent.resolve())
     case["_file"] = str(file)
     return case
+
+
+def schema_markdown():
+    """The schema as Markdown tables (docs/continuum.md is generated from this)."""
+    def rows(schema):
+        out = ["| key | type | default | meaning |", "| --- | --- | --- | --- |"]
+        for k, key in schema.items():
+            d = "required" if key.required else ("" if key.default is None else repr(key.default))
+            doc = key.doc + (f" (one of {', '.join(map(str, key.choices))})" if key.choices and "|" not in key.doc else "")
+            out.append(f"| `{k}` | {_type_name(key.types)} | {d} | {doc.replace(chr(124), chr(92) + chr(124))} |")
+        return "\n".join(out)
+    parts = []
+    for sec, schema in SCHEMA.items():
+        if schema == "SETS":
+            parts.append("### [sets.NAME]\nA named set, one table per set: a box (any of the bounds; nodes on a "
+                         "bound count) or an expression.\n\n" + rows(SETS_ENTRY))
+        elif schema == "BC":
+            parts.append("### [[bc]] (array of tables)\n\n" + rows(BC))
+        elif schema == "INITIAL":
+            parts.append("### [[initial]] (array of tables)\n\n" + rows(INITIAL))
+        else:
+            parts.append(f"### [{sec}]\n\n" + rows(schema))
+    parts.append("### time functions (`function = {...}`)\n\n" + rows(FUNCTION))
+    parts.append("### damage patterns (`damage = {...}`, constitutive.damage.from_spec)\n\n" + rows(DAMAGE))
+    parts.append("### [material.griffith]\n\n" + rows(GRIFFITH))
+    return "\n\n".join(parts)

@@ -1,8 +1,8 @@
 """numba kernels of the explicit cycle (total Lagrangian constant-strain triangles, lumped mass,
 central difference).  Plain functions over structure-of-arrays state; no Python objects inside.
 
-One time step is the paper's cycle (Trent & Margolin 1994, "Background": stress divergence ->
-velocity -> strain rate -> constitutive update), here
+One time step is the paper's cycle (Trent & Margolin 1994, "Constitutive Theory and Anisotropic
+Damage": stress divergence -> velocity -> strain rate -> constitutive update), here
 
     node_stage      stress divergence: gather the element force contributions of each node
                     (CSR node -> element incidences: race-free under prange), then
@@ -12,6 +12,9 @@ velocity -> strain rate -> constitutive update), here
     element_stage   strain: F = I + grad_X u, Green-Lagrange E = (F^T F - I)/2;
                     constitutive update S(E) (elastic or the granular law), bulk viscosity,
                     first Piola-Kirchhoff P = F S, element nodal forces -A P grad_X N_a
+
+On one thread element_stage_scatter / node_stage_scatter replace the gather: the element
+forces go straight into the nodal array (less memory traffic).  Both share element_update.
 
 Belytschko, Liu & Moran (2000), "Nonlinear Finite Elements for Continua and Structures",
 Box 6.1 (explicit central difference) and section 4.9 (total Lagrangian); Abaqus/Explicit
@@ -104,37 +107,34 @@ def lumped_mass(tri, area, rho, n_nodes):
 # --- the three stages ---------------------------------------------------------------------------
 
 @njit(cache=True)
-def deformation_gradient(e, tri, gx, gy, u):
-    """F = I + sum_a u_a (x) grad_X N_a (total Lagrangian, BLM section 4.9)."""
-    F11 = 1.0
-    F12 = 0.0
-    F21 = 0.0
-    F22 = 1.0
+def nodal_gradient(e, tri, gx, gy, w):
+    """sum_a w_a (x) grad_X N_a of a nodal field w (displacement: F - I; velocity: F')."""
+    G11 = 0.0
+    G12 = 0.0
+    G21 = 0.0
+    G22 = 0.0
     for a in range(3):
         i = tri[e, a]
-        F11 += u[i, 0] * gx[e, a]
-        F12 += u[i, 0] * gy[e, a]
-        F21 += u[i, 1] * gx[e, a]
-        F22 += u[i, 1] * gy[e, a]
-    return F11, F12, F21, F22
+        G11 += w[i, 0] * gx[e, a]
+        G12 += w[i, 0] * gy[e, a]
+        G21 += w[i, 1] * gx[e, a]
+        G22 += w[i, 1] * gy[e, a]
+    return G11, G12, G21, G22
+
+
+@njit(cache=True)
+def deformation_gradient(e, tri, gx, gy, u):
+    """F = I + sum_a u_a (x) grad_X N_a (total Lagrangian, BLM section 4.9)."""
+    G11, G12, G21, G22 = nodal_gradient(e, tri, gx, gy, u)
+    return 1.0 + G11, G12, G21, 1.0 + G22
 
 
 @njit(cache=True)
 def previous_strain(e, tri, gx, gy, u, v, dt):
-    """Green-Lagrange strain of the previous step, from u^n = u^{n+1} - dt v^{n+1/2}."""
-    F11 = 1.0
-    F12 = 0.0
-    F21 = 0.0
-    F22 = 1.0
-    for a in range(3):
-        i = tri[e, a]
-        ux = u[i, 0] - dt * v[i, 0]
-        uy = u[i, 1] - dt * v[i, 1]
-        F11 += ux * gx[e, a]
-        F12 += ux * gy[e, a]
-        F21 += uy * gx[e, a]
-        F22 += uy * gy[e, a]
-    return green_lagrange(F11, F12, F21, F22)
+    """Green-Lagrange strain of the previous step: F^n = F^{n+1} - dt F'(v^{n+1/2})."""
+    F11, F12, F21, F22 = deformation_gradient(e, tri, gx, gy, u)
+    D11, D12, D21, D22 = nodal_gradient(e, tri, gx, gy, v)
+    return green_lagrange(F11 - dt * D11, F12 - dt * D12, F21 - dt * D21, F22 - dt * D22)
 
 
 @njit(cache=True)
@@ -142,8 +142,9 @@ def fracture_work(e, tri, gx, gy, u, v, dt, E11, E22, G12, Sb11, Sb22, Sb12, S11
     """Energy released by this step's crack growth, consistent with the central-difference
     work: the forces do (S^n + S^{n+1})/2 : (E^{n+1} - E^n) over the step, the secant energy
     changes by (C^{n+1} E^{n+1} E^{n+1} - C^n E^n E^n)/2, the difference is
-    E^n (C^n - C^{n+1}) E^{n+1} / 2 = E^n . (S_before - S_after) / 2 (C symmetric).  The law's
-    own w_frac, E^{n+1} (C^n - C^{n+1}) E^{n+1} / 2, differs from it by O(dt)."""
+    E^n (C^n - C^{n+1}) E^{n+1} / 2 = E^n . (S_before - S_after) / 2 (C symmetric; with crack
+    closure the same per bin while no bin changes sign within the step).  The law's own w_frac,
+    E^{n+1} (C^n - C^{n+1}) E^{n+1} / 2, differs from it by O(dt)."""
     P11, P22, P12 = previous_strain(e, tri, gx, gy, u, v, dt)
     return 0.5 * (P11 * (Sb11 - S11) + P22 * (Sb22 - S22) + P12 * (Sb12 - S12))
 
@@ -162,16 +163,7 @@ def bulk_viscosity_pressure(e, tri, gx, gy, v, F11, F12, F21, F22, J, rho, c, L,
     """Artificial bulk-viscosity pressure q and the volumetric strain rate tr(D) = J'/J
     (Abaqus/Explicit: q = b1 rho c L (-tr D) + rho (b2 L tr D)^2 for tr D < 0, the linear
     term for any sign; q > 0 acts as a compressive pressure)."""
-    Fd11 = 0.0
-    Fd12 = 0.0
-    Fd21 = 0.0
-    Fd22 = 0.0
-    for a in range(3):
-        i = tri[e, a]
-        Fd11 += v[i, 0] * gx[e, a]
-        Fd12 += v[i, 0] * gy[e, a]
-        Fd21 += v[i, 1] * gx[e, a]
-        Fd22 += v[i, 1] * gy[e, a]
+    Fd11, Fd12, Fd21, Fd22 = nodal_gradient(e, tri, gx, gy, v)
     # tr(F' F^-1) with F^-1 = adj(F) / J
     trD = (Fd11 * F22 - Fd12 * F21 - Fd21 * F12 + Fd22 * F11) / J
     q = -b1 * rho * c * L * trD
@@ -180,14 +172,81 @@ def bulk_viscosity_pressure(e, tri, gx, gy, v, F11, F12, F21, F22, J, rho, c, L,
     return q, trD
 
 
+@njit(cache=True, inline="always")
+def element_update(e, tri, gx, gy, area, hinv2, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
+                   S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, trace0, S_out, store):
+    """One element's strain -> constitutive update -> A P (first Piola-Kirchhoff times area).
+
+    Also checks the element: finite and J > 0, and its current critical step: the smallest
+    height shrinks at most by the smallest singular value of F, so dt c / h_ref > sigma_min(F)
+    flags an unstable step (c^2 = c2dt2 / dt^2; for the granular law scaled by the element's
+    stiffness left, trace(C_e) / trace0 in Mandel form, so that a cracked, softened element may
+    distort).  Returns (A P11, A P12, A P21, A P22, bad_finite, bad_dt, viscous power, fracture
+    energy released)."""
+    F11, F12, F21, F22 = deformation_gradient(e, tri, gx, gy, u)
+    E11, E22, G12 = green_lagrange(F11, F12, F21, F22)
+    J = F11 * F22 - F12 * F21
+    bad_finite = 0
+    if not (J > 0.0):
+        bad_finite = 1
+        J = 1.0
+    # stability: with s = sigma_min(F)^2 the smaller root of s^2 - 2 hm s + J^2 = 0
+    # (hm = tr(F^T F)/2), s >= a  <=>  hm >= a and J^2 + a^2 >= 2 a hm  (no square root)
+    hm = E11 + E22 + 1.0
+    a = c2dt2 * hinv2[e]
+    if kind == GRANULAR:
+        a *= (gvoigt[e, 0] + gvoigt[e, 1] + 2.0 * gvoigt[e, 2]) / trace0
+    bad_dt = 0
+    if hm < a or J * J + a * a < 2.0 * a * hm:
+        bad_dt = 1
+    wfrac = 0.0
+    if kind == ELASTIC:
+        S11, S22, S12 = law.voigt_stress(voigt, 0, E11, E22, G12)
+    else:
+        # an element that may crack keeps its stress before growth, for the released energy
+        may_grow = params[law.P_GRIFFITH] > 0.5 and law.griffith_bound(gvoigt, e, E11, E22, G12) > 1.0
+        Sb11 = Sb22 = Sb12 = 0.0
+        if may_grow:
+            if closure:
+                Sb11, Sb22, Sb12 = law.closure_stress(e, E11, E22, G12, beta, bound, params, cs, sn, w)
+            else:
+                Sb11, Sb22, Sb12 = law.voigt_stress(gvoigt, e, E11, E22, G12)
+        S11, S22, S12, wf = law.granular_stress(e, E11, E22, G12, dt, beta, gvoigt, bound, params, cs, sn, w)
+        if may_grow and wf != 0.0:
+            wfrac = area[e] * fracture_work(e, tri, gx, gy, u, v, dt, E11, E22, G12,
+                                            Sb11, Sb22, Sb12, S11, S22, S12)
+    if has_s0:
+        S11 += S0[e, 0]
+        S22 += S0[e, 1]
+        S12 += S0[e, 2]
+    if store:
+        S_out[e, 0] = S11
+        S_out[e, 1] = S22
+        S_out[e, 2] = S12
+    P11 = F11 * S11 + F12 * S12
+    P12 = F11 * S12 + F12 * S22
+    P21 = F21 * S11 + F22 * S12
+    P22 = F21 * S12 + F22 * S22
+    pv = 0.0
+    if visc:
+        L = 1.0 / math.sqrt(hinv2[e])
+        q, trD = bulk_viscosity_pressure(e, tri, gx, gy, v, F11, F12, F21, F22, J, rho, c, L, b1, b2)
+        # Cauchy -q I pulled back: P_visc = -q J F^-T = -q adj(F)^T
+        P11 -= q * F22
+        P12 += q * F21
+        P21 += q * F12
+        P22 -= q * F11
+        pv = -q * trD * J * area[e]
+    A = area[e]
+    return A * P11, A * P12, A * P21, A * P22, bad_finite, bad_dt, pv, wfrac
+
+
 @njit(cache=True, parallel=True)
 def element_stage(tri, gx, gy, area, hinv2, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
-                  S0, dt, rho, c, b1, b2, c2dt2, S_out, store):
-    """Strain -> constitutive update -> element nodal forces fe[3e + a] = -A P grad_X N_a.
-
-    Also checks each element: finite and J > 0, and the current critical step: the smallest
-    height shrinks at most by the smallest singular value of F, so dt c / h_ref > sigma_min(F)
-    flags an unstable step.  Returns (status, viscous power, fracture energy released)."""
+                  S0, dt, rho, c, b1, b2, c2dt2, trace0, S_out, store):
+    """Strain -> constitutive update -> element nodal forces fe[3e + a] = -A P grad_X N_a, over
+    all elements in parallel (the nodes gather them: no write conflicts).
+    Returns (status, viscous power, fracture energy released)."""
     n = tri.shape[0]
     bad_finite = 0
     bad_dt = 0
@@ -195,65 +254,76 @@ def element_stage(tri, gx, gy, area, hinv2, u, v, fe, kind, voigt, beta, gvoigt,
     w_frac = 0.0
     has_s0 = S0.shape[0] == n
     visc = b1 > 0.0 or b2 > 0.0
-    # with crack closure the law is bilinear (not C E): use its own release then
-    exact_frac = kind == GRANULAR and params[law.P_CLOSURE] < 0.5
+    closure = kind == GRANULAR and params[law.P_CLOSURE] > 0.5
     for e in prange(n):
-        F11, F12, F21, F22 = deformation_gradient(e, tri, gx, gy, u)
-        E11, E22, G12 = green_lagrange(F11, F12, F21, F22)
-        J = F11 * F22 - F12 * F21
-        if not (J > 0.0):
-            bad_finite += 1
-            J = 1.0
-        # stability: sigma_min(F)^2 = smallest eigenvalue of C = F^T F
-        C11 = 2.0 * E11 + 1.0
-        C22 = 2.0 * E22 + 1.0
-        hm = 0.5 * (C11 + C22)
-        sig2 = hm - math.sqrt(max(hm * hm - J * J, 0.0))
-        if c2dt2 * hinv2[e] > sig2:
-            bad_dt += 1
-        if kind == ELASTIC:
-            S11, S22, S12 = law.voigt_stress(voigt, 0, E11, E22, G12)
-        elif exact_frac and law.needs_bins(e, E11, E22, G12, gvoigt, params):
-            # an element that may crack: keep the stress before growth for the release
-            Sb11, Sb22, Sb12 = law.voigt_stress(gvoigt, e, E11, E22, G12)
-            S11, S22, S12, wf = law.granular_stress(e, E11, E22, G12, dt, beta, gvoigt, bound, params, cs, sn, w)
-            if wf != 0.0:
-                w_frac += area[e] * fracture_work(e, tri, gx, gy, u, v, dt, E11, E22, G12,
-                                                  Sb11, Sb22, Sb12, S11, S22, S12)
-        else:
-            S11, S22, S12, wf = law.granular_stress(e, E11, E22, G12, dt, beta, gvoigt, bound, params, cs, sn, w)
-            w_frac += wf * area[e]
-        if has_s0:
-            S11 += S0[e, 0]
-            S22 += S0[e, 1]
-            S12 += S0[e, 2]
-        if store:
-            S_out[e, 0] = S11
-            S_out[e, 1] = S22
-            S_out[e, 2] = S12
-        P11 = F11 * S11 + F12 * S12
-        P12 = F11 * S12 + F12 * S22
-        P21 = F21 * S11 + F22 * S12
-        P22 = F21 * S12 + F22 * S22
-        if visc:
-            L = 1.0 / math.sqrt(hinv2[e])
-            q, trD = bulk_viscosity_pressure(e, tri, gx, gy, v, F11, F12, F21, F22, J, rho, c, L, b1, b2)
-            # Cauchy -q I pulled back: P_visc = -q J F^-T = -q adj(F)^T
-            P11 -= q * F22
-            P12 += q * F21
-            P21 += q * F12
-            P22 -= q * F11
-            p_visc -= q * trD * J * area[e]
-        A = area[e]
+        AP11, AP12, AP21, AP22, bf, bd, pv, wf = element_update(
+            e, tri, gx, gy, area, hinv2, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
+            S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, trace0, S_out, store)
+        bad_finite += bf
+        bad_dt += bd
+        p_visc += pv
+        w_frac += wf
         for a in range(3):
-            fe[3 * e + a, 0] = -A * (P11 * gx[e, a] + P12 * gy[e, a])
-            fe[3 * e + a, 1] = -A * (P21 * gx[e, a] + P22 * gy[e, a])
-    status = OK
+            fe[3 * e + a, 0] = -(AP11 * gx[e, a] + AP12 * gy[e, a])
+            fe[3 * e + a, 1] = -(AP21 * gx[e, a] + AP22 * gy[e, a])
+    return stage_status(bad_finite, bad_dt), p_visc, w_frac
+
+
+@njit(cache=True, parallel=True)
+def element_stage_scatter(tri, gx, gy, area, hinv2, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn,
+                          w, S0, dt, rho, c, b1, b2, c2dt2, trace0, S_out, store):
+    """The one-thread form of element_stage: the forces go straight into the nodal array f
+    (no per-incidence array and no gather: about 20 % less time per element-cycle).
+
+    The element loop is serial; it sits inside a one-iteration prange only so that numba
+    compiles it as a parallel-region body: as a plain njit loop the same body (with the
+    granular branch inlined) ran 10x slower (205 vs 19.5 ns per element, measured)."""
+    n = tri.shape[0]
+    bad_finite = 0
+    bad_dt = 0
+    p_visc = 0.0
+    w_frac = 0.0
+    has_s0 = S0.shape[0] == n
+    visc = b1 > 0.0 or b2 > 0.0
+    closure = kind == GRANULAR and params[law.P_CLOSURE] > 0.5
+    for _ in prange(1):
+        for e in range(n):
+            AP11, AP12, AP21, AP22, bf, bd, pv, wf = element_update(
+                e, tri, gx, gy, area, hinv2, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
+                S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, trace0, S_out, store)
+            bad_finite += bf
+            bad_dt += bd
+            p_visc += pv
+            w_frac += wf
+            for a in range(3):
+                i = tri[e, a]
+                f[i, 0] -= AP11 * gx[e, a] + AP12 * gy[e, a]
+                f[i, 1] -= AP21 * gx[e, a] + AP22 * gy[e, a]
+    return stage_status(bad_finite, bad_dt), p_visc, w_frac
+
+
+@njit(cache=True)
+def stage_status(bad_finite, bad_dt):
     if bad_finite > 0:
-        status = NOT_FINITE
-    elif bad_dt > 0:
-        status = DT_UNSTABLE
-    return status, p_visc, w_frac
+        return NOT_FINITE
+    if bad_dt > 0:
+        return DT_UNSTABLE
+    return OK
+
+
+@njit(cache=True)
+def node_stage_scatter(f, minv, gravity, v, u, dt):
+    """The serial node update from scattered forces f (zeroed for the next step)."""
+    gx_, gy_ = gravity[0], gravity[1]
+    for i in range(minv.shape[0]):
+        vx = v[i, 0] + dt * (f[i, 0] * minv[i] + gx_)
+        vy = v[i, 1] + dt * (f[i, 1] * minv[i] + gy_)
+        f[i, 0] = 0.0
+        f[i, 1] = 0.0
+        v[i, 0] = vx
+        v[i, 1] = vy
+        u[i, 0] += dt * vx
+        u[i, 1] += dt * vy
 
 
 @njit(cache=True, parallel=True)
@@ -405,19 +475,20 @@ def save_old_dir(nodes, dirs, v, out):
 # --- the time loop ----------------------------------------------------------------------------
 
 @njit(cache=True)
-def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
+def run_steps(n_steps, t0, dt, geo, state, mat, bc, out, scatter):
     """Run up to n_steps explicit cycles from time t0 in one compiled call.
 
     geo   = (tri, gx, gy, area, hinv2, ptr, idx, minv, mass, X, gravity)
-    state = (u, v, fe, S_out, vold_nodes)
-    mat   = (kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2)
+    state = (u, v, fe, f, S_out, vold_nodes): fe the per-incidence forces (parallel, gather),
+            f the nodal forces (scatter = True: the serial path on one thread)
+    mat   = (kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, trace0)
     bc    = (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_coef,
              ct_a, ct_b, ct_n, ct_open, ct_force, vb_node, vb_dir, vb_tab, vb_old)
     out   = energies (5,): external work, viscous, fracture, boundary-absorbed, contact (accumulated)
     Returns (steps done, status of the last step)."""
     tri, gx, gy, area, hinv2, ptr, idx, minv, mass, X, gravity = geo
-    u, v, fe, S_out, vold = state
-    kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2 = mat
+    u, v, fe, f, S_out, vold = state
+    kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, trace0 = mat
     (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_coef,
      ct_a, ct_b, ct_n, ct_open, ct_force, vb_node, vb_dir, vb_tab, vb_old) = bc
     status = OK
@@ -431,7 +502,10 @@ def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
             vold[i, 1] = v[i, 1]
         save_old_dir(vb_node, vb_dir, v, vb_old)
         # 1) stress divergence -> 2) velocity (and displacement)
-        node_stage(ptr, idx, fe, minv, gravity, v, u, dt)
+        if scatter:
+            node_stage_scatter(f, minv, gravity, v, u, dt)
+        else:
+            node_stage(ptr, idx, fe, minv, gravity, v, u, dt)
         if tr_node.shape[0] > 0:
             eval_tables(tab_ptr, tab_t, tab_v, t, tabval)
             out[0] += apply_tractions(tr_node, tr_vec, tr_tab, tabval, minv, v, u, vold, dt)
@@ -443,9 +517,14 @@ def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
             eval_tables(tab_ptr, tab_t, tab_v, t + 0.5 * dt, tabval)
             out[0] += apply_velocity_bcs(vb_node, vb_dir, vb_tab, tabval, mass, v, u, vb_old, dt)
         # 3) strain -> constitutive update (stress, damage) -> element forces for the next step
-        status, pv, wf = element_stage(tri, gx, gy, area, hinv2, u, v, fe, kind, voigt, beta, gvoigt, bound,
-                                       params, cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2, S_out,
-                                       s == n_steps - 1)
+        if scatter:
+            status, pv, wf = element_stage_scatter(tri, gx, gy, area, hinv2, u, v, f, kind, voigt, beta, gvoigt,
+                                                   bound, params, cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2,
+                                                   trace0, S_out, s == n_steps - 1)
+        else:
+            status, pv, wf = element_stage(tri, gx, gy, area, hinv2, u, v, fe, kind, voigt, beta, gvoigt, bound,
+                                           params, cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2, trace0, S_out,
+                                           s == n_steps - 1)
         out[1] += pv * dt
         out[2] += wf
         done = s + 1

@@ -89,6 +89,7 @@ def granular_from_spec(spec, n_el, beta_init):
     griffith = None if g == "off" else law.GriffithParams(g["T"], g["v_max"], g.get("dbeta_max", 0.01))
     fabric = theory.BondFabric(alpha=spec["alpha"], delta=spec["delta"], R=spec["R"], E_b=spec["E_b"],
                                nu_b=spec["nu_b"], bond_density=bond_density(spec),
+                               weights=tuple(spec["fabric_weights"]) if spec.get("fabric_weights") else None,
                                stiffness=spec.get("stiffness", "linear"), shear=spec.get("shear", False))
     return law.GranularLaw(fabric, n_el, beta_init, n_theta=spec.get("n_theta", 36), griffith=griffith,
                            crack_closure=spec.get("crack_closure", False))

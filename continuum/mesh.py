@@ -71,6 +71,28 @@ def rectangle(x0, x1, y0, y1, nx, ny):
     return Mesh(m.p.T.copy(), m.t.T.copy())
 
 
+def remove_elements(mesh, drop):
+    """A new mesh without the elements flagged in `drop` (and without the nodes left unused)."""
+    keep = ~np.asarray(drop, dtype=bool)
+    tri = mesh.tri[keep]
+    used = np.zeros(mesh.n_nodes, dtype=bool)
+    used[tri.ravel()] = True
+    new_id = np.cumsum(used) - 1
+    return Mesh(mesh.X[used], new_id[tri])
+
+
+def cut_holes(mesh, holes):
+    """Remove the elements whose centroid lies in any circle (xc, yc, r) (a staircase cavity on a
+    structured mesh, e.g. an explosive's borehole)."""
+    c = mesh.centroids()
+    drop = np.zeros(mesh.n_elements, dtype=bool)
+    for xc, yc, r in holes:
+        drop |= (c[:, 0] - xc) ** 2 + (c[:, 1] - yc) ** 2 < r * r
+    if drop.all():
+        raise MeshError("holes remove every element")
+    return remove_elements(mesh, drop)
+
+
 def disk(radius, n_rings, x0=0.0, y0=0.0):
     """Structured polar disk: n_rings rings, ring k has 6 k nodes (near-equilateral triangles
     of size radius / n_rings everywhere), triangulated ring by ring."""

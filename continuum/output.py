@@ -51,6 +51,10 @@ class Output:
         self.entries = []
         self.png_error = None
         self.pngs = []
+        # files of an earlier run of this case in the same folder would mix into the series
+        for sub, ext in (("vtu", "vtu"), ("png", "png")):
+            for f in (self.dir / sub).glob(f"{name}_*.{ext}") if (self.dir / sub).is_dir() else ():
+                f.unlink()
         if vtu:
             (self.dir / "vtu").mkdir(exist_ok=True)
         self._hist = open(self.dir / "history.csv", "w", newline="")
@@ -98,7 +102,8 @@ class Output:
             p.close()
             self.pngs.append(str(f))
         except Exception as exc:  # rendering depends on the OS (EGL / OSMesa)
-            self.png_error = f"PNG rendering failed ({type(exc).__name__}: {exc}); continuing without PNGs"
+            self.png_error = (f"PNG rendering failed ({type(exc).__name__}: {exc}); pyvista needs EGL or OSMesa "
+                              "from the OS (VTK_DEFAULT_OPENGL_WINDOW=vtkEGLRenderWindow); continuing without PNGs")
             print(self.png_error)
 
     def close(self):

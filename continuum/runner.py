@@ -5,7 +5,6 @@
     summary = runner.run(c, out_dir="results")
 """
 import math
-import os
 import time
 from pathlib import Path
 
@@ -14,7 +13,7 @@ import numpy as np
 from . import case as case_mod
 from . import materials, mesh as mesh_mod, picking, probes
 from .case import CaseError
-from .output import Output, cell_fields
+from .output import Output
 from .solver import InstabilityError, Solver
 
 
@@ -32,6 +31,11 @@ def build_mesh(c):
             msh = mesh_mod.read(path)
         except mesh_mod.MeshError as exc:
             raise CaseError(f"{c['_file']}: [mesh] {exc}") from None
+    if m.get("holes"):
+        try:
+            msh = mesh_mod.cut_holes(msh, m["holes"])
+        except mesh_mod.MeshError as exc:
+            raise CaseError(f"{c['_file']}: [mesh] key 'holes': {exc}") from None
     return msh
 
 
@@ -178,12 +182,16 @@ def run(c, out_dir=None, progress=True):
                "n_elements": sim.n_el, "n_nodes": sim.n_nodes, "threads": numba.get_num_threads(),
                "code_version": constitutive.__version__, "resolved_case": _public(c)}
     max_contact = [0.0]
+    contact_hist = []
     width = _contact_length(sim)
+    if width > 0:
+        summary["contact_stress_theory_Pa"] = impact_stress_theory(c, sim)
 
     def history_row():
         e = sim.energies()
         cs = sim.contact_force() / width if width > 0 else 0.0
         max_contact[0] = max(max_contact[0], cs)
+        contact_hist.append(cs)
         row = [sim.t, e["kinetic"], e["internal"], e["fracture"], e["viscous"], e["absorbed"], e["contact"],
                e["external"], e["balance"], cs, sim.dt]
         if len(rec["probe_nodes"]):
@@ -257,6 +265,9 @@ def run(c, out_dir=None, progress=True):
     })
     if width > 0:
         summary["max_contact_stress_Pa"] = max_contact[0]
+        ch = np.array(contact_hist)
+        # median over the history rows with the interface closed: the plateau rho c v / 2
+        summary["contact_stress_median_Pa"] = float(np.median(ch[ch > 0])) if np.any(ch > 0) else 0.0
     dmg = sim.material.fields(sim.n_el)[0]
     summary["max_damage"] = float(np.max(dmg)) if dmg.size else 0.0
     summary["damaged_elements"] = int(np.sum(dmg > np.min(dmg) + 1e-9)) if c["material"]["model"] == "granular" and \
@@ -276,6 +287,22 @@ def run(c, out_dir=None, progress=True):
             summary["measured_over_theory"] = summary["measured_speed_m_s"] / summary["theory_speed_m_s"]
     out.summary(summary)
     return summary
+
+
+def impact_stress_theory(c, sim):
+    """rho c v / 2 for a body striking an identical one at rest: c the plane-wave speed normal to
+    the interface (initial moduli of the body), v the body's initial normal velocity."""
+    body = c["contact"]["body"]
+    vel = [np.asarray(b["velocity"], dtype=float) for b in c["initial"] if b["set"] == body]
+    rest = [np.asarray(b["velocity"], dtype=float) for b in c["initial"] if b["set"] == "all"]
+    v = (vel[-1] if vel else np.zeros(2)) - (rest[-1] if rest else np.zeros(2))
+    n = sim._ct[2].mean(axis=0)
+    n /= np.linalg.norm(n)
+    mat = sim.material
+    C = mat.C if mat.kind == 0 else materials.law.voigt_array(mat.law)[sim.mesh.elem_sets[body][0]]
+    Mp, _ = materials.wave_moduli(C, math.atan2(n[1], n[0]))
+    rho = mat.density
+    return float(rho * math.sqrt(Mp / rho) * abs(v @ n) / 2)
 
 
 def _contact_length(sim):

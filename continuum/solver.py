@@ -7,11 +7,12 @@ time loop that runs many compiled steps between Python callbacks (output, progre
     sim.velocity_bc(nodes, "y", table)           # see bcs.py for the time tables
     sim.run(1e-4, every=200, callback=fn)
 
-Time-step: dt = safety * min_e h_e / c_max (h_e the element's smallest height, c_max the
+Time-step: dt = safety * 0.95 min_e h_e / c_max (h_e the element's smallest height, c_max the
 largest p-wave speed over directions of the stiffest moduli, for the granular law its intact
 moduli; damage only softens), times (sqrt(1 + b1^2) - b1) with linear bulk viscosity
 (Abaqus/Explicit).  Every step each element checks dt against its current critical step
 (h_e shrinks at most by sigma_min(F)); at each callback dt is lowered if deformation needs it.
+One thread: the serial scatter path; more: the parallel gather path (kernels.py).
 """
 import math
 
@@ -25,6 +26,7 @@ from .bcs import TableSet
 # the largest eigenvalue of M^-1 K on the structured right-triangle mesh (power iteration,
 # nu = 0.25) gives 0.981 h/c; 0.95 keeps a margin for less regular meshes.
 CST_FACTOR = 0.95
+PARALLEL_MIN_ELEMENTS = 25_000     # elements per thread below which extra threads do not pay
 
 
 class InstabilityError(RuntimeError):
@@ -40,7 +42,7 @@ ENERGY_KEYS = ("external", "viscous", "fracture", "absorbed", "contact")
 
 class Solver:
     def __init__(self, mesh, material, *, periodic=False, bulk_viscosity=(0.0, 0.0), safety=0.8,
-                 gravity=(0.0, 0.0), initial_stress=None):
+                 gravity=(0.0, 0.0), initial_stress=None, threads=None):
         self.mesh = mesh
         self.material = material
         self.n_nodes, self.n_el = mesh.n_nodes, mesh.n_elements
@@ -67,6 +69,7 @@ class Solver:
         self.u = np.zeros((self.n_nodes, 2))
         self.v = np.zeros((self.n_nodes, 2))
         self.fe = np.zeros((3 * self.n_el, 2))
+        self.f = np.zeros((self.n_nodes, 2))
         self.S = np.zeros((self.n_el, 3))
         self.vold = np.zeros((self.n_nodes, 2))
         self.gravity = np.array(gravity, dtype=np.float64)
@@ -76,6 +79,8 @@ class Solver:
         self.b1, self.b2 = float(bulk_viscosity[0]), float(bulk_viscosity[1])
         self.safety = float(safety)
         self.M_max = _max_p_modulus(material.voigt_max())
+        Cm = material.voigt_max()
+        self.trace0 = float(Cm[0, 0] + Cm[1, 1] + 2 * Cm[2, 2])   # intact stiffness (Mandel trace)
         self.c_max = math.sqrt(self.M_max / rho)
         self.visc_factor = math.sqrt(1.0 + self.b1 ** 2) - self.b1
         self.dt = self.safety * self.critical_step()
@@ -86,12 +91,26 @@ class Solver:
         self._tr, self._dp, self._vb = [], [], []
         self._ct = None
         self._prepared = False
+        # numba threads: at most NUMBA_NUM_THREADS; small meshes run on one thread, since a parallel
+        # region costs 5-120 us to start on this (shared) 2-core machine, more than a step of 1e4 elements
+        import numba
+        self.threads = int(threads) if threads else min(numba.config.NUMBA_NUM_THREADS,
+                                                        max(1, self.n_el // PARALLEL_MIN_ELEMENTS))
 
     # --- set-up ---------------------------------------------------------------------------------
     def critical_step(self):
         """CST_FACTOR min_e h_e sigma_min(F_e) / c_max, with the bulk-viscosity reduction."""
         sig = self._sigma_min()
-        return CST_FACTOR * float(np.min(self.h * sig)) / self.c_max * self.visc_factor
+        soft = self._softening()
+        return CST_FACTOR * float(np.min(self.h * sig / np.sqrt(soft))) / self.c_max * self.visc_factor
+
+    def _softening(self):
+        """Per-element stiffness left relative to intact (granular law; 1 for elastic), floored
+        so that a fully cracked element does not vanish from the estimate."""
+        if self.material.kind == 0:
+            return np.ones(self.n_el)
+        v = self.material.law.voigt
+        return np.maximum((v[:, 0] + v[:, 1] + 2 * v[:, 2]) / self.trace0, 1e-6)
 
     def _sigma_min(self):
         if not np.any(self.u):
@@ -224,27 +243,35 @@ class Solver:
         voigt, beta, gvoigt, bound, params, cs, sn, w = self.mat_arrays
         c_eff = self.c_max / (self.visc_factor * CST_FACTOR)
         mat = (self.material.kind, voigt, beta, gvoigt, bound, params, cs, sn, w, self.S0,
-               float(self.material.density), self.c_max, self.b1, self.b2, (c_eff * self.dt) ** 2)
+               float(self.material.density), self.c_max, self.b1, self.b2, (c_eff * self.dt) ** 2,
+               self.trace0)
         geo = (self.tri, self.gx, self.gy, self.area, self.hinv2, self.ptr, self.idx, self.minv, self.mass,
                self.mesh.X, self.gravity)
-        state = (self.u, self.v, self.fe, self.S, self.vold)
+        state = (self.u, self.v, self.fe, self.f, self.S, self.vold)
         return geo, state, mat
 
     def _run(self, n):
         geo, state, mat = self._tuples()
         if n == 0:
-            # one constitutive evaluation at the current state (no time advance)
+            # one constitutive evaluation at the current state (no time advance), both force forms
             st, pv, wf = kernels.element_stage(*geo[:5], self.u, self.v, self.fe, *mat[:10], 0.0, *mat[10:],
                                                self.S, True)
+            kernels.nodal_forces(self.ptr, self.idx, self.fe, self.f)
             return 0, st
-        return kernels.run_steps(n, self.t, self.dt, geo, state, mat, self.bc, self.energy)
+        return kernels.run_steps(n, self.t, self.dt, geo, state, mat, self.bc, self.energy, self.threads == 1)
 
     # --- running -------------------------------------------------------------------------------
     def advance(self, n):
         """Run n steps (one compiled call).  Raises InstabilityError with the step and time."""
         if not self._prepared:
             self._prepare()
-        done, status = self._run(int(n))
+        import numba
+        before = numba.get_num_threads()
+        numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
+        try:
+            done, status = self._run(int(n))
+        finally:
+            numba.set_num_threads(before)
         self.t += done * self.dt
         self.step += done
         self._sync_slaves()
@@ -282,8 +309,11 @@ class Solver:
     def _integer_step(self):
         """v^n = v^{n-1/2} + dt/2 a^n (BLM Box 6.1), prescribed components at t^n; with the
         internal and traction forces at t^n."""
-        f = np.zeros((self.n_nodes, 2))
-        kernels.nodal_forces(self.ptr, self.idx, self.fe, f)
+        if self.threads == 1:
+            f = self.f.copy()          # the one-thread path scatters the last step's forces here
+        else:
+            f = np.zeros((self.n_nodes, 2))
+            kernels.nodal_forces(self.ptr, self.idx, self.fe, f)
         ft = np.zeros((self.n_nodes, 2))
         tr_node, tr_vec, tr_tab = self._tr_arrays
         if tr_node.size:
@@ -291,6 +321,16 @@ class Solver:
             np.add.at(ft, tr_node, tr_vec * tv[tr_tab][:, None])
         a = (f + ft) * self.minv[:, None] + self.gravity * (self.mass > 0)[:, None]
         vn = self.v + 0.5 * self.dt * a
+        if self._ct is not None:
+            # tied contact pairs move together: the common normal velocity (momentum-weighted)
+            a, b, n = self._ct
+            tied = self.ct_force > 0
+            a, b, n = a[tied], b[tied], n[tied]
+            ma, mb = self.mass[a], self.mass[b]
+            va, vb = np.sum(vn[a] * n, axis=1), np.sum(vn[b] * n, axis=1)
+            vc = (ma * va + mb * vb) / (ma + mb)
+            vn[a] += (vc - va)[:, None] * n
+            vn[b] += (vc - vb)[:, None] * n
         vb_node, vb_dir, vb_tab = self._vb_arrays
         if vb_node.size:
             vn[vb_node, vb_dir] = self.tables.values(self.t)[vb_tab]

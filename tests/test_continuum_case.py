@@ -114,3 +114,152 @@ def test_unstable_run_stops_cleanly_and_keeps_output(tmp_path):
     assert s["status"] == "unstable" and "unstable at step" in s["message"]
     assert (out / "plane_wave_p.pvd").exists() and (out / "vtu" / "plane_wave_p_00000.vtu").exists()
     assert (out / "history.csv").read_text().count("\n") >= 2
+
+
+def test_plate_impact_case_contact_stress_and_spall(tmp_path):
+    """The shipped plate impact: contact stress rho c v / 2 within 1 % until the flyer separates;
+    the spall plane (where the two release waves meet, 10 mm from the target's back) is where
+    the damage is; the energy balance closes with fracture, viscous and contact terms."""
+    c = case.load(ROOT / "cases" / "plate_impact")
+    s = runner.run(c, tmp_path, progress=False)
+    assert s["status"] == "ok"
+    assert s["contact_stress_median_Pa"] / s["contact_stress_theory_Pa"] == pytest.approx(1, abs=0.01)
+    import meshio
+    m = meshio.read(sorted((tmp_path / "vtu").glob("*.vtu"))[-1])
+    d = m.cell_data["damage"][0]
+    y = m.points[m.cells[0].data].mean(axis=1)[:, 1]
+    cracked = d > d.min() + 0.05
+    assert cracked.any()
+    assert np.all(np.abs(y[cracked] - 0.010) < 0.0015)
+    assert abs(s["energy_balance_error"]) < 2e-3
+
+
+def test_brazilian_disk_splits_along_loaded_diameter(tmp_path):
+    """The shipped Brazilian disk (coarser mesh here): the damage lies along the loaded
+    (vertical) diameter, over most of its length, and nowhere near the sides."""
+    c = case.load(ROOT / "cases" / "brazilian_disk", ["mesh.n_rings=30", "output.png=false", "output.every=1.1e-4"])
+    s = runner.run(c, tmp_path, progress=False)
+    assert s["status"] == "ok"
+    import meshio
+    m = meshio.read(sorted((tmp_path / "vtu").glob("*.vtu"))[-1])
+    d = m.cell_data["damage"][0]
+    xy = m.points[m.cells[0].data].mean(axis=1)
+    cracked = d > d.min() + 0.1
+    R = 0.025
+    assert cracked.sum() > 20
+    assert np.all(np.abs(xy[cracked, 0]) < 0.2 * R)
+    assert np.ptp(xy[cracked, 1]) > 1.0 * R
+    assert abs(s["energy_balance_error"]) < 1e-3
+
+
+def test_anisotropic_fabric_from_case(tmp_path):
+    """fabric_weights (e.g. a DEM sample's bond histogram) reach the law and the theory alike:
+    the measured p speed follows the theory for a fabric with more vertical bonds."""
+    from constitutive.damage import bin_centres
+    w = 1.0 + 0.3 * np.cos(2 * (bin_centres(36) - np.pi / 2))          # excess of vertical bonds
+    w = [round(float(x), 12) for x in w / w.sum()]
+    c0 = case.load(ROOT / "cases" / "plane_wave_p")
+    c1 = case.load(ROOT / "cases" / "plane_wave_p", [f"material.fabric_weights={w}"])
+    s0 = runner.run(c0, tmp_path / "iso", progress=False)
+    s1 = runner.run(c1, tmp_path / "aniso", progress=False)
+    assert s1["theory_speed_m_s"] > 1.05 * s0["theory_speed_m_s"]
+    assert abs(s1["measured_speed_m_s"] / s1["theory_speed_m_s"] - 1) < 5e-3
+
+
+def test_png_snapshots_and_a_failed_render_continues(tmp_path):
+    """PNG snapshots render off screen; a render that fails is reported and the run goes on."""
+    c = case.load(ROOT / "cases" / "plane_wave_p", ["output.png=true", "output.every=1.7e-4", "output.png_field=\"stress_yy\""])
+    s = runner.run(c, tmp_path / "ok", progress=False)
+    assert s["png_error"] is None and len(s["png"]) == 3
+    assert all(Path(p).stat().st_size > 1000 for p in s["png"])
+    c = case.load(ROOT / "cases" / "plane_wave_p", ["output.png=true", "output.every=1.7e-4", "output.png_field=\"nope\""])
+    s = runner.run(c, tmp_path / "bad", progress=False)
+    assert s["status"] == "ok" and "PNG rendering failed" in s["png_error"] and "nope" in s["png_error"]
+    assert s["outputs"] == 3
+
+
+def test_file_mesh_case_with_physical_groups(tmp_path):
+    """[mesh] kind = "file": a gmsh mesh's physical groups name the sets the case uses."""
+    import meshio
+    from continuum import mesh as mesh_mod
+    m = mesh_mod.rectangle(0, 0.01, 0, 0.01, 8, 8)
+    bnd = m.boundary_edges()
+    bottom = bnd[(m.X[bnd, 1] < 1e-12).all(axis=1)]
+    top = bnd[(m.X[bnd, 1] > 0.01 - 1e-12).all(axis=1)]
+    pts = np.hstack([m.X, np.zeros((m.n_nodes, 1))])
+    mm = meshio.Mesh(pts, [("line", np.vstack([bottom, top])), ("triangle", m.tri)],
+                     cell_data={"gmsh:physical": [np.r_[np.full(len(bottom), 1), np.full(len(top), 2)],
+                                                  np.full(m.n_elements, 3)],
+                                "gmsh:geometrical": [np.r_[np.full(len(bottom), 1), np.full(len(top), 2)],
+                                                     np.full(m.n_elements, 3)]},
+                     field_data={"base": np.array([1, 1]), "lid": np.array([2, 1]), "rock": np.array([3, 2])})
+    d = tmp_path / "filecase"
+    d.mkdir()
+    meshio.write(d / "block.msh", mm, file_format="gmsh22", binary=False)
+    (d / "case.toml").write_text("""
+[mesh]
+kind = "file"
+file = "block.msh"
+[material]
+model = "elastic"
+density = 2300.0
+E = 20e9
+nu = 0.25
+[solver]
+t_end = 2e-6
+[[bc]]
+set = "base"
+type = "fixed"
+[[bc]]
+set = "lid"
+type = "pressure"
+value = 1e6
+[output]
+every = 1e-6
+""")
+    s = runner.run(case.load(d), tmp_path / "out", progress=False)
+    assert s["status"] == "ok" and s["n_elements"] == m.n_elements and s["energy_J_per_m"]["external"] > 0
+    bad = (d / "case.toml").read_text().replace('set = "lid"', 'set = "roof"')
+    (d / "case.toml").write_text(bad)
+    with pytest.raises(CaseError, match=r"\[bc.1\] key 'set': unknown node set|unknown edge set 'roof'"):
+        runner.run(case.load(d), tmp_path / "out2", progress=False)
+
+
+def test_brazilian_disk_cracks_the_bonds_across_the_split():
+    """In the Brazilian split the tension is horizontal: the near-horizontal bonds crack, the
+    vertical ones (along the load) do not."""
+    c = case.load(ROOT / "cases" / "brazilian_disk", ["mesh.n_rings=30", "solver.t_end=1.05e-4"])
+    sim, _ = runner.build(c)
+    sim.run(1.05e-4, every=200)
+    gl = sim.material.law
+    grown = gl.beta - gl.beta.min()
+    cracked = grown.max(axis=1) > 0.01
+    assert cracked.sum() > 20
+    mean = grown[cracked].mean(axis=0)
+    th = np.abs(np.degrees(gl.theta))
+    assert mean[th < 15].mean() > 10 * mean[th > 75].mean()
+
+
+SECTIONS = ("mesh", "material", "solver", "output", "wave")
+
+
+@pytest.mark.parametrize("section", SECTIONS)
+def test_any_unknown_key_is_named(section):
+    """Whatever unknown key is slipped into a section, the error names the section and the key."""
+    import tomllib
+    from hypothesis import given, settings, strategies as st
+    base = tomllib.loads(GOOD)
+    known = set(case.SCHEMA[section])
+
+    @settings(max_examples=25, deadline=None)
+    @given(st.from_regex(r"[a-z][a-z0-9_]{0,12}", fullmatch=True).filter(lambda k: k not in known),
+           st.one_of(st.integers(), st.floats(allow_nan=False), st.text(max_size=5), st.booleans()))
+    def check(key, value):
+        raw = {k: (dict(v) if isinstance(v, dict) else v) for k, v in base.items()}
+        raw[section][key] = value
+        with pytest.raises(CaseError) as exc:
+            case.from_dict(raw, name="h.toml")
+        msg = str(exc.value)
+        assert "h.toml" in msg and f"[{section}]" in msg and repr(key) in msg
+
+    check()

@@ -102,10 +102,13 @@ def impact_run(mat, ny_t=100, ny_f=30, v0=10.0):
     sim.set_velocity(np.unique(m2.tri[flyer]), (0.0, -v0))
     sim.p0 = float(np.sum(sim.mass * sim.v[:, 1]))
     ts, fs = [], []
+    sim.balance = []
 
     def rec(s):
         ts.append(s.t)
         fs.append(s.contact_force() / (4 * H))
+        if len(ts) % 20 == 0:
+            s.balance.append(s.energies()["balance"])
 
     sim.run(2.6 * ny_f * H / c_p(mat), every=1, callback=rec)
     return np.array(ts), np.array(fs), sim
@@ -113,7 +116,8 @@ def impact_run(mat, ny_t=100, ny_f=30, v0=10.0):
 
 def test_symmetric_impact_stress_and_separation(mat):
     """Flyer on an identical target: interface stress rho c v / 2 within 1 %, and the flyer
-    separates (tension-free contact) when its release wave returns, at t = 2 h_f / c."""
+    separates (tension-free contact) when its release wave returns, at t = 2 h_f / c;
+    momentum is conserved and the energy balance (with the contact's dissipation) holds."""
     ny_f, v0 = 30, 10.0
     ts, fs, sim = impact_run(mat, ny_f=ny_f, v0=v0)
     c = c_p(mat)
@@ -126,6 +130,9 @@ def test_symmetric_impact_stress_and_separation(mat):
     # momentum conserved across the contact (no external forces)
     assert sim.p0 < 0
     assert np.isclose(np.sum(sim.mass * sim.v[:, 1]), sim.p0, rtol=1e-9)
+    # energy: kinetic + strain + the nodal collision at first touch is constant, through separation
+    b = np.array(sim.balance)
+    assert np.abs(b / b[0] - 1).max() < 1e-3
 
 
 def test_free_surface_doubles_particle_velocity(mat):
@@ -224,3 +231,99 @@ def test_unstable_run_stops_with_message(mat):
     sim.v[:, 0] = 1.0 * m.X[:, 1]
     with pytest.raises(solver.InstabilityError, match="unstable at step 1, t = .*time step exceeds"):
         sim.advance(10)
+
+
+def test_one_and_two_thread_paths_agree(mat):
+    """The one-thread scatter path and the parallel gather path compute the same run."""
+    m = mesh.rectangle(0, 0.02, 0, 0.02, 20, 20)
+    out = []
+    for threads in (1, 2):
+        sim = solver.Solver(m, mat, threads=threads, bulk_viscosity=(0.06, 1.2))
+        sim.v[:, 0] = 3.0 * np.sin(np.pi * m.X[:, 1] / 0.02)
+        sim.velocity_bc(np.nonzero(m.X[:, 1] < 1e-9)[0], "y", bcs.ramp(-1.0, 2e-6))
+        sim.run(4e-6, every=7)
+        out.append((sim.u.copy(), sim.energies()))
+    assert np.allclose(out[0][0], out[1][0], rtol=1e-9, atol=1e-9 * np.abs(out[0][0]).max())
+    for k in ("kinetic", "internal", "viscous", "external"):
+        assert out[0][1][k] == pytest.approx(out[1][1][k], rel=1e-9)
+
+
+def test_traction_impulse_gives_momentum(mat):
+    """A traction pulse on a free body: total momentum = the traction's impulse (Newton)."""
+    m = mesh.rectangle(0, 0.01, 0, 0.02, 10, 20)
+    sim = solver.Solver(m, mat)
+    bnd = m.boundary_edges()
+    top = bnd[(m.X[bnd[:, 0], 1] > 0.02 - 1e-9) & (m.X[bnd[:, 1], 1] > 0.02 - 1e-9)]
+    sim.traction(top, (2e5, -1e6), bcs.pulse(1.0, 3e-6, 1e-6))
+    sim.run(5e-6, every=10)
+    impulse = np.array([2e5, -1e6]) * 0.01 * 2e-6          # width x trapezoid area (2 us)
+    p = (sim.mass[:, None] * sim.velocity_now()).sum(axis=0)
+    assert np.allclose(p, impulse, rtol=2e-3)
+
+
+def test_geostatic_column_stays_at_rest():
+    """Gravity with the geostatic initial stress (s_yy = -rho g depth, s_xx = k0 s_yy), fixed base
+    and roller sides: the column is in equilibrium, nothing moves."""
+    from continuum import case as case_mod, runner
+    import tomllib
+    text = """
+[mesh]
+kind = "rectangle"
+x_max = 0.2
+y_max = 1.0
+nx = 4
+ny = 20
+[sets.base]
+y_max = 0.0
+[sets.sides]
+expr = "(x < 1e-9) or (x > 0.2 - 1e-9)"
+[material]
+model = "elastic"
+density = 2000.0
+E = 1e9
+nu = 0.25
+[solver]
+t_end = 2e-3
+b1 = 0.0
+b2 = 0.0
+gravity = [0.0, -9.81]
+[initial_stress]
+kind = "geostatic"
+surface_y = 1.0
+k0 = 0.3333333333333333
+[[bc]]
+set = "base"
+type = "fixed"
+[[bc]]
+set = "sides"
+type = "fixed"
+component = "x"
+"""
+    c = case_mod.from_dict(tomllib.loads(text), name="geostatic.toml")
+    sim, _ = runner.build(c)
+    sim.run(2e-3, every=200)
+    sig = sim.cauchy_stress()
+    y = sim.mesh.centroids()[:, 1]
+    assert np.abs(sim.v).max() < 1e-3 * 9.81 * 2e-3          # far below free fall over the run
+    assert np.allclose(sig[:, 1], -2000 * 9.81 * (1.0 - y), rtol=1e-3, atol=10.0)
+
+
+def test_gmsh_physical_groups_become_sets(tmp_path):
+    """A gmsh 2.2 mesh with named physical lines and surfaces reads into node/edge/element sets."""
+    import meshio
+    m = mesh.rectangle(0, 1, 0, 1, 4, 4)
+    bnd = m.boundary_edges()
+    bottom = bnd[(m.X[bnd, 1] < 1e-9).all(axis=1)]
+    left_half = np.nonzero(m.centroids()[:, 0] < 0.5)[0]
+    tags = np.where(np.isin(np.arange(m.n_elements), left_half), 2, 3)
+    pts = np.hstack([m.X, np.zeros((m.n_nodes, 1))])
+    mm = meshio.Mesh(pts, [("line", bottom), ("triangle", m.tri)],
+                     cell_data={"gmsh:physical": [np.full(len(bottom), 1), tags],
+                                "gmsh:geometrical": [np.full(len(bottom), 1), tags]},
+                     field_data={"bottom": np.array([1, 1]), "west": np.array([2, 2]), "east": np.array([3, 2])})
+    f = tmp_path / "m.msh"
+    meshio.write(f, mm, file_format="gmsh22", binary=False)
+    r = mesh.read(f)
+    assert r.n_elements == m.n_elements
+    assert sorted(r.elem_sets) == ["east", "west"] and len(r.elem_sets["west"]) == len(left_half)
+    assert len(r.edge_sets["bottom"]) == 4 and np.allclose(r.X[r.node_sets["bottom"], 1], 0.0)

@@ -1,0 +1,123 @@
+"""Explicit FE benchmark: ns per element-cycle of continuum's compiled time loop.
+
+    python bench/bench_fe.py [--sizes 71 224 708] [--threads 1 2] [--repeats 3] [--peer]
+
+Mesh: the Akantu peer's (../shared/peers/akantu_explicit.py): NX x NY squares of 1 mm, each cut
+into 2 triangles along the lower-left/upper-right diagonal; NX = NY = 71, 224, 708 give
+10,082, 100,352 and 1,002,528 triangles.  Plane strain; free boundaries; 1 m/s initial velocity
+in x on the left edge (the peer's p-wave pulse); no bulk viscosity (Akantu has none).
+Laws:
+    elastic        E = 20 GPa, nu = 0.25, rho = 2300 kg/m^3 (the peer's material)
+    granular-36    the cemented-granular law, 36 bins, Griffith on; the elements stay below the
+                   Griffith bound (the law's fast path: cached moduli and a bound check)
+    granular-bins  the same with crack closure on: every element loops over its 36 bins every
+                   step (the law's worst case, what a cracking element costs)
+Each figure is the median of `repeats` timed calls of the compiled loop (after a warm-up call),
+wall time / (steps x elements).  --peer also runs the Akantu peer on one core
+(../shared/peers/akantu_explicit.sh NX NY STEPS) and prints the ratio.
+"""
+import argparse
+import os
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numba  # noqa: E402
+
+from constitutive import damage, law, theory  # noqa: E402
+from continuum import materials, mesh, solver  # noqa: E402
+
+PEER = Path(__file__).resolve().parents[2] / "shared" / "peers" / "akantu_explicit.sh"
+
+
+def peer_mesh(nx, ny, h=1e-3):
+    """The Akantu peer's grid: (a, b, c) and (a, c, d) per square, counter-clockwise."""
+    ix, iy = np.meshgrid(np.arange(nx + 1), np.arange(ny + 1), indexing="xy")
+    X = np.column_stack([ix.ravel() * h, iy.ravel() * h])
+    nid = np.arange((nx + 1) * (ny + 1)).reshape(ny + 1, nx + 1)
+    a, b = nid[:-1, :-1].ravel(), nid[:-1, 1:].ravel()
+    c, d = nid[1:, 1:].ravel(), nid[1:, :-1].ravel()
+    tri = np.concatenate([np.column_stack([a, b, c]), np.column_stack([a, c, d])])
+    return mesh.Mesh(X, tri)
+
+
+def make_material(kind, n_el):
+    if kind == "elastic":
+        return materials.Elastic(20e9, 0.25, 2300.0)
+    fab = theory.BondFabric(alpha=0.5, delta=0.1, R=0.5e-3, E_b=5e9, nu_b=0.2,
+                            bond_density=5.58 * 0.78 / (2 * np.pi * 0.5e-3 ** 2))
+    g = law.GriffithParams(T=0.5, v_max=300.0)
+    m = law.GranularLaw(fab, n_el, damage.isotropic(0.05), n_theta=36, griffith=g,
+                        crack_closure=(kind == "granular-bins"))
+    return materials.Granular(m, 2070.0)
+
+
+def time_case(msh, kind, threads, repeats, target_s=1.0):
+    sim = solver.Solver(msh, make_material(kind, msh.n_elements), threads=threads)
+    left = msh.X[:, 0] < 1e-12
+    sim.v[left, 0] = 1.0
+    sim.advance(2)                                   # compile / warm up
+    t0 = time.perf_counter()
+    sim.advance(2)
+    per_step = max((time.perf_counter() - t0) / 2, 1e-7)
+    steps = max(5, int(target_s / per_step))
+    out = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        sim.advance(steps)
+        out.append((time.perf_counter() - t0) / (steps * msh.n_elements) * 1e9)
+    return statistics.median(out), steps, out
+
+
+def run_peer(n, steps):
+    env = dict(os.environ, OMP_NUM_THREADS="1")
+    r = subprocess.run([str(PEER), str(n), str(n), str(steps)], capture_output=True, text=True, env=env, timeout=1800)
+    for tok in r.stdout.split():
+        if tok.startswith("ns_per_element_cycle="):
+            return float(tok.split("=")[1])
+    raise RuntimeError(f"peer failed: {r.stdout} {r.stderr[-500:]}")
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--sizes", type=int, nargs="+", default=[71, 224, 708])
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
+    ap.add_argument("--laws", nargs="+", default=["elastic", "granular-36", "granular-bins"])
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--seconds", type=float, default=1.0, help="target time of one timed call")
+    ap.add_argument("--peer", action="store_true", help="also run the Akantu peer (one core)")
+    a = ap.parse_args()
+    print(f"numba {numba.__version__}, threading layer from NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS}, "
+          f"medians of {a.repeats}")
+    print(f"{'law':<14} {'NX':>5} {'elements':>10} {'threads':>7} {'steps':>6} {'ns/el-cycle':>12}  runs")
+    results = {}
+    for n in a.sizes:
+        msh = peer_mesh(n, n)
+        for kind in a.laws:
+            for th in a.threads:
+                if th > numba.config.NUMBA_NUM_THREADS:
+                    continue
+                med, steps, runs = time_case(msh, kind, th, a.repeats, a.seconds)
+                results[(kind, n, th)] = med
+                print(f"{kind:<14} {n:>5} {msh.n_elements:>10} {th:>7} {steps:>6} {med:>12.1f}  "
+                      + " ".join(f"{r:.1f}" for r in runs), flush=True)
+    if a.peer:
+        for n, steps in ((71, 8000), (224, 800)):
+            if n not in a.sizes:
+                continue
+            ak = statistics.median(run_peer(n, steps) for _ in range(a.repeats))
+            print(f"akantu_explicit {n}x{n} ({2 * n * n} triangles), 1 core: {ak:.1f} ns per element-cycle")
+            for kind in a.laws:
+                if (kind, n, 1) in results:
+                    print(f"  {kind:<14} 1 thread: {results[(kind, n, 1)]:.1f} ns = "
+                          f"{results[(kind, n, 1)] / ak:.3f} x Akantu")
+
+
+if __name__ == "__main__":
+    main()
