@@ -316,6 +316,17 @@ def damage_scalar(mat: GranularLaw):
     return mat.beta @ mat.weights / mat.fabric.alpha
 
 
+def damage_tensor(mat: GranularLaw):
+    """Second-order damage tensor per element, D = sum_k p_k (beta_k / alpha) tau_k (x) tau_k,
+    as (D11, D22, D12) arrays; trace D = `damage_scalar`."""
+    b = mat.beta * mat.weights / mat.fabric.alpha
+    return b @ (mat.cos ** 2), b @ (mat.sin ** 2), b @ (mat.cos * mat.sin)
+
+
 def damage_direction(mat: GranularLaw):
-    """Bond angle (rad, from x) of each element's most damaged bin."""
-    return mat.theta[np.argmax(mat.beta, axis=1)]
+    """Bond angle (rad, from x, in (-pi/2, pi/2]) along which each element is most damaged: the
+    principal direction of `damage_tensor` (well defined when several bins are severed; 0 for
+    isotropic damage)."""
+    D11, D22, D12 = damage_tensor(mat)
+    ang = 0.5 * np.arctan2(2.0 * D12, D11 - D22)
+    return np.where(ang <= -0.5 * np.pi, ang + np.pi, ang)

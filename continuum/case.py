@@ -10,6 +10,7 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from .picking import PICK_FRACTION
 
 class CaseError(ValueError):
     """A bad case file: the message names the file, the key and what was expected."""
@@ -140,7 +141,7 @@ SCHEMA = {
     "wave": {
         "type": R(str, "p | s", choices=("p", "s")),
         "n_slabs": K(int, 40, "horizontal slabs", positive=True),
-        "fraction": K(NUM, 0.2, "pick at this fraction of the first peak", positive=True),
+        "fraction": K(NUM, PICK_FRACTION, "pick at this fraction of the first peak (the project protocol, shared with the DEM)", positive=True),
         "interior": K(list, [0.2, 0.8], "slab range used in the fit (fractions of the height)", length=2),
         "direction_deg": K(NUM, 90.0, "propagation direction for the theory speed (degrees from x)"),
     },

@@ -73,7 +73,7 @@ def test_tension_grows_cracks_normal_to_load_and_dissipates():
     vertical = np.abs(np.abs(mat.theta) - np.pi / 2) < 0.2
     horizontal = np.abs(mat.theta) < 0.2
     assert grown[vertical].min() > 0.0 and np.all(grown[horizontal] == 0.0)
-    assert abs(abs(law.damage_direction(mat)[0]) - np.pi / 2) < 0.1
+    assert abs(abs(law.damage_direction(mat)[0]) - np.pi / 2) < 1e-9   # symmetric growth about vertical
     assert law.damage_scalar(mat)[0] > 0.1
 
 
@@ -112,3 +112,14 @@ def test_many_elements_kernel_matches_single():
     np.testing.assert_allclose(S, single[:, :3], rtol=1e-12, atol=1e-3)
     assert wsum == pytest.approx(single[:, 3].sum(), rel=1e-12)
     np.testing.assert_array_equal(mat.beta, ref.beta)
+
+
+def test_damage_direction_is_the_principal_axis():
+    """Case 1 with phi: most damaged bonds at theta = -phi; several severed bins do not bias it."""
+    for phi in (0.0, 30.0, -50.0):
+        mat = law.GranularLaw(FAB, 1, damage.case1(0.05, 0.4, phi))
+        assert law.damage_direction(mat)[0] == pytest.approx(np.deg2rad(-phi), abs=1e-9)
+    mat = law.GranularLaw(FAB, 1, damage.case2(0.05, 0.5, 30.0))        # bins within +-30 deg severed
+    assert law.damage_direction(mat)[0] == pytest.approx(0.0, abs=1e-9)
+    D11, D22, D12 = law.damage_tensor(mat)
+    assert D11[0] + D22[0] == pytest.approx(law.damage_scalar(mat)[0], rel=1e-12)
