@@ -145,18 +145,27 @@ def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
     n = cs.shape[0]
     scale = params[P_NB] * params[P_D] * params[P_D]
     kn0 = params[P_KN0]
-    S11 = S22 = S12 = 0.0
+    S11 = 0.0
+    S22 = 0.0
+    S12 = 0.0
+    row = kbins[e]
     for k in range(n):
-        c, s = cs[k], sn[k]
-        en = c * c * E11 + s * s * E22 + c * s * G12
-        gam = -c * s * E11 + c * s * E22 + 0.5 * (c * c - s * s) * G12
-        kn = kbins[e, k] if en >= 0.0 else kn0
-        fn = scale * w[k] * kn * en
-        fs = scale * w[k] * kbins[e, n + k] * gam
-        S11 += fn * c * c - fs * c * s
-        S22 += fn * s * s + fs * c * s
-        S12 += fn * c * s + fs * 0.5 * (c * c - s * s)
-    return S11, S22, S12
+        c = cs[k]
+        s = sn[k]
+        cc = c * c
+        ss = s * s
+        cs_ = c * s
+        h = 0.5 * (cc - ss)
+        en = cc * E11 + ss * E22 + cs_ * G12
+        gam = cs_ * (E22 - E11) + h * G12
+        kn = row[k]
+        kn = kn if en >= 0.0 else kn0
+        fn = w[k] * kn * en
+        fs = w[k] * row[n + k] * gam
+        S11 += fn * cc - fs * cs_
+        S22 += fn * ss + fs * cs_
+        S12 += fn * cs_ + fs * h
+    return scale * S11, scale * S22, scale * S12
 
 
 @njit(cache=True)
