@@ -12,9 +12,12 @@ Laws:
                    Griffith bound (the law's fast path: cached moduli and a bound check)
     granular-bins  the same with crack closure on: every element loops over its 36 bins every
                    step (the law's worst case, what a cracking element costs)
-Each figure is the median of `repeats` timed calls of the compiled loop (after a warm-up call),
-wall time / (steps x elements).  --peer also runs the Akantu peer on one core
-(../shared/peers/akantu_explicit.sh NX NY STEPS) and prints the ratio.
+Each figure is the median of `repeats` (>= 3) timed calls of the compiled loop (after a warm-up
+call), wall time / (steps x elements); a timed call is Solver.advance, so it includes the
+per-call dt update (kernels.critical_length).  --peer also runs the Akantu peer on one core
+(../shared/peers/akantu_explicit.sh NX NY STEPS) on the same mesh sizes, `repeats` times, and
+prints its median and the ratio of each law's one-thread figure to it, all from this session.
+The machine is shared: the load average is printed before and after.
 """
 import argparse
 import os
@@ -75,6 +78,11 @@ def time_case(msh, kind, threads, repeats, target_s=1.0):
     return statistics.median(out), steps, out
 
 
+def peer_steps(n_el):
+    """Akantu steps for a run of ~20 s at its ~250 ns per element-cycle (8000 at 1e4 elements)."""
+    return max(20, int(round(8e7 / n_el)))
+
+
 def run_peer(n, steps):
     env = dict(os.environ, OMP_NUM_THREADS="1")
     r = subprocess.run([str(PEER), str(n), str(n), str(steps)], capture_output=True, text=True, env=env, timeout=1800)
@@ -93,8 +101,10 @@ def main():
     ap.add_argument("--seconds", type=float, default=1.0, help="target time of one timed call")
     ap.add_argument("--peer", action="store_true", help="also run the Akantu peer (one core)")
     a = ap.parse_args()
-    print(f"numba {numba.__version__}, threading layer from NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS}, "
-          f"medians of {a.repeats}")
+    if a.repeats < 3:
+        ap.error(f"--repeats must be >= 3 (the figures are medians), got {a.repeats}")
+    print(f"numba {numba.__version__}, NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS}, medians of {a.repeats}, "
+          f"load average {os.getloadavg()[0]:.2f}")
     print(f"{'law':<14} {'NX':>5} {'elements':>10} {'threads':>7} {'steps':>6} {'ns/el-cycle':>12}  runs")
     results = {}
     for n in a.sizes:
@@ -108,15 +118,18 @@ def main():
                 print(f"{kind:<14} {n:>5} {msh.n_elements:>10} {th:>7} {steps:>6} {med:>12.1f}  "
                       + " ".join(f"{r:.1f}" for r in runs), flush=True)
     if a.peer:
-        for n, steps in ((71, 8000), (224, 800)):
-            if n not in a.sizes:
-                continue
-            ak = statistics.median(run_peer(n, steps) for _ in range(a.repeats))
-            print(f"akantu_explicit {n}x{n} ({2 * n * n} triangles), 1 core: {ak:.1f} ns per element-cycle")
+        for n in a.sizes:
+            n_el = 2 * n * n
+            steps = peer_steps(n_el)
+            runs = [run_peer(n, steps) for _ in range(a.repeats)]
+            ak = statistics.median(runs)
+            print(f"akantu_explicit {n}x{n} ({n_el} triangles, {steps} steps), 1 core: {ak:.1f} ns per element-cycle "
+                  f"(median; runs " + " ".join(f"{r:.1f}" for r in runs) + ")", flush=True)
             for kind in a.laws:
                 if (kind, n, 1) in results:
                     print(f"  {kind:<14} 1 thread: {results[(kind, n, 1)]:.1f} ns = "
                           f"{results[(kind, n, 1)] / ak:.3f} x Akantu")
+    print(f"load average at the end {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":

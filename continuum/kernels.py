@@ -4,17 +4,30 @@ central difference).  Plain functions over structure-of-arrays state; no Python 
 One time step is the paper's cycle (Trent & Margolin 1994, "Constitutive Theory and Anisotropic
 Damage": stress divergence -> velocity -> strain rate -> constitutive update), here
 
-    node_stage      stress divergence: gather the element force contributions of each node
-                    (CSR node -> element incidences: race-free under prange), then
+    node_stage_scatter   stress divergence: the nodal forces f^n (added up by the element
+                    stage of the previous step), then
                     v^{n+1/2} = v^{n-1/2} + dt M^-1 f^n,   u^{n+1} = u^n + dt v^{n+1/2}
     fixups          the few boundary nodes: tractions, Lysmer-Kuhlemeyer dashpots, contact,
                     prescribed velocities (serial, small lists)
-    element_stage   strain: F = I + grad_X u, Green-Lagrange E = (F^T F - I)/2;
+    element_stage_scatter   strain: F = I + grad_X u, Green-Lagrange E = (F^T F - I)/2;
                     constitutive update S(E) (elastic or the granular law), bulk viscosity,
-                    first Piola-Kirchhoff P = F S, element nodal forces -A P grad_X N_a
+                    first Piola-Kirchhoff P = F S, element nodal forces -A P grad_X N_a added
+                    into the nodal force array of the element's chunk
 
-On one thread element_stage_scatter / node_stage_scatter replace the gather: the element
-forces go straight into the nodal array (less memory traffic).  Both share element_update.
+Threads: the elements are cut into one contiguous chunk per thread, each chunk adding its
+forces into its own nodal array fT[t] (race-free), summed by the node stage.  This replaced a
+gather over a node -> element CSR (per-incidence forces fe written and read back: 108 more bytes
+per element-cycle, 15.0 vs 12.0 ns at 1e6 elements on 2 threads).  The per-incidence form
+(element_stage, nodal_forces) remains for the set-up evaluation and diagnostics.  Both forms
+call element_update.
+
+Memory traffic sets the cost at 1e6 elements, so an element's whole reference geometry is one
+row of G (n_el, 4) = (dN0/dX, dN1/dX, dN0/dY, dN1/dY): dN2 = -(dN0 + dN1) (the gradients of a
+partition of unity sum to zero), the area A = 1 / (2 det[grad N0, grad N1]) and the inverse
+squared smallest height 1/h^2 = max_a |grad N_a|^2 follow from it (element_geometry): 44 bytes
+per element with the int32 connectivity instead of 76 for tri, gx, gy, area, 1/h^2.  The
+element loops contract a*b + c into fused multiply-adds (fastmath={"contract"}: no other
+reassociation, NaN and inf keep their meaning, so the checks still catch them).
 
 Belytschko, Liu & Moran (2000), "Nonlinear Finite Elements for Continua and Structures",
 Box 6.1 (explicit central difference) and section 4.9 (total Lagrangian); Abaqus/Explicit
@@ -58,6 +71,45 @@ def reference_gradients(X, tri):
         gx[e, 1], gy[e, 1] = (y2 - y0) / a2, (x0 - x2) / a2
         gx[e, 2], gy[e, 2] = (y0 - y1) / a2, (x1 - x0) / a2
     return gx, gy, area
+
+
+@njit(cache=True)
+def packed_gradients(gx, gy):
+    """G (n_el, 4) = (gx0, gx1, gy0, gy1), the one geometry array of the element loops."""
+    n = gx.shape[0]
+    G = np.empty((n, 4))
+    for e in range(n):
+        G[e, 0], G[e, 1], G[e, 2], G[e, 3] = gx[e, 0], gx[e, 1], gy[e, 0], gy[e, 1]
+    return G
+
+
+@njit(cache=True)
+def element_gradients(e, G):
+    """grad_X N_a of element e from its row of G: (gx0, gx1, gx2, gy0, gy1, gy2), with
+    grad N2 = -(grad N0 + grad N1) (P1 shape functions sum to one)."""
+    g0x, g1x, g0y, g1y = G[e, 0], G[e, 1], G[e, 2], G[e, 3]
+    return g0x, g1x, -(g0x + g1x), g0y, g1y, -(g0y + g1y)
+
+
+@njit(cache=True)
+def element_geometry(g):
+    """Reference area A and 1/h^2 (h the smallest height) of a P1 triangle from its gradients
+    g = element_gradients(e, G): det[grad N0, grad N1] = 1 / (2 A) and |grad N_a| = 1 / (the
+    height over the edge opposite a)."""
+    g0x, g1x, g2x, g0y, g1y, g2y = g
+    area = 0.5 / (g0x * g1y - g0y * g1x)
+    hinv2 = max(g0x * g0x + g0y * g0y, g1x * g1x + g1y * g1y, g2x * g2x + g2y * g2y)
+    return area, hinv2
+
+
+@njit(cache=True)
+def element_areas(G):
+    """The reference areas of all elements as the element loops see them (element_geometry)."""
+    n = G.shape[0]
+    area = np.empty(n)
+    for e in range(n):
+        area[e] = element_geometry(element_gradients(e, G))[0]
+    return area
 
 
 @njit(cache=True)
@@ -107,46 +159,24 @@ def lumped_mass(tri, area, rho, n_nodes):
 # --- the three stages ---------------------------------------------------------------------------
 
 @njit(cache=True)
-def nodal_gradient(e, tri, gx, gy, w):
-    """sum_a w_a (x) grad_X N_a of a nodal field w (displacement: F - I; velocity: F')."""
-    G11 = 0.0
-    G12 = 0.0
-    G21 = 0.0
-    G22 = 0.0
-    for a in range(3):
-        i = tri[e, a]
-        G11 += w[i, 0] * gx[e, a]
-        G12 += w[i, 0] * gy[e, a]
-        G21 += w[i, 1] * gx[e, a]
-        G22 += w[i, 1] * gy[e, a]
+def nodal_gradient(e, tri, g, w):
+    """sum_a w_a (x) grad_X N_a of a nodal field w (displacement: F - I; velocity: F'), with
+    g = element_gradients(e, G)."""
+    g0x, g1x, g2x, g0y, g1y, g2y = g
+    i0, i1, i2 = tri[e, 0], tri[e, 1], tri[e, 2]
+    G11 = w[i0, 0] * g0x + w[i1, 0] * g1x + w[i2, 0] * g2x
+    G12 = w[i0, 0] * g0y + w[i1, 0] * g1y + w[i2, 0] * g2y
+    G21 = w[i0, 1] * g0x + w[i1, 1] * g1x + w[i2, 1] * g2x
+    G22 = w[i0, 1] * g0y + w[i1, 1] * g1y + w[i2, 1] * g2y
     return G11, G12, G21, G22
 
 
 @njit(cache=True)
-def deformation_gradient(e, tri, gx, gy, u):
-    """F = I + sum_a u_a (x) grad_X N_a (total Lagrangian, BLM section 4.9)."""
-    G11, G12, G21, G22 = nodal_gradient(e, tri, gx, gy, u)
+def deformation_gradient(e, tri, g, u):
+    """F = I + sum_a u_a (x) grad_X N_a (total Lagrangian, BLM section 4.9).  The one function
+    for F: the previous step's F^n = F^{n+1} - dt F'(v^{n+1/2}) reuses it (fracture_work)."""
+    G11, G12, G21, G22 = nodal_gradient(e, tri, g, u)
     return 1.0 + G11, G12, G21, 1.0 + G22
-
-
-@njit(cache=True)
-def previous_strain(e, tri, gx, gy, u, v, dt):
-    """Green-Lagrange strain of the previous step: F^n = F^{n+1} - dt F'(v^{n+1/2})."""
-    F11, F12, F21, F22 = deformation_gradient(e, tri, gx, gy, u)
-    D11, D12, D21, D22 = nodal_gradient(e, tri, gx, gy, v)
-    return green_lagrange(F11 - dt * D11, F12 - dt * D12, F21 - dt * D21, F22 - dt * D22)
-
-
-@njit(cache=True)
-def fracture_work(e, tri, gx, gy, u, v, dt, E11, E22, G12, Sb11, Sb22, Sb12, S11, S22, S12):
-    """Energy released by this step's crack growth, consistent with the central-difference
-    work: the forces do (S^n + S^{n+1})/2 : (E^{n+1} - E^n) over the step, the secant energy
-    changes by (C^{n+1} E^{n+1} E^{n+1} - C^n E^n E^n)/2, the difference is
-    E^n (C^n - C^{n+1}) E^{n+1} / 2 = E^n . (S_before - S_after) / 2 (C symmetric; with crack
-    closure the same per bin while no bin changes sign within the step).  The law's own w_frac,
-    E^{n+1} (C^n - C^{n+1}) E^{n+1} / 2, differs from it by O(dt)."""
-    P11, P22, P12 = previous_strain(e, tri, gx, gy, u, v, dt)
-    return 0.5 * (P11 * (Sb11 - S11) + P22 * (Sb22 - S22) + P12 * (Sb12 - S12))
 
 
 @njit(cache=True)
@@ -159,11 +189,26 @@ def green_lagrange(F11, F12, F21, F22):
 
 
 @njit(cache=True)
-def bulk_viscosity_pressure(e, tri, gx, gy, v, F11, F12, F21, F22, J, rho, c, L, b1, b2):
+def fracture_work(F, Fd, dt, Sb11, Sb22, Sb12, S11, S22, S12):
+    """Energy (per reference area) released by this step's crack growth, consistent with the
+    central-difference work: the forces do (S^n + S^{n+1})/2 : (E^{n+1} - E^n) over the step, the
+    secant energy changes by (C^{n+1} E^{n+1} E^{n+1} - C^n E^n E^n)/2, the difference is
+    E^n (C^n - C^{n+1}) E^{n+1} / 2 = E^n . (S_before - S_after) / 2 (C symmetric; with crack
+    closure the same per bin while no bin changes sign within the step).  E^n is the strain of
+    F^n = F^{n+1} - dt F' (F = deformation_gradient, F' its rate from v^{n+1/2}).  The law's own
+    w_frac, E^{n+1} (C^n - C^{n+1}) E^{n+1} / 2, differs from it by O(dt)."""
+    F11, F12, F21, F22 = F
+    D11, D12, D21, D22 = Fd
+    P11, P22, P12 = green_lagrange(F11 - dt * D11, F12 - dt * D12, F21 - dt * D21, F22 - dt * D22)
+    return 0.5 * (P11 * (Sb11 - S11) + P22 * (Sb22 - S22) + P12 * (Sb12 - S12))
+
+
+@njit(cache=True)
+def bulk_viscosity_pressure(Fd, F11, F12, F21, F22, J, rho, c, L, b1, b2):
     """Artificial bulk-viscosity pressure q and the volumetric strain rate tr(D) = J'/J
     (Abaqus/Explicit: q = b1 rho c L (-tr D) + rho (b2 L tr D)^2 for tr D < 0, the linear
-    term for any sign; q > 0 acts as a compressive pressure)."""
-    Fd11, Fd12, Fd21, Fd22 = nodal_gradient(e, tri, gx, gy, v)
+    term for any sign; q > 0 acts as a compressive pressure); Fd = F'."""
+    Fd11, Fd12, Fd21, Fd22 = Fd
     # tr(F' F^-1) with F^-1 = adj(F) / J
     trD = (Fd11 * F22 - Fd12 * F21 - Fd21 * F12 + Fd22 * F11) / J
     q = -b1 * rho * c * L * trD
@@ -172,18 +217,21 @@ def bulk_viscosity_pressure(e, tri, gx, gy, v, F11, F12, F21, F22, J, rho, c, L,
     return q, trD
 
 
-@njit(cache=True, inline="always")
-def element_update(e, tri, gx, gy, area, hinv2, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
+@njit(cache=True, inline="always", fastmath={"contract"})
+def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
                    S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, trace0, S_out, store):
-    """One element's strain -> constitutive update -> A P (first Piola-Kirchhoff times area).
+    """One element's strain -> constitutive update -> nodal forces f_a = -A P grad_X N_a (P the
+    first Piola-Kirchhoff stress).
 
     Also checks the element: finite and J > 0, and its current critical step: the smallest
     height shrinks at most by the smallest singular value of F, so dt c / h_ref > sigma_min(F)
     flags an unstable step (c^2 = c2dt2 / dt^2; for the granular law scaled by the element's
     stiffness left, trace(C_e) / trace0 in Mandel form, so that a cracked, softened element may
-    distort).  Returns (A P11, A P12, A P21, A P22, bad_finite, bad_dt, viscous power, fracture
-    energy released)."""
-    F11, F12, F21, F22 = deformation_gradient(e, tri, gx, gy, u)
+    distort).  The check reuses F and E (a few multiplies, no square root).  Returns
+    (f0x, f0y, f1x, f1y, f2x, f2y, bad_finite, bad_dt, viscous power, fracture energy released)."""
+    g = element_gradients(e, G)
+    area, hinv2 = element_geometry(g)
+    F11, F12, F21, F22 = deformation_gradient(e, tri, g, u)
     E11, E22, G12 = green_lagrange(F11, F12, F21, F22)
     J = F11 * F22 - F12 * F21
     bad_finite = 0
@@ -193,28 +241,33 @@ def element_update(e, tri, gx, gy, area, hinv2, u, v, kind, voigt, beta, gvoigt,
     # stability: with s = sigma_min(F)^2 the smaller root of s^2 - 2 hm s + J^2 = 0
     # (hm = tr(F^T F)/2), s >= a  <=>  hm >= a and J^2 + a^2 >= 2 a hm  (no square root)
     hm = E11 + E22 + 1.0
-    a = c2dt2 * hinv2[e]
+    a = c2dt2 * hinv2
     if kind == GRANULAR:
         a *= (gvoigt[e, 0] + gvoigt[e, 1] + 2.0 * gvoigt[e, 2]) / trace0
     bad_dt = 0
     if hm < a or J * J + a * a < 2.0 * a * hm:
         bad_dt = 1
     wfrac = 0.0
+    released = False
+    Sb11 = Sb22 = Sb12 = 0.0
     if kind == ELASTIC:
         S11, S22, S12 = law.voigt_stress(voigt, 0, E11, E22, G12)
     else:
         # an element that may crack keeps its stress before growth, for the released energy
         may_grow = params[law.P_GRIFFITH] > 0.5 and law.griffith_bound(gvoigt, e, E11, E22, G12) > 1.0
-        Sb11 = Sb22 = Sb12 = 0.0
         if may_grow:
             if closure:
                 Sb11, Sb22, Sb12 = law.closure_stress(e, E11, E22, G12, beta, bound, params, cs, sn, w)
             else:
                 Sb11, Sb22, Sb12 = law.voigt_stress(gvoigt, e, E11, E22, G12)
         S11, S22, S12, wf = law.granular_stress(e, E11, E22, G12, dt, beta, gvoigt, bound, params, cs, sn, w)
-        if may_grow and wf != 0.0:
-            wfrac = area[e] * fracture_work(e, tri, gx, gy, u, v, dt, E11, E22, G12,
-                                            Sb11, Sb22, Sb12, S11, S22, S12)
+        released = may_grow and wf != 0.0
+    # the velocity gradient only where it is needed (v is not read otherwise)
+    Fd = (0.0, 0.0, 0.0, 0.0)
+    if visc or released:
+        Fd = nodal_gradient(e, tri, g, v)
+    if released:
+        wfrac = area * fracture_work((F11, F12, F21, F22), Fd, dt, Sb11, Sb22, Sb12, S11, S22, S12)
     if has_s0:
         S11 += S0[e, 0]
         S22 += S0[e, 1]
@@ -229,23 +282,31 @@ def element_update(e, tri, gx, gy, area, hinv2, u, v, kind, voigt, beta, gvoigt,
     P22 = F21 * S12 + F22 * S22
     pv = 0.0
     if visc:
-        L = 1.0 / math.sqrt(hinv2[e])
-        q, trD = bulk_viscosity_pressure(e, tri, gx, gy, v, F11, F12, F21, F22, J, rho, c, L, b1, b2)
+        L = 1.0 / math.sqrt(hinv2)
+        q, trD = bulk_viscosity_pressure(Fd, F11, F12, F21, F22, J, rho, c, L, b1, b2)
         # Cauchy -q I pulled back: P_visc = -q J F^-T = -q adj(F)^T
         P11 -= q * F22
         P12 += q * F21
         P21 += q * F12
         P22 -= q * F11
-        pv = -q * trD * J * area[e]
-    A = area[e]
-    return A * P11, A * P12, A * P21, A * P22, bad_finite, bad_dt, pv, wfrac
+        pv = -q * trD * J * area
+    g0x, g1x, g2x, g0y, g1y, g2y = g
+    P11 *= area
+    P12 *= area
+    P21 *= area
+    P22 *= area
+    return (-(P11 * g0x + P12 * g0y), -(P21 * g0x + P22 * g0y),
+            -(P11 * g1x + P12 * g1y), -(P21 * g1x + P22 * g1y),
+            -(P11 * g2x + P12 * g2y), -(P21 * g2x + P22 * g2y),
+            bad_finite, bad_dt, pv, wfrac)
 
 
-@njit(cache=True, parallel=True)
-def element_stage(tri, gx, gy, area, hinv2, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
+@njit(cache=True, parallel=True, fastmath={"contract"})
+def element_stage(tri, G, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
                   S0, dt, rho, c, b1, b2, c2dt2, trace0, S_out, store):
-    """Strain -> constitutive update -> element nodal forces fe[3e + a] = -A P grad_X N_a, over
-    all elements in parallel (the nodes gather them: no write conflicts).
+    """Strain -> constitutive update -> per-incidence element forces fe[3e + a] = -A P grad_X N_a,
+    over all elements in parallel (nodal_forces gathers them).  The set-up evaluation and the
+    diagnostics use this form; the time loop uses element_stage_scatter.
     Returns (status, viscous power, fracture energy released)."""
     n = tri.shape[0]
     bad_finite = 0
@@ -256,29 +317,32 @@ def element_stage(tri, gx, gy, area, hinv2, u, v, fe, kind, voigt, beta, gvoigt,
     visc = b1 > 0.0 or b2 > 0.0
     closure = kind == GRANULAR and params[law.P_CLOSURE] > 0.5
     for e in prange(n):
-        AP11, AP12, AP21, AP22, bf, bd, pv, wf = element_update(
-            e, tri, gx, gy, area, hinv2, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
+        f0x, f0y, f1x, f1y, f2x, f2y, bf, bd, pv, wf = element_update(
+            e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
             S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, trace0, S_out, store)
         bad_finite += bf
         bad_dt += bd
         p_visc += pv
         w_frac += wf
-        for a in range(3):
-            fe[3 * e + a, 0] = -(AP11 * gx[e, a] + AP12 * gy[e, a])
-            fe[3 * e + a, 1] = -(AP21 * gx[e, a] + AP22 * gy[e, a])
+        fe[3 * e, 0], fe[3 * e, 1] = f0x, f0y
+        fe[3 * e + 1, 0], fe[3 * e + 1, 1] = f1x, f1y
+        fe[3 * e + 2, 0], fe[3 * e + 2, 1] = f2x, f2y
     return stage_status(bad_finite, bad_dt), p_visc, w_frac
 
 
-@njit(cache=True, parallel=True)
-def element_stage_scatter(tri, gx, gy, area, hinv2, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn,
+@njit(cache=True, parallel=True, fastmath={"contract"})
+def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params, cs, sn,
                           w, S0, dt, rho, c, b1, b2, c2dt2, trace0, S_out, store):
-    """The one-thread form of element_stage: the forces go straight into the nodal array f
-    (no per-incidence array and no gather: about 20 % less time per element-cycle).
+    """element_stage with the forces added straight into nodal arrays: the elements are cut
+    into fT.shape[0] contiguous chunks, one per thread, each adding into its own nodal array
+    fT[t] (no write conflicts; node_stage_scatter sums them).  Against the gather form this
+    saves the per-incidence array fe and the CSR read (48 + 48 + 12 bytes per element-cycle).
 
-    The element loop is serial; it sits inside a one-iteration prange only so that numba
-    compiles it as a parallel-region body: as a plain njit loop the same body (with the
-    granular branch inlined) ran 10x slower (205 vs 19.5 ns per element, measured)."""
+    With one chunk the loop still sits inside a (one-iteration) prange, so that numba compiles
+    it as a parallel-region body: as a plain njit loop the same body (with the granular branch
+    inlined) ran 10x slower (205 vs 19.5 ns per element, measured)."""
     n = tri.shape[0]
+    n_chunks = fT.shape[0]
     bad_finite = 0
     bad_dt = 0
     p_visc = 0.0
@@ -286,20 +350,43 @@ def element_stage_scatter(tri, gx, gy, area, hinv2, u, v, f, kind, voigt, beta, 
     has_s0 = S0.shape[0] == n
     visc = b1 > 0.0 or b2 > 0.0
     closure = kind == GRANULAR and params[law.P_CLOSURE] > 0.5
-    for _ in prange(1):
-        for e in range(n):
-            AP11, AP12, AP21, AP22, bf, bd, pv, wf = element_update(
-                e, tri, gx, gy, area, hinv2, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
-                S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, trace0, S_out, store)
-            bad_finite += bf
-            bad_dt += bd
-            p_visc += pv
-            w_frac += wf
-            for a in range(3):
-                i = tri[e, a]
-                f[i, 0] -= AP11 * gx[e, a] + AP12 * gy[e, a]
-                f[i, 1] -= AP21 * gx[e, a] + AP22 * gy[e, a]
+    for t in prange(n_chunks):
+        lo = (t * n) // n_chunks
+        hi = ((t + 1) * n) // n_chunks
+        bf, bd, pv, wf = scatter_loop(lo, hi, tri, G, u, v, fT[t], kind, voigt, beta, gvoigt, bound, params,
+                                      cs, sn, w, S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, trace0,
+                                      S_out, store)
+        bad_finite += bf
+        bad_dt += bd
+        p_visc += pv
+        w_frac += wf
     return stage_status(bad_finite, bad_dt), p_visc, w_frac
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
+def scatter_loop(lo, hi, tri, G, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, has_s0, dt,
+                 rho, c, b1, b2, visc, closure, c2dt2, trace0, S_out, store):
+    """Elements lo:hi of element_stage_scatter, serially: element_update, forces added into f."""
+    bad_finite = 0
+    bad_dt = 0
+    p_visc = 0.0
+    w_frac = 0.0
+    for e in range(lo, hi):
+        f0x, f0y, f1x, f1y, f2x, f2y, bf, bd, pv, wf = element_update(
+            e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
+            S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, trace0, S_out, store)
+        bad_finite += bf
+        bad_dt += bd
+        p_visc += pv
+        w_frac += wf
+        i0, i1, i2 = tri[e, 0], tri[e, 1], tri[e, 2]
+        f[i0, 0] += f0x
+        f[i0, 1] += f0y
+        f[i1, 0] += f1x
+        f[i1, 1] += f1y
+        f[i2, 0] += f2x
+        f[i2, 1] += f2y
+    return bad_finite, bad_dt, p_visc, w_frac
 
 
 @njit(cache=True)
@@ -311,40 +398,42 @@ def stage_status(bad_finite, bad_dt):
     return OK
 
 
-@njit(cache=True)
-def node_stage_scatter(f, minv, gravity, v, u, dt):
-    """The serial node update from scattered forces f (zeroed for the next step)."""
-    gx_, gy_ = gravity[0], gravity[1]
-    for i in range(minv.shape[0]):
-        vx = v[i, 0] + dt * (f[i, 0] * minv[i] + gx_)
-        vy = v[i, 1] + dt * (f[i, 1] * minv[i] + gy_)
-        f[i, 0] = 0.0
-        f[i, 1] = 0.0
-        v[i, 0] = vx
-        v[i, 1] = vy
-        u[i, 0] += dt * vx
-        u[i, 1] += dt * vy
-
-
 @njit(cache=True, parallel=True)
-def node_stage(ptr, idx, fe, minv, gravity, v, u, dt):
-    """Stress divergence and the central-difference update of every node (BLM Box 6.1):
-    f = sum of element contributions (+ m g), v += dt f / m, u += dt v."""
-    n = minv.shape[0]
+def node_stage_scatter(fT, minv, gravity, v, u, dt):
+    """The node update from the chunks' nodal forces f = sum_t fT[t] (BLM Box 6.1: v += dt f / m,
+    u += dt v), which are zeroed for the next step.  Serial for one chunk (no parallel region to
+    start: it costs more than this loop on small meshes)."""
     gx_, gy_ = gravity[0], gravity[1]
-    for i in prange(n):
-        fx = 0.0
-        fy = 0.0
-        for k in range(ptr[i], ptr[i + 1]):
-            j = idx[k]
-            fx += fe[j, 0]
-            fy += fe[j, 1]
-        vx = v[i, 0] + dt * (fx * minv[i] + gx_)
-        vy = v[i, 1] + dt * (fy * minv[i] + gy_)
-        v[i, 0] = vx
-        v[i, 1] = vy
-        u[i, 0] += dt * vx
-        u[i, 1] += dt * vy
+    n_chunks = fT.shape[0]
+    if n_chunks == 1:
+        f = fT[0]
+        for i in range(minv.shape[0]):
+            node_update(i, f[i, 0], f[i, 1], minv, gx_, gy_, v, u, dt)
+            f[i, 0] = 0.0
+            f[i, 1] = 0.0
+    else:
+        for i in prange(minv.shape[0]):
+            fx = fT[0, i, 0]
+            fy = fT[0, i, 1]
+            fT[0, i, 0] = 0.0
+            fT[0, i, 1] = 0.0
+            for t in range(1, n_chunks):
+                fx += fT[t, i, 0]
+                fy += fT[t, i, 1]
+                fT[t, i, 0] = 0.0
+                fT[t, i, 1] = 0.0
+            node_update(i, fx, fy, minv, gx_, gy_, v, u, dt)
+
+
+@njit(cache=True, inline="always")
+def node_update(i, fx, fy, minv, gx_, gy_, v, u, dt):
+    """Central difference at node i: v^{n+1/2} = v^{n-1/2} + dt (f / m + g), u^{n+1} = u^n + dt v^{n+1/2}."""
+    vx = v[i, 0] + dt * (fx * minv[i] + gx_)
+    vy = v[i, 1] + dt * (fy * minv[i] + gy_)
+    v[i, 0] = vx
+    v[i, 1] = vy
+    u[i, 0] += dt * vx
+    u[i, 1] += dt * vy
 
 
 # --- boundary fix-ups (small serial loops over boundary nodes) ----------------------------------
@@ -475,19 +564,18 @@ def save_old_dir(nodes, dirs, v, out):
 # --- the time loop ----------------------------------------------------------------------------
 
 @njit(cache=True)
-def run_steps(n_steps, t0, dt, geo, state, mat, bc, out, scatter):
+def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
     """Run up to n_steps explicit cycles from time t0 in one compiled call.
 
-    geo   = (tri, gx, gy, area, hinv2, ptr, idx, minv, mass, X, gravity)
-    state = (u, v, fe, f, S_out, vold_nodes): fe the per-incidence forces (parallel, gather),
-            f the nodal forces (scatter = True: the serial path on one thread)
+    geo   = (tri, G, minv, mass, X, gravity), G = packed_gradients(gx, gy)
+    state = (u, v, fT, S_out, vold_nodes): fT (n_chunks, n_nodes, 2) the element chunks' nodal forces
     mat   = (kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, trace0)
     bc    = (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_coef,
              ct_a, ct_b, ct_n, ct_open, ct_force, vb_node, vb_dir, vb_tab, vb_old)
     out   = energies (5,): external work, viscous, fracture, boundary-absorbed, contact (accumulated)
     Returns (steps done, status of the last step)."""
-    tri, gx, gy, area, hinv2, ptr, idx, minv, mass, X, gravity = geo
-    u, v, fe, f, S_out, vold = state
+    tri, G, minv, mass, X, gravity = geo
+    u, v, fT, S_out, vold = state
     kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, trace0 = mat
     (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_coef,
      ct_a, ct_b, ct_n, ct_open, ct_force, vb_node, vb_dir, vb_tab, vb_old) = bc
@@ -502,10 +590,7 @@ def run_steps(n_steps, t0, dt, geo, state, mat, bc, out, scatter):
             vold[i, 1] = v[i, 1]
         save_old_dir(vb_node, vb_dir, v, vb_old)
         # 1) stress divergence -> 2) velocity (and displacement)
-        if scatter:
-            node_stage_scatter(f, minv, gravity, v, u, dt)
-        else:
-            node_stage(ptr, idx, fe, minv, gravity, v, u, dt)
+        node_stage_scatter(fT, minv, gravity, v, u, dt)
         if tr_node.shape[0] > 0:
             eval_tables(tab_ptr, tab_t, tab_v, t, tabval)
             out[0] += apply_tractions(tr_node, tr_vec, tr_tab, tabval, minv, v, u, vold, dt)
@@ -517,14 +602,9 @@ def run_steps(n_steps, t0, dt, geo, state, mat, bc, out, scatter):
             eval_tables(tab_ptr, tab_t, tab_v, t + 0.5 * dt, tabval)
             out[0] += apply_velocity_bcs(vb_node, vb_dir, vb_tab, tabval, mass, v, u, vb_old, dt)
         # 3) strain -> constitutive update (stress, damage) -> element forces for the next step
-        if scatter:
-            status, pv, wf = element_stage_scatter(tri, gx, gy, area, hinv2, u, v, f, kind, voigt, beta, gvoigt,
-                                                   bound, params, cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2,
-                                                   trace0, S_out, s == n_steps - 1)
-        else:
-            status, pv, wf = element_stage(tri, gx, gy, area, hinv2, u, v, fe, kind, voigt, beta, gvoigt, bound,
-                                           params, cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2, trace0, S_out,
-                                           s == n_steps - 1)
+        status, pv, wf = element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params, cs,
+                                               sn, w, S0, dt, rho, c, b1, b2, c2dt2, trace0, S_out,
+                                               s == n_steps - 1)
         out[1] += pv * dt
         out[2] += wf
         done = s + 1
@@ -547,12 +627,34 @@ def nodal_forces(ptr, idx, fe, f):
 
 
 @njit(cache=True, parallel=True)
-def strain_energy_total(tri, gx, gy, area, u, S):
+def critical_length(tri, G, u, h, kind, gvoigt, trace0):
+    """min_e h_e sigma_min(F_e) / sqrt(s_e): the current critical step times c_max / CST_FACTOR
+    (h_e the reference smallest height, sigma_min(F) the most it can have shrunk, s_e the
+    stiffness left, trace(C_e) / trace0 floored at 1e-6, for the granular law; 1 for elastic).
+    One parallel pass, for the solver's dt update at each callback (a NumPy form of the same
+    cost 110 ms at 1e6 elements, a third of a 10-step call)."""
+    crit = np.inf
+    for e in prange(tri.shape[0]):
+        F11, F12, F21, F22 = deformation_gradient(e, tri, element_gradients(e, G), u)
+        hm = 0.5 * (F11 * F11 + F21 * F21 + F12 * F12 + F22 * F22)
+        J = F11 * F22 - F12 * F21
+        sig = math.sqrt(max(hm - math.sqrt(max(hm * hm - J * J, 0.0)), 0.0))
+        soft = 1.0
+        if kind == GRANULAR:
+            soft = max((gvoigt[e, 0] + gvoigt[e, 1] + 2.0 * gvoigt[e, 2]) / trace0, 1e-6)
+        crit = min(crit, h[e] * sig / math.sqrt(soft))
+    return crit
+
+
+@njit(cache=True, parallel=True)
+def strain_energy_total(tri, G, u, S):
     """Stored energy sum_e A (S : E)/2 for a law linear in E at fixed damage (secant form; with an
     initial stress S0 this is the energy measured from the pre-stressed state, to first order)."""
     total = 0.0
     for e in prange(tri.shape[0]):
-        F11, F12, F21, F22 = deformation_gradient(e, tri, gx, gy, u)
+        g = element_gradients(e, G)
+        area = element_geometry(g)[0]
+        F11, F12, F21, F22 = deformation_gradient(e, tri, g, u)
         E11, E22, G12 = green_lagrange(F11, F12, F21, F22)
-        total += 0.5 * area[e] * (S[e, 0] * E11 + S[e, 1] * E22 + S[e, 2] * G12)
+        total += 0.5 * area * (S[e, 0] * E11 + S[e, 1] * E22 + S[e, 2] * G12)
     return total

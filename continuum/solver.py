@@ -12,7 +12,8 @@ largest p-wave speed over directions of the stiffest moduli, for the granular la
 moduli; damage only softens), times (sqrt(1 + b1^2) - b1) with linear bulk viscosity
 (Abaqus/Explicit).  Every step each element checks dt against its current critical step
 (h_e shrinks at most by sigma_min(F)); at each callback dt is lowered if deformation needs it.
-One thread: the serial scatter path; more: the parallel gather path (kernels.py).
+Threads: one contiguous chunk of elements per thread, each adding into its own nodal force
+array (kernels.element_stage_scatter).
 """
 import math
 
@@ -47,7 +48,13 @@ class Solver:
         self.material = material
         self.n_nodes, self.n_el = mesh.n_nodes, mesh.n_elements
         X, tri = mesh.X, mesh.tri.copy()
-        gx, gy, area = kernels.reference_gradients(X, tri)
+        # the element loops read one (n_el, 4) gradient row per element (kernels.element_geometry
+        # derives grad N2, A and 1/h^2 from it); gx, gy, area here are the same numbers, for the
+        # Python-side diagnostics and the mass
+        G = kernels.packed_gradients(*kernels.reference_gradients(X, tri)[:2])
+        gx = np.column_stack([G[:, 0], G[:, 1], -(G[:, 0] + G[:, 1])])
+        gy = np.column_stack([G[:, 2], G[:, 3], -(G[:, 2] + G[:, 3])])
+        area = kernels.element_areas(G)
         h = kernels.smallest_heights(X, tri, area)
         # periodic sides: the right side's nodes are the left side's (u is periodic, so the
         # element kinematics with the merged node and the original reference gradients is exact)
@@ -60,8 +67,7 @@ class Solver:
             # corner nodes: bottom-right -> bottom-left etc. (already covered by the pairs)
             tri = remap[tri].astype(np.int32)
             self.slaves = pairs
-        self.tri, self.gx, self.gy, self.area, self.h = tri, gx, gy, area, h
-        self.hinv2 = 1.0 / (h * h)
+        self.tri, self.G, self.gx, self.gy, self.area, self.h = tri, G, gx, gy, area, h
         rho = material.density
         self.mass = kernels.lumped_mass(tri, area, np.full(self.n_el, rho), self.n_nodes)
         self.minv = np.where(self.mass > 0, 1.0 / np.where(self.mass > 0, self.mass, 1.0), 0.0)
@@ -69,7 +75,6 @@ class Solver:
         self.u = np.zeros((self.n_nodes, 2))
         self.v = np.zeros((self.n_nodes, 2))
         self.fe = np.zeros((3 * self.n_el, 2))
-        self.f = np.zeros((self.n_nodes, 2))
         self.S = np.zeros((self.n_el, 3))
         self.vold = np.zeros((self.n_nodes, 2))
         self.gravity = np.array(gravity, dtype=np.float64)
@@ -96,31 +101,19 @@ class Solver:
         import numba
         self.threads = int(threads) if threads else min(numba.config.NUMBA_NUM_THREADS,
                                                         max(1, self.n_el // PARALLEL_MIN_ELEMENTS))
+        # the time loop's nodal forces: one array per element chunk (= thread), summed by the node stage
+        self.fT = np.zeros((min(self.threads, numba.config.NUMBA_NUM_THREADS), self.n_nodes, 2))
 
     # --- set-up ---------------------------------------------------------------------------------
     def critical_step(self):
-        """CST_FACTOR min_e h_e sigma_min(F_e) / c_max, with the bulk-viscosity reduction."""
-        sig = self._sigma_min()
-        soft = self._softening()
-        return CST_FACTOR * float(np.min(self.h * sig / np.sqrt(soft))) / self.c_max * self.visc_factor
-
-    def _softening(self):
-        """Per-element stiffness left relative to intact (granular law; 1 for elastic), floored
-        so that a fully cracked element does not vanish from the estimate."""
-        if self.material.kind == 0:
-            return np.ones(self.n_el)
-        v = self.material.law.voigt
-        return np.maximum((v[:, 0] + v[:, 1] + 2 * v[:, 2]) / self.trace0, 1e-6)
-
-    def _sigma_min(self):
-        if not np.any(self.u):
-            return np.ones(self.n_el)
-        F11, F12, F21, F22 = self._F()
-        C11 = F11 ** 2 + F21 ** 2
-        C22 = F12 ** 2 + F22 ** 2
-        J = F11 * F22 - F12 * F21
-        hm = 0.5 * (C11 + C22)
-        return np.sqrt(np.maximum(hm - np.sqrt(np.maximum(hm * hm - J * J, 0.0)), 0.0))
+        """CST_FACTOR min_e h_e sigma_min(F_e) / c_max, with the bulk-viscosity reduction
+        (one compiled pass, kernels.critical_length)."""
+        if self.material.kind == kernels.GRANULAR:
+            gvoigt = self.material.law.voigt
+        else:
+            gvoigt = np.zeros((1, 8))
+        crit = kernels.critical_length(self.tri, self.G, self.u, self.h, self.material.kind, gvoigt, self.trace0)
+        return CST_FACTOR * float(crit) / self.c_max * self.visc_factor
 
     def _F(self):
         ue = self.u[self.tri]                       # (n_el, 3, 2)
@@ -245,20 +238,20 @@ class Solver:
         mat = (self.material.kind, voigt, beta, gvoigt, bound, params, cs, sn, w, self.S0,
                float(self.material.density), self.c_max, self.b1, self.b2, (c_eff * self.dt) ** 2,
                self.trace0)
-        geo = (self.tri, self.gx, self.gy, self.area, self.hinv2, self.ptr, self.idx, self.minv, self.mass,
-               self.mesh.X, self.gravity)
-        state = (self.u, self.v, self.fe, self.f, self.S, self.vold)
+        geo = (self.tri, self.G, self.minv, self.mass, self.mesh.X, self.gravity)
+        state = (self.u, self.v, self.fT, self.S, self.vold)
         return geo, state, mat
 
     def _run(self, n):
         geo, state, mat = self._tuples()
         if n == 0:
             # one constitutive evaluation at the current state (no time advance), both force forms
-            st, pv, wf = kernels.element_stage(*geo[:5], self.u, self.v, self.fe, *mat[:10], 0.0, *mat[10:],
+            st, pv, wf = kernels.element_stage(*geo[:2], self.u, self.v, self.fe, *mat[:10], 0.0, *mat[10:],
                                                self.S, True)
-            kernels.nodal_forces(self.ptr, self.idx, self.fe, self.f)
+            self.fT[:] = 0.0
+            kernels.nodal_forces(self.ptr, self.idx, self.fe, self.fT[0])
             return 0, st
-        return kernels.run_steps(n, self.t, self.dt, geo, state, mat, self.bc, self.energy, self.threads == 1)
+        return kernels.run_steps(n, self.t, self.dt, geo, state, mat, self.bc, self.energy)
 
     # --- running -------------------------------------------------------------------------------
     def advance(self, n):
@@ -309,11 +302,7 @@ class Solver:
     def _integer_step(self):
         """v^n = v^{n-1/2} + dt/2 a^n (BLM Box 6.1), prescribed components at t^n; with the
         internal and traction forces at t^n."""
-        if self.threads == 1:
-            f = self.f.copy()          # the one-thread path scatters the last step's forces here
-        else:
-            f = np.zeros((self.n_nodes, 2))
-            kernels.nodal_forces(self.ptr, self.idx, self.fe, f)
+        f = self.fT.sum(axis=0)        # the element chunks' nodal forces of the last step
         ft = np.zeros((self.n_nodes, 2))
         tr_node, tr_vec, tr_tab = self._tr_arrays
         if tr_node.size:
@@ -351,7 +340,7 @@ class Solver:
         keeps the balance second-order accurate with the integer-step kinetic energy."""
         vn, f, ft = self._integer_step()
         ke = 0.5 * float(np.sum(self.mass[:, None] * vn * vn))
-        ie = float(kernels.strain_energy_total(self.tri, self.gx, self.gy, self.area, self.u, self.S))
+        ie = float(kernels.strain_energy_total(self.tri, self.G, self.u, self.S))
         d = dict(zip(ENERGY_KEYS, (float(x) for x in self.energy)))
         vmid = 0.5 * (self.v + vn)
         half = 0.25 * self.dt
