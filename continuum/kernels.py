@@ -253,15 +253,21 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
     if kind == ELASTIC:
         S11, S22, S12 = law.voigt_stress(voigt, 0, E11, E22, G12)
     else:
-        # an element that may crack keeps its stress before growth, for the released energy
-        may_grow = params[law.P_GRIFFITH] > 0.5 and law.griffith_bound(gvoigt, e, E11, E22, G12) > 1.0
-        if may_grow:
-            if closure:
-                Sb11, Sb22, Sb12 = law.closure_stress(e, E11, E22, G12, beta, bound, params, cs, sn, w)
-            else:
-                Sb11, Sb22, Sb12 = law.voigt_stress(gvoigt, e, E11, E22, G12)
-        S11, S22, S12, wf = law.granular_stress(e, E11, E22, G12, dt, beta, gvoigt, bound, params, cs, sn, w)
-        released = may_grow and wf != 0.0
+        # law.granular_stress, unrolled: most elements take the one-product fast path (one Griffith
+        # bound evaluation); an element that may crack keeps its stress before growth, for the
+        # released energy
+        if law.needs_bins(e, E11, E22, G12, gvoigt, params):
+            may_grow = params[law.P_GRIFFITH] > 0.5 and law.griffith_bound(gvoigt, e, E11, E22, G12) > 1.0
+            if may_grow:
+                if closure:
+                    Sb11, Sb22, Sb12 = law.closure_stress(e, E11, E22, G12, beta, bound, params, cs, sn, w)
+                else:
+                    Sb11, Sb22, Sb12 = law.voigt_stress(gvoigt, e, E11, E22, G12)
+            S11, S22, S12, wf = law.granular_stress_bins(e, E11, E22, G12, dt, beta, gvoigt, bound, params,
+                                                         cs, sn, w)
+            released = may_grow and wf != 0.0
+        else:
+            S11, S22, S12 = law.voigt_stress(gvoigt, e, E11, E22, G12)
     # the velocity gradient only where it is needed (v is not read otherwise)
     Fd = (0.0, 0.0, 0.0, 0.0)
     if visc or released:

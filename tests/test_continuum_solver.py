@@ -234,7 +234,7 @@ def test_unstable_run_stops_with_message(mat):
 
 
 def test_one_and_two_thread_paths_agree(mat):
-    """The one-thread scatter path and the parallel gather path compute the same run."""
+    """One element chunk (1 thread) and two chunks (2 threads, two force arrays summed) compute the same run."""
     m = mesh.rectangle(0, 0.02, 0, 0.02, 20, 20)
     out = []
     for threads in (1, 2):
