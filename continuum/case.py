@@ -10,6 +10,8 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
+from constitutive import fabric
+
 from .picking import PICK_FRACTION
 
 class CaseError(ValueError):
@@ -104,6 +106,8 @@ SCHEMA = {
         "stiffness": K(str, "linear", "granular: linear (Eq. 8) | exact (Eq. 1)", choices=("linear", "exact")),
         "shear": K(bool, False, "granular: bond shear stiffness on"),
         "fabric_weights": K(list, None, "granular: bond fraction per bin (n_theta values; default isotropic)"),
+        "fabric_sample": K(str, None, "granular: a DEM sample file (sample.npz of python -m dem_validation sample, "
+                           "path relative to the case directory) whose bond orientations give the fabric weights"),
         "damage": K(dict, None, "granular: initial damage pattern (table, see [material.damage])"),
         "griffith": K((str, dict), "off", "granular: \"off\" or {T, v_max, dbeta_max}"),
         "crack_closure": K(bool, False, "granular: compressed cracked bonds carry intact stiffness"),
@@ -379,6 +383,14 @@ def _check_material(mat, given, file):
                 raise CaseError(f"{file}: [material] key 'griffith': expected \"off\" or a table {{T, v_max}}, got {g!r}")
         else:
             mat["griffith"] = check_table(g, GRIFFITH, "material.griffith", file)
+        if mat.get("fabric_sample"):
+            if mat.get("fabric_weights") is not None:
+                raise CaseError(f"{file}: [material] give fabric_weights or fabric_sample, not both")
+            try:
+                w = fabric.weights_from_sample_file(Path(file).parent / mat["fabric_sample"], mat["n_theta"])
+            except ValueError as exc:
+                raise CaseError(f"{file}: [material] key 'fabric_sample': {exc}") from None
+            mat["fabric_weights"] = w.tolist()   # the resolved case records the weights used
         if mat.get("fabric_weights") is not None and len(mat["fabric_weights"]) != mat["n_theta"]:
             raise CaseError(f"{file}: [material] key 'fabric_weights': expected {mat['n_theta']} values (n_theta)")
         regs = []
