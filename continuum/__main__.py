@@ -26,8 +26,10 @@ def main(argv=None):
         print(f"error: {exc}", file=sys.stderr)
         return 2
     out = a.out or f"{c['_dir']}/results"
+    rate = s["ns_per_element_cycle"]
+    rate = "" if rate is None else f", {rate:.1f} ns per element-cycle after the first (compiling) call"
     line = (f"{s['case']}: {s['status']}, {s['steps']} steps, t = {s['t_final_s']:.4g} s, "
-            f"{s['n_elements']} elements, {s['ns_per_element_cycle']:.1f} ns per element-cycle; output in {out}")
+            f"{s['n_elements']} elements{rate}; output in {out}")
     print(line)
     if "measured_speed_m_s" in s:
         print(f"  measured speed {s['measured_speed_m_s']:.2f} m/s, theory {s['theory_speed_m_s']:.2f} m/s")

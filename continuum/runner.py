@@ -214,6 +214,7 @@ def run(c, out_dir=None, progress=True):
     e0 = None
     t_loop = 0.0
     steps0 = 0
+    first_call_s = None    # the first compiled call also loads or compiles the kernels: timed apart
     try:
         sim._prepare()
         e0 = history_row()
@@ -229,8 +230,11 @@ def run(c, out_dir=None, progress=True):
             try:
                 sim.advance(n)
             finally:
-                t_loop += time.perf_counter() - t0
-                steps0 += sim.step - s0
+                if first_call_s is None:
+                    first_call_s = time.perf_counter() - t0
+                else:
+                    t_loop += time.perf_counter() - t0
+                    steps0 += sim.step - s0
                 if bar is not None:
                     bar.update(round(min(sim.t, t_end) * 1e6, 3) - bar.n)
             if sim.t >= next_h * (1 - 1e-9) or sim.t >= t_end * (1 - 1e-12):
@@ -253,8 +257,8 @@ def run(c, out_dir=None, progress=True):
     e = sim.energies()
     summary.update({
         "status": status, "message": message, "steps": sim.step, "t_final_s": sim.t, "dt_s": sim.dt,
-        "wall_s": time.perf_counter() - t_wall0, "loop_s": t_loop,
-        "ns_per_element_cycle": 1e9 * t_loop / max(steps0 * sim.n_el, 1),
+        "wall_s": time.perf_counter() - t_wall0, "loop_s": t_loop, "first_call_s": first_call_s,
+        "ns_per_element_cycle": 1e9 * t_loop / steps0 / sim.n_el if steps0 else None,
         "energy_J_per_m": {k: e[k] for k in ("kinetic", "internal", "fracture", "viscous", "absorbed",
                                               "contact", "external")},
         "energy_balance_error": (e["balance"] - e0["balance"]) / max(abs(e0["balance"]), abs(e["external"]),
