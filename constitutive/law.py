@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .bond import bond_normal_stiffness, bond_shear_stiffness
+from .bond import bond_normal_stiffness
 from .damage import DamagePattern, bin_centres
 from .griffith import grow_crack_subcycled
 from .theory import BondFabric
@@ -68,13 +68,10 @@ def bin_stiffness(beta, params):
         return 0.0, 0.0
     if params[P_EXACT] > 0.5:
         kn = bond_normal_stiffness(alpha, beta, delta, E_b)
-        ks = bond_shear_stiffness(alpha, beta, delta, E_b, nu_b)
     else:
-        lin = (alpha - beta) / alpha
-        kn = bond_normal_stiffness(alpha, 0.0, delta, E_b) * lin
-        ks = bond_shear_stiffness(alpha, 0.0, delta, E_b, nu_b) * lin
-    if params[P_SHEAR] < 0.5:
-        ks = 0.0
+        kn = bond_normal_stiffness(alpha, 0.0, delta, E_b) * (alpha - beta) / alpha
+    # the shear stiffness is the same fibre integral with G_b (bond_shear_stiffness): no second Eq. 1
+    ks = kn / (2.0 * (1.0 + nu_b)) if params[P_SHEAR] > 0.5 else 0.0
     return kn, ks
 
 
@@ -108,8 +105,8 @@ def refresh_element(e, beta, voigt, kbins, params, cs, sn, w):
             # with the exact Eq.-1 stiffnesses that grow_crack_subcycled uses, whatever the moduli option
             g = 2.0 * (1.0 - nu_b * nu_b) * beta[e, k] * R / (math.pi * T * E_b)
             lig = 2.0 * R * (alpha - beta[e, k])
-            kn_g = bond_normal_stiffness(alpha, beta[e, k], params[P_DELTA], E_b)
-            ks_g = bond_shear_stiffness(alpha, beta[e, k], params[P_DELTA], E_b, nu_b) if params[P_SHEAR] > 0.5 else 0.0
+            kn_g = kn if params[P_EXACT] > 0.5 else bond_normal_stiffness(alpha, beta[e, k], params[P_DELTA], E_b)
+            ks_g = kn_g / (2.0 * (1.0 + nu_b)) if params[P_SHEAR] > 0.5 else 0.0
             ak = (kn_g * d / lig) ** 2 * g
             bk = (ks_g * d / lig) ** 2 / (2.0 * (1.0 + nu_b)) * g
             amax = max(amax, ak)
@@ -226,8 +223,10 @@ def granular_stress(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w)
     returns (S11, S22, S12, w_frac), the 2nd Piola-Kirchhoff stress after this step's crack
     growth and the strain energy per reference area released by it (fracture dissipation).
 
-    Kept small so that it inlines into the solvers' element loops: only an element whose
-    Griffith bound exceeds 1 (or with crack closure on) takes the bin loop."""
+    Only an element whose Griffith bound exceeds 1 (or with crack closure on) takes the bin loop.
+    A solver's hot loop should branch itself, as continuum.kernels.element_update does:
+    `needs_bins` -> `granular_stress_bins`, else `voigt_stress` (a call to this function from a
+    serial numba loop was measured 10-20x slower than the unrolled branch)."""
     if needs_bins(e, E11, E22, G12, voigt, params):
         S11, S22, S12, w_frac = granular_stress_bins(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w)
     else:
