@@ -319,9 +319,7 @@ def element_stage(tri, G, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs
     bad_dt = 0
     p_visc = 0.0
     w_frac = 0.0
-    has_s0 = S0.shape[0] == n
-    visc = b1 > 0.0 or b2 > 0.0
-    closure = kind == GRANULAR and params[law.P_CLOSURE] > 0.5
+    has_s0, visc, closure = stage_switches(n, S0, b1, b2, kind, params)
     for e in prange(n):
         f0x, f0y, f1x, f1y, f2x, f2y, bf, bd, pv, wf = element_update(
             e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
@@ -353,9 +351,7 @@ def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, pa
     bad_dt = 0
     p_visc = 0.0
     w_frac = 0.0
-    has_s0 = S0.shape[0] == n
-    visc = b1 > 0.0 or b2 > 0.0
-    closure = kind == GRANULAR and params[law.P_CLOSURE] > 0.5
+    has_s0, visc, closure = stage_switches(n, S0, b1, b2, kind, params)
     for t in prange(n_chunks):
         lo = (t * n) // n_chunks
         hi = ((t + 1) * n) // n_chunks
@@ -393,6 +389,13 @@ def scatter_loop(lo, hi, tri, G, u, v, f, kind, voigt, beta, gvoigt, bound, para
         f[i2, 0] += f2x
         f[i2, 1] += f2y
     return bad_finite, bad_dt, p_visc, w_frac
+
+
+@njit(cache=True)
+def stage_switches(n, S0, b1, b2, kind, params):
+    """What an element stage must do besides the stress: add an initial stress, bulk viscosity,
+    crack closure (the granular law's bin sum in every element)."""
+    return S0.shape[0] == n, b1 > 0.0 or b2 > 0.0, kind == GRANULAR and params[law.P_CLOSURE] > 0.5
 
 
 @njit(cache=True)
