@@ -62,6 +62,18 @@ def _min_image(dx, width):
     return dx
 
 
+@njit(cache=True, inline="always")
+def separation(pos, i, j, width):
+    """Vector from centre i to centre j (minimum image across the periodic x sides)."""
+    return _min_image(pos[0, j] - pos[0, i], width), pos[1, j] - pos[1, i]
+
+
+@njit(cache=True, inline="always")
+def joined_by_intact_bond(bflt, bnd):
+    """True if neighbour-list bond index bnd (-1: none) is a bond whose crack has not severed it."""
+    return bnd >= 0 and bflt[B_BETA, bnd] < bflt[B_ALPHA, bnd]
+
+
 @njit(cache=True)
 def reset_forces(frc, trq):
     """Stage 1: zero forces and torques."""
@@ -170,8 +182,7 @@ def rebuild_neighbours(pos, rad, pos_ref, nl_ptr, nl_j, nl_b, nl_ut, lk_ptr, lk_
                     j = head[a + ncx * b]
                     while j >= 0:
                         if j > i:
-                            dx = _min_image(pos[0, j] - pos[0, i], width)
-                            dy = pos[1, j] - pos[1, i]
+                            dx, dy = separation(pos, i, j, width)
                             rc = rad[i] + rad[j] + skin
                             if dx * dx + dy * dy < rc * rc:
                                 if sweep == 0:
@@ -202,10 +213,9 @@ def contact_forces(pos, vel, omg, rad, frc, trq, bflt, nl_ptr, nl_j, nl_b, nl_ut
         for q in range(nl_ptr[i], nl_ptr[i + 1]):
             j = nl_j[q]
             bnd = nl_b[q]
-            if bnd >= 0 and bflt[B_BETA, bnd] < bflt[B_ALPHA, bnd]:
+            if joined_by_intact_bond(bflt, bnd):
                 continue
-            dx = _min_image(pos[0, j] - pos[0, i], width)
-            dy = pos[1, j] - pos[1, i]
+            dx, dy = separation(pos, i, j, width)
             rs = rad[i] + rad[j]
             d2 = dx * dx + dy * dy
             if d2 >= rs * rs:
@@ -272,8 +282,7 @@ def bond_forces(pos, vel, rot, omg, frc, trq, bidx, bflt, prm, ctr):
         if beta >= alpha:                # severed: the pair is left to contact
             continue
         i, j = bidx[0, b], bidx[1, b]
-        dx = _min_image(pos[0, j] - pos[0, i], width)
-        dy = pos[1, j] - pos[1, i]
+        dx, dy = separation(pos, i, j, width)
         d = math.sqrt(dx * dx + dy * dy)
         nx, ny = dx / d, dy / d
         tx, ty = -ny, nx
@@ -440,8 +449,7 @@ def max_eigenvalue_bound(pos, rad, minv, iinv, fixed, bidx, bflt, nl_ptr, nl_j, 
         if bflt[B_BETA, b] >= bflt[B_ALPHA, b]:
             continue
         i, j = bidx[0, b], bidx[1, b]
-        dx = _min_image(pos[0, j] - pos[0, i], width)
-        dy = pos[1, j] - pos[1, i]
+        dx, dy = separation(pos, i, j, width)
         d = math.sqrt(dx * dx + dy * dy)
         nx, ny = dx / d, dy / d
         _pair_rows(row, dofs, g, sinv, i, j, nx, ny, 0.5 * d, 0.5 * d, minv, iinv, fixed,
@@ -450,10 +458,9 @@ def max_eigenvalue_bound(pos, rad, minv, iinv, fixed, bidx, bflt, nl_ptr, nl_j, 
         for q in range(nl_ptr[i], nl_ptr[i + 1]):
             j = nl_j[q]
             bnd = nl_b[q]
-            if bnd >= 0 and bflt[B_BETA, bnd] < bflt[B_ALPHA, bnd]:
+            if joined_by_intact_bond(bflt, bnd):
                 continue
-            dx = _min_image(pos[0, j] - pos[0, i], width)
-            dy = pos[1, j] - pos[1, i]
+            dx, dy = separation(pos, i, j, width)
             d = math.sqrt(dx * dx + dy * dy)
             if d >= rad[i] + rad[j]:
                 continue
@@ -493,8 +500,7 @@ def bond_energy(pos, vel, rot, omg, bidx, bflt, dt, width):
         if bflt[B_BETA, b] >= bflt[B_ALPHA, b]:
             continue
         i, j = bidx[0, b], bidx[1, b]
-        dx = _min_image(pos[0, j] - pos[0, i], width)
-        dy = pos[1, j] - pos[1, i]
+        dx, dy = separation(pos, i, j, width)
         d = math.sqrt(dx * dx + dy * dy)
         un = d - bflt[B_D0, b]
         vt = ((vel[0, j] - vel[0, i]) * (-dy / d) + (vel[1, j] - vel[1, i]) * (dx / d)
@@ -513,10 +519,9 @@ def contact_energy(pos, rad, bflt, nl_ptr, nl_j, nl_b, nl_ut, kcn, kct, width):
         for q in range(nl_ptr[i], nl_ptr[i + 1]):
             j = nl_j[q]
             bnd = nl_b[q]
-            if bnd >= 0 and bflt[B_BETA, bnd] < bflt[B_ALPHA, bnd]:
+            if joined_by_intact_bond(bflt, bnd):
                 continue
-            dx = _min_image(pos[0, j] - pos[0, i], width)
-            dy = pos[1, j] - pos[1, i]
+            dx, dy = separation(pos, i, j, width)
             ov = rad[i] + rad[j] - math.sqrt(dx * dx + dy * dy)
             if ov > 0.0:
                 e += 0.5 * kcn * ov * ov + 0.5 * kct * nl_ut[q] ** 2
