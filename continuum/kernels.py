@@ -219,15 +219,16 @@ def bulk_viscosity_pressure(Fd, F11, F12, F21, F22, J, rho, c, L, b1, b2):
 
 @njit(cache=True, inline="always", fastmath={"contract"})
 def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
-                   S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, trace0, S_out, store):
+                   S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, S_out, store):
     """One element's strain -> constitutive update -> nodal forces f_a = -A P grad_X N_a (P the
     first Piola-Kirchhoff stress).
 
     Also checks the element: finite and J > 0, and its current critical step: the smallest
     height shrinks at most by the smallest singular value of F, so dt c / h_ref > sigma_min(F)
-    flags an unstable step (c^2 = c2dt2 / dt^2; for the granular law scaled by the element's
-    stiffness left, trace(C_e) / trace0 in Mandel form, so that a cracked, softened element may
-    distort).  The check reuses F and E (a few multiplies, no square root).  Returns
+    flags an unstable step (c^2 = c2dt2 / dt^2; for the granular law scaled by stab[e], the
+    element's wave-modulus ratio, so that a cracked, softened element may distort; see
+    `wave_modulus_ratio`).  The check reuses F and E (a few multiplies, no square root).  An
+    element whose cracks grew refreshes stab[e].  Returns
     (f0x, f0y, f1x, f1y, f2x, f2y, bad_finite, bad_dt, viscous power, fracture energy released)."""
     g = element_gradients(e, G)
     area, hinv2 = element_geometry(g)
@@ -243,7 +244,7 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
     hm = E11 + E22 + 1.0
     a = c2dt2 * hinv2
     if kind == GRANULAR:
-        a *= (gvoigt[e, 0] + gvoigt[e, 1] + 2.0 * gvoigt[e, 2]) / trace0
+        a *= stab[e]
     bad_dt = 0
     if hm < a or J * J + a * a < 2.0 * a * hm:
         bad_dt = 1
@@ -266,6 +267,8 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
             S11, S22, S12, wf = law.granular_stress_bins(e, E11, E22, G12, dt, beta, gvoigt, bound, params,
                                                          cs, sn, w)
             released = may_grow and wf != 0.0
+            if may_grow:
+                stab[e] = wave_modulus_ratio(gvoigt, e, closure, m0inv)
         else:
             S11, S22, S12 = law.voigt_stress(gvoigt, e, E11, E22, G12)
     # the velocity gradient only where it is needed (v is not read otherwise)
@@ -309,7 +312,7 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def element_stage(tri, G, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
-                  S0, dt, rho, c, b1, b2, c2dt2, trace0, S_out, store):
+                  S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, S_out, store):
     """Strain -> constitutive update -> per-incidence element forces fe[3e + a] = -A P grad_X N_a,
     over all elements in parallel (nodal_forces gathers them).  The set-up evaluation and the
     diagnostics use this form; the time loop uses element_stage_scatter.
@@ -323,7 +326,7 @@ def element_stage(tri, G, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs
     for e in prange(n):
         f0x, f0y, f1x, f1y, f2x, f2y, bf, bd, pv, wf = element_update(
             e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
-            S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, trace0, S_out, store)
+            S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, S_out, store)
         bad_finite += bf
         bad_dt += bd
         p_visc += pv
@@ -336,7 +339,7 @@ def element_stage(tri, G, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params, cs, sn,
-                          w, S0, dt, rho, c, b1, b2, c2dt2, trace0, S_out, store):
+                          w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, S_out, store):
     """element_stage with the forces added straight into nodal arrays: the elements are cut
     into fT.shape[0] contiguous chunks, one per thread, each adding into its own nodal array
     fT[t] (no write conflicts; node_stage_scatter sums them).  Against the gather form this
@@ -356,8 +359,8 @@ def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, pa
         lo = (t * n) // n_chunks
         hi = ((t + 1) * n) // n_chunks
         bf, bd, pv, wf = scatter_loop(lo, hi, tri, G, u, v, fT[t], kind, voigt, beta, gvoigt, bound, params,
-                                      cs, sn, w, S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, trace0,
-                                      S_out, store)
+                                      cs, sn, w, S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab,
+                                      m0inv, S_out, store)
         bad_finite += bf
         bad_dt += bd
         p_visc += pv
@@ -367,7 +370,7 @@ def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, pa
 
 @njit(cache=True, inline="always", fastmath={"contract"})
 def scatter_loop(lo, hi, tri, G, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, has_s0, dt,
-                 rho, c, b1, b2, visc, closure, c2dt2, trace0, S_out, store):
+                 rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, S_out, store):
     """Elements lo:hi of element_stage_scatter, serially: element_update, forces added into f."""
     bad_finite = 0
     bad_dt = 0
@@ -376,7 +379,7 @@ def scatter_loop(lo, hi, tri, G, u, v, f, kind, voigt, beta, gvoigt, bound, para
     for e in range(lo, hi):
         f0x, f0y, f1x, f1y, f2x, f2y, bf, bd, pv, wf = element_update(
             e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
-            S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, trace0, S_out, store)
+            S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, S_out, store)
         bad_finite += bf
         bad_dt += bd
         p_visc += pv
@@ -486,24 +489,66 @@ def apply_tractions(tr_node, tr_vec, tr_tab, tabval_n, minv, v, u, v_old, dt):
 
 
 @njit(cache=True)
-def apply_dashpots(dp_node, dp_coef, minv, v, u, v_old, dt):
-    """Lysmer-Kuhlemeyer dashpots f = -C v, C = rho c_p l (normal) and rho c_s l (tangential),
-    integrated at the half step, v = v_old + dt (f_rest - C (v_old + v)/2) / m, which stays
-    stable for any C.  Returns the energy they absorb."""
+def christoffel_impedance(C11, C22, C33, C12, C13, C23, n1, n2, rho):
+    """Plane-wave impedance of an anisotropic medium for waves along the unit normal n: the
+    2x2 matrix Z = sqrt(rho A(n)), A_ik = C_ijkl n_j n_l the acoustic (Christoffel) tensor,
+    returned as (Z11, Z22, Z12).  A plane wave travelling along n with particle velocity v
+    carries the traction -Z v (Z = rho c_qp p p + rho c_qs q q over its polarisations p, q), so a
+    boundary dashpot of matrix Z absorbs it exactly at normal incidence (Lysmer-Kuhlemeyer in
+    the isotropic case: rho c_p normal, rho c_s tangential).  Closed-form square root of a 2x2
+    symmetric positive semi-definite matrix: sqrt(M) = (M + sqrt(det M) I) / sqrt(tr M + 2 sqrt(det M))."""
+    A11 = C11 * n1 * n1 + 2.0 * C13 * n1 * n2 + C33 * n2 * n2
+    A22 = C22 * n2 * n2 + 2.0 * C23 * n1 * n2 + C33 * n1 * n1
+    A12 = C13 * n1 * n1 + (C12 + C33) * n1 * n2 + C23 * n2 * n2
+    M11, M22, M12 = rho * A11, rho * A22, rho * A12
+    sd = math.sqrt(max(M11 * M22 - M12 * M12, 0.0))
+    t = math.sqrt(max(M11 + M22 + 2.0 * sd, 0.0))
+    if t == 0.0:
+        return 0.0, 0.0, 0.0
+    return (M11 + sd) / t, (M22 + sd) / t, M12 / t
+
+
+@njit(cache=True)
+def dashpot_matrices(dp_loc, dp_n, dp_l, dp_row, moduli, rho, dp_mat):
+    """Each dashpot node's 2x2 damping matrix (C11, C22, C12) from its edges: half of l Z per end
+    node, Z = christoffel_impedance of the moduli row dp_row[k] of edge k (the current moduli of
+    the element on the edge, so the impedance follows the damage)."""
+    dp_mat[:] = 0.0
+    for k in range(dp_loc.shape[0]):
+        r = dp_row[k]
+        z11, z22, z12 = christoffel_impedance(moduli[r, 0], moduli[r, 1], moduli[r, 2], moduli[r, 3],
+                                              moduli[r, 4], moduli[r, 5], dp_n[k, 0], dp_n[k, 1], rho)
+        h = 0.5 * dp_l[k]
+        for j in range(2):
+            a = dp_loc[k, j]
+            dp_mat[a, 0] += h * z11
+            dp_mat[a, 1] += h * z22
+            dp_mat[a, 2] += h * z12
+
+
+@njit(cache=True)
+def apply_dashpots(dp_node, dp_mat, minv, v, u, v_old, dt):
+    """Non-reflecting dashpots f = -C v (C the node's 2x2 matrix from dashpot_matrices), integrated
+    at the half step, m (v - v_old)/dt = f_rest - C (v_old + v)/2, i.e. with R = dt C / (2 m)
+    (I + R) v = v_pred - R v_old, which stays stable for any C >= 0.  Returns the energy they
+    absorb, dt (v_mid . C v_mid)."""
     absorbed = 0.0
     for k in range(dp_node.shape[0]):
         i = dp_node[k]
-        for d in range(2):
-            cc = dp_coef[k, d]
-            if cc == 0.0:
-                continue
-            r = 0.5 * dt * cc * minv[i]
-            vo = v_old[i, d]
-            vp = v[i, d]
-            vn = (vp - r * vo) / (1.0 + r)
-            u[i, d] += dt * (vn - vp)
-            v[i, d] = vn
-            absorbed += cc * (0.5 * (vo + vn)) ** 2 * dt
+        h = 0.5 * dt * minv[i]
+        r11, r22, r12 = h * dp_mat[k, 0], h * dp_mat[k, 1], h * dp_mat[k, 2]
+        ox, oy = v_old[i, 0], v_old[i, 1]
+        bx = v[i, 0] - (r11 * ox + r12 * oy)
+        by = v[i, 1] - (r12 * ox + r22 * oy)
+        a11, a22 = 1.0 + r11, 1.0 + r22
+        det = a11 * a22 - r12 * r12
+        nx = (a22 * bx - r12 * by) / det
+        ny = (a11 * by - r12 * bx) / det
+        u[i, 0] += dt * (nx - v[i, 0])
+        u[i, 1] += dt * (ny - v[i, 1])
+        v[i, 0], v[i, 1] = nx, ny
+        mx, my = 0.5 * (ox + nx), 0.5 * (oy + ny)
+        absorbed += (dp_mat[k, 0] * mx * mx + 2.0 * dp_mat[k, 2] * mx * my + dp_mat[k, 1] * my * my) * dt
     return absorbed
 
 
@@ -578,15 +623,15 @@ def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
 
     geo   = (tri, G, minv, mass, X, gravity), G = packed_gradients(gx, gy)
     state = (u, v, fT, S_out, vold_nodes): fT (n_chunks, n_nodes, 2) the element chunks' nodal forces
-    mat   = (kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, trace0)
-    bc    = (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_coef,
+    mat   = (kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, stab, m0inv)
+    bc    = (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_edges, dp_mat,
              ct_a, ct_b, ct_n, ct_open, ct_force, vb_node, vb_dir, vb_tab, vb_old)
     out   = energies (5,): external work, viscous, fracture, boundary-absorbed, contact (accumulated)
     Returns (steps done, status of the last step)."""
     tri, G, minv, mass, X, gravity = geo
     u, v, fT, S_out, vold = state
-    kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, trace0 = mat
-    (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_coef,
+    kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, stab, m0inv = mat
+    (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_edges, dp_mat,
      ct_a, ct_b, ct_n, ct_open, ct_force, vb_node, vb_dir, vb_tab, vb_old) = bc
     status = OK
     done = 0
@@ -604,7 +649,10 @@ def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
             eval_tables(tab_ptr, tab_t, tab_v, t, tabval)
             out[0] += apply_tractions(tr_node, tr_vec, tr_tab, tabval, minv, v, u, vold, dt)
         if dp_node.shape[0] > 0:
-            out[3] += apply_dashpots(dp_node, dp_coef, minv, v, u, vold, dt)
+            # the impedance of the current moduli of each edge's element (damage grows in the loop)
+            dp_loc, dp_n, dp_l, dp_row = dp_edges
+            dashpot_matrices(dp_loc, dp_n, dp_l, dp_row, voigt if kind == ELASTIC else gvoigt, rho, dp_mat)
+            out[3] += apply_dashpots(dp_node, dp_mat, minv, v, u, vold, dt)
         if ct_a.shape[0] > 0:
             out[4] += apply_contact(ct_a, ct_b, ct_n, ct_open, mass, X, v, u, vold, dt, ct_force)
         if vb_node.shape[0] > 0:
@@ -612,7 +660,7 @@ def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
             out[0] += apply_velocity_bcs(vb_node, vb_dir, vb_tab, tabval, mass, v, u, vb_old, dt)
         # 3) strain -> constitutive update (stress, damage) -> element forces for the next step
         status, pv, wf = element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params, cs,
-                                               sn, w, S0, dt, rho, c, b1, b2, c2dt2, trace0, S_out,
+                                               sn, w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, S_out,
                                                s == n_steps - 1)
         out[1] += pv * dt
         out[2] += wf
@@ -636,10 +684,10 @@ def nodal_forces(ptr, idx, fe, f):
 
 
 @njit(cache=True, parallel=True)
-def critical_length(tri, G, u, h, kind, gvoigt, trace0):
+def critical_length(tri, G, u, h, kind, stab):
     """min_e h_e sigma_min(F_e) / sqrt(s_e): the current critical step times c_max / CST_FACTOR
-    (h_e the reference smallest height, sigma_min(F) the most it can have shrunk, s_e the
-    stiffness left, trace(C_e) / trace0 floored at 1e-6, for the granular law; 1 for elastic).
+    (h_e the reference smallest height, sigma_min(F) the most it can have shrunk, s_e = stab[e]
+    the element's wave-modulus ratio for the granular law (`wave_modulus_ratio`), 1 for elastic).
     One parallel pass, for the solver's dt update at each callback (a NumPy form of the same
     cost 110 ms at 1e6 elements, a third of a 10-step call)."""
     crit = np.inf
@@ -650,9 +698,52 @@ def critical_length(tri, G, u, h, kind, gvoigt, trace0):
         sig = math.sqrt(max(hm - math.sqrt(max(hm * hm - J * J, 0.0)), 0.0))
         soft = 1.0
         if kind == GRANULAR:
-            soft = max((gvoigt[e, 0] + gvoigt[e, 1] + 2.0 * gvoigt[e, 2]) / trace0, 1e-6)
+            soft = stab[e]
         crit = min(crit, h[e] * sig / math.sqrt(soft))
     return crit
+
+
+@njit(cache=True)
+def mandel_max_eigenvalue(C11, C22, C33, C12, C13, C23):
+    """Largest eigenvalue of the Voigt moduli [S11, S22, S12] = C [E11, E22, 2 E12] in Mandel form
+    (shear rows and columns scaled by sqrt 2), by the closed form of a symmetric 3x3 matrix
+    (Smith 1961).  It bounds every plane-wave modulus: rho c^2 = v.A(n).v = sym(v n) : C : sym(v n)
+    <= lambda_max |sym(v n)|^2 <= lambda_max for unit v, n."""
+    r2 = math.sqrt(2.0)
+    a11, a22, a33 = C11, C22, 2.0 * C33
+    a12, a13, a23 = C12, r2 * C13, r2 * C23
+    p1 = a12 * a12 + a13 * a13 + a23 * a23
+    q = (a11 + a22 + a33) / 3.0
+    d11, d22, d33 = a11 - q, a22 - q, a33 - q
+    p2 = d11 * d11 + d22 * d22 + d33 * d33 + 2.0 * p1
+    if p2 <= 1e-300 * (q * q + 1e-300):
+        return q
+    p = math.sqrt(p2 / 6.0)
+    det = (d11 * (d22 * d33 - a23 * a23) - a12 * (a12 * d33 - a23 * a13) + a13 * (a12 * a23 - d22 * a13))
+    r = 0.5 * det / (p * p * p)
+    r = min(1.0, max(-1.0, r))
+    return q + 2.0 * p * math.cos(math.acos(r) / 3.0)
+
+
+@njit(cache=True)
+def wave_modulus_ratio(gvoigt, e, closure, m0inv):
+    """The time step's stiffness factor of a granular element, s_e = min(1, lambda_max(C_e) / M_0):
+    an upper bound of M_e / M_0, with M_e the element's largest plane-wave modulus over all
+    directions (`mandel_max_eigenvalue` bounds it) and M_0 the intact material's (damage only
+    softens: C_e <= C_0, so M_e <= M_0).  The element's critical step is its intact one divided by
+    sqrt(s_e).  With crack closure a closed crack carries its intact stiffness: s_e = 1."""
+    if closure:
+        return 1.0
+    lam = mandel_max_eigenvalue(gvoigt[e, 0], gvoigt[e, 1], gvoigt[e, 2], gvoigt[e, 3], gvoigt[e, 4],
+                                gvoigt[e, 5])
+    return min(1.0, max(lam * m0inv, 1e-12))
+
+
+@njit(cache=True, parallel=True)
+def wave_modulus_ratios(gvoigt, closure, m0inv, stab):
+    """wave_modulus_ratio of every element into stab (set-up, and after damage is set by hand)."""
+    for e in prange(stab.shape[0]):
+        stab[e] = wave_modulus_ratio(gvoigt, e, closure, m0inv)
 
 
 @njit(cache=True, parallel=True)

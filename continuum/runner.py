@@ -126,7 +126,7 @@ def build(c):
         elif b["type"] == "pressure":
             sim.pressure(_set(c, msh, b["set"], w, "edge"), b["value"], case_mod.function_table(b["function"]))
         else:
-            sim.dashpots(_set(c, msh, b["set"], w, "edge"), material.density)
+            sim.dashpots(_set(c, msh, b["set"], w, "edge"))
     for i, b in enumerate(c["initial"]):
         if b["set"] == "all":
             nodes = np.arange(msh.n_nodes)

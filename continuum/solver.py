@@ -7,17 +7,22 @@ time loop that runs many compiled steps between Python callbacks (output, progre
     sim.velocity_bc(nodes, "y", table)           # see bcs.py for the time tables
     sim.run(1e-4, every=200, callback=fn)
 
-Time-step: dt = safety * 0.95 min_e h_e / c_max (h_e the element's smallest height, c_max the
-largest p-wave speed over directions of the stiffest moduli, for the granular law its intact
-moduli; damage only softens), times (sqrt(1 + b1^2) - b1) with linear bulk viscosity
-(Abaqus/Explicit).  Every step each element checks dt against its current critical step
+Time-step: dt = safety * 0.95 min_e h_e / (c_max sqrt(s_e)) (h_e the element's smallest height,
+c_max the largest p-wave speed over all directions of the intact moduli, s_e <= 1 a bound of the
+element's largest wave modulus over directions relative to the intact one: the largest
+eigenvalue of its current moduli in Mandel form, which bounds every plane-wave modulus of any
+anisotropic tensor; kernels.wave_modulus_ratio), times (sqrt(1 + b1^2) - b1) with linear bulk
+viscosity (Abaqus/Explicit).  Every step each element checks dt against its current critical step
 (h_e shrinks at most by sigma_min(F)); at each callback dt is lowered if deformation needs it.
 Threads: one contiguous chunk of elements per thread, each adding into its own nodal force
 array (kernels.element_stage_scatter).
 """
+import functools
 import math
 
 import numpy as np
+
+from constitutive import law
 
 from . import kernels
 from .bcs import TableSet
@@ -39,6 +44,22 @@ class InstabilityError(RuntimeError):
 
 
 ENERGY_KEYS = ("external", "viscous", "fracture", "absorbed", "contact")
+
+
+def _on_solver_threads(method):
+    """Run a Solver method with numba's thread count set to the solver's (Solver.threads), so that
+    the small parallel kernels of the callbacks (time step, energies) follow the small-problem rule
+    too: a parallel region costs 5-120 us to start on a busy 2-core machine."""
+    @functools.wraps(method)
+    def wrapper(self, *args, **kwargs):
+        import numba
+        before = numba.get_num_threads()
+        numba.set_num_threads(self.threads)
+        try:
+            return method(self, *args, **kwargs)
+        finally:
+            numba.set_num_threads(before)
+    return wrapper
 
 
 class Solver:
@@ -83,10 +104,19 @@ class Solver:
             raise ValueError(f"initial stress must have shape ({self.n_el}, 3)")
         self.b1, self.b2 = float(bulk_viscosity[0]), float(bulk_viscosity[1])
         self.safety = float(safety)
+        # numba threads: at most NUMBA_NUM_THREADS; small meshes run on one thread, since a parallel
+        # region costs 5-120 us to start on this (shared) 2-core machine, more than a step of 1e4 elements
+        import numba
+        self.threads = min(int(threads) if threads else max(1, self.n_el // PARALLEL_MIN_ELEMENTS),
+                           numba.config.NUMBA_NUM_THREADS)
+        # the time loop's nodal forces: one array per element chunk (= thread), summed by the node stage
+        self.fT = np.zeros((self.threads, self.n_nodes, 2))
         self.M_max = _max_p_modulus(material.voigt_max())
-        Cm = material.voigt_max()
-        self.trace0 = float(Cm[0, 0] + Cm[1, 1] + 2 * Cm[2, 2])   # intact stiffness (Mandel trace)
         self.c_max = math.sqrt(self.M_max / rho)
+        # per element: the bound s_e of its largest wave modulus over the intact M_max (the step
+        # goes as 1/sqrt(s_e); kernels.wave_modulus_ratio), refreshed by the kernels as cracks grow
+        self.stab = np.ones(self.n_el if material.kind == kernels.GRANULAR else 1)
+        self.refresh_wave_moduli()
         self.visc_factor = math.sqrt(1.0 + self.b1 ** 2) - self.b1
         self.dt = self.safety * self.critical_step()
         self.t = 0.0
@@ -96,23 +126,26 @@ class Solver:
         self._tr, self._dp, self._vb = [], [], []
         self._ct = None
         self._prepared = False
-        # numba threads: at most NUMBA_NUM_THREADS; small meshes run on one thread, since a parallel
-        # region costs 5-120 us to start on this (shared) 2-core machine, more than a step of 1e4 elements
-        import numba
-        self.threads = int(threads) if threads else min(numba.config.NUMBA_NUM_THREADS,
-                                                        max(1, self.n_el // PARALLEL_MIN_ELEMENTS))
-        # the time loop's nodal forces: one array per element chunk (= thread), summed by the node stage
-        self.fT = np.zeros((min(self.threads, numba.config.NUMBA_NUM_THREADS), self.n_nodes, 2))
 
     # --- set-up ---------------------------------------------------------------------------------
-    def critical_step(self):
-        """CST_FACTOR min_e h_e sigma_min(F_e) / c_max, with the bulk-viscosity reduction
-        (one compiled pass, kernels.critical_length)."""
+    @_on_solver_threads
+    def refresh_wave_moduli(self):
+        """Recompute every element's wave-modulus ratio s_e from its current moduli (after the
+        damage state was changed from outside the compiled loop, e.g. by hand in a script)."""
         if self.material.kind == kernels.GRANULAR:
-            gvoigt = self.material.law.voigt
-        else:
-            gvoigt = np.zeros((1, 8))
-        crit = kernels.critical_length(self.tri, self.G, self.u, self.h, self.material.kind, gvoigt, self.trace0)
+            closure = bool(self.material.law.params[law.P_CLOSURE] > 0.5)
+            kernels.wave_modulus_ratios(self.material.law.voigt, closure, 1.0 / self.M_max, self.stab)
+
+    @_on_solver_threads
+    def critical_step(self):
+        """CST_FACTOR min_e h_e sigma_min(F_e) / (c_max sqrt(s_e)), with the bulk-viscosity
+        reduction (one compiled pass, kernels.critical_length): h_e the element's smallest
+        reference height, sigma_min(F_e) the most it can have shrunk, c_max the intact material's
+        largest p-wave speed over all directions and s_e <= 1 the bound of the element's largest
+        wave modulus relative to the intact one (kernels.wave_modulus_ratio).  An undamaged
+        block gets the intact step; damage can only lengthen it, never beyond what the stiffest
+        direction of any element allows."""
+        crit = kernels.critical_length(self.tri, self.G, self.u, self.h, self.material.kind, self.stab)
         return CST_FACTOR * float(crit) / self.c_max * self.visc_factor
 
     def _F(self):
@@ -158,25 +191,36 @@ class Solver:
         nodes, loads = _edge_lumped(self.mesh.X, edges, lambda n, l: -p * n * l[:, None])
         self.nodal_loads(nodes, loads, table)
 
-    def dashpots(self, edges, rho, C=None):
-        """Lysmer-Kuhlemeyer non-reflecting boundary: f = -rho l (c_p v_n n + c_s v_t t), with c_p, c_s
-        the plane-wave speeds normal to each edge for moduli C (default: the material's intact)."""
-        from .materials import wave_moduli
-        C = self.material.voigt_max() if C is None else C
+    def dashpots(self, edges):
+        """Non-reflecting boundary on edges: f = -Z v with Z = sqrt(rho A(n)) per unit length, A(n)
+        the acoustic tensor for waves along the edge's outward normal of the CURRENT moduli of the
+        element on that edge (kernels.christoffel_impedance: rho c_p normal and rho c_s tangential,
+        Lysmer-Kuhlemeyer, for an isotropic element; the full matrix for an anisotropic one).  The
+        compiled loop recomputes Z every step, so the boundary follows damage as it grows."""
+        self._dp.append(np.asarray(edges, dtype=np.int64).reshape(-1, 2))
 
-        def coef(n, l):
-            out = np.empty_like(n)
-            for k in range(n.shape[0]):
-                Mp, Ms = wave_moduli(C, math.atan2(n[k, 1], n[k, 0]))
-                cp, cs = math.sqrt(Mp / rho), math.sqrt(Ms / rho)
-                # diagonal part of rho l (cp n n + cs t t): exact for edges along x or y
-                out[k, 0] = rho * l[k] * (cp * n[k, 0] ** 2 + cs * n[k, 1] ** 2)
-                out[k, 1] = rho * l[k] * (cp * n[k, 1] ** 2 + cs * n[k, 0] ** 2)
-            return out
-
-        nodes, c = _edge_lumped(self.mesh.X, edges, coef)
-        for i, cc in zip(nodes, c):
-            self._dp.append((self._master([i])[0], cc[0], cc[1]))
+    def _dashpot_arrays(self):
+        """(dp_node, (loc, normal, length, moduli row), workspace) for kernels.apply_dashpots."""
+        if not self._dp:
+            return np.zeros(0, np.int64), (np.zeros((0, 2), np.int64), np.zeros((0, 2)), np.zeros(0),
+                                           np.zeros(0, np.int64)), np.zeros((0, 3))
+        edges = np.concatenate(self._dp)
+        X = self.mesh.X
+        d = X[edges[:, 1]] - X[edges[:, 0]]
+        length = np.linalg.norm(d, axis=1)
+        normal = np.column_stack([d[:, 1], -d[:, 0]]) / length[:, None]
+        row = np.zeros(len(edges), dtype=np.int64)
+        if self.material.kind == kernels.GRANULAR:
+            row = _edge_elements(self.mesh.tri, edges)
+        ends = edges.ravel()
+        if self.slaves.size:                      # periodic slaves act through their masters
+            remap = np.arange(self.n_nodes)
+            remap[self.slaves[:, 1]] = self.slaves[:, 0]
+            ends = remap[ends]
+        nodes, loc = np.unique(ends, return_inverse=True)
+        loc = loc.reshape(-1, 2).astype(np.int64)
+        return (nodes.astype(np.int64), (loc, np.ascontiguousarray(normal), length, row),
+                np.zeros((nodes.size, 3)))
 
     def contact(self, pairs, normals):
         """Unilateral, frictionless node-to-node contact of coincident pairs (a, b), n from a to b."""
@@ -193,20 +237,14 @@ class Solver:
     def set_velocity(self, nodes, vector):
         self.v[self._master(nodes)] = np.asarray(vector, dtype=np.float64)
 
+    @_on_solver_threads
     def _prepare(self):
         tp, tt, tv = self.tables.arrays()
         tr = self._tr
         tr_node = np.array([r[0] for r in tr], dtype=np.int64)
         tr_vec = np.array([[r[1], r[2]] for r in tr], dtype=np.float64).reshape(-1, 2)
         tr_tab = np.array([r[3] for r in tr], dtype=np.int64)
-        # combine dashpot entries per node
-        dp = {}
-        for i, cx, cy in self._dp:
-            a = dp.setdefault(int(i), [0.0, 0.0])
-            a[0] += cx
-            a[1] += cy
-        dp_node = np.array(sorted(dp), dtype=np.int64)
-        dp_coef = np.array([dp[i] for i in sorted(dp)], dtype=np.float64).reshape(-1, 2)
+        dp_node, dp_edges, dp_mat = self._dashpot_arrays()
         vb = {}
         for i, d, k in self._vb:
             vb[(int(i), d)] = k            # the last condition given for a component wins
@@ -222,7 +260,7 @@ class Solver:
         self.ct_force = np.zeros(ct_a.shape[0])
         self.ct_open = np.zeros(ct_a.shape[0], dtype=np.int64)
         fix_nodes = np.unique(np.concatenate([tr_node, dp_node, ct_a, ct_b])).astype(np.int64)
-        self.bc = (tp, tt, tv, np.zeros(max(len(tp) - 1, 1)), fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_coef,
+        self.bc = (tp, tt, tv, np.zeros(max(len(tp) - 1, 1)), fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_edges, dp_mat,
                    ct_a, ct_b, ct_n, self.ct_open, self.ct_force, vb_node, vb_dir, vb_tab,
                    np.zeros(vb_node.shape[0]))
         self._vb_arrays = (vb_node, vb_dir, vb_tab)
@@ -237,7 +275,7 @@ class Solver:
         c_eff = self.c_max / (self.visc_factor * CST_FACTOR)
         mat = (self.material.kind, voigt, beta, gvoigt, bound, params, cs, sn, w, self.S0,
                float(self.material.density), self.c_max, self.b1, self.b2, (c_eff * self.dt) ** 2,
-               self.trace0)
+               self.stab, 1.0 / self.M_max)
         geo = (self.tri, self.G, self.minv, self.mass, self.mesh.X, self.gravity)
         state = (self.u, self.v, self.fT, self.S, self.vold)
         return geo, state, mat
@@ -254,17 +292,12 @@ class Solver:
         return kernels.run_steps(n, self.t, self.dt, geo, state, mat, self.bc, self.energy)
 
     # --- running -------------------------------------------------------------------------------
+    @_on_solver_threads
     def advance(self, n):
         """Run n steps (one compiled call).  Raises InstabilityError with the step and time."""
         if not self._prepared:
             self._prepare()
-        import numba
-        before = numba.get_num_threads()
-        numba.set_num_threads(min(self.threads, numba.config.NUMBA_NUM_THREADS))
-        try:
-            done, status = self._run(int(n))
-        finally:
-            numba.set_num_threads(before)
+        done, status = self._run(int(n))
         self.t += done * self.dt
         self.step += done
         self._sync_slaves()
@@ -302,6 +335,8 @@ class Solver:
     def _integer_step(self):
         """v^n = v^{n-1/2} + dt/2 a^n (BLM Box 6.1), prescribed components at t^n; with the
         internal and traction forces at t^n."""
+        if not self._prepared:
+            self._prepare()
         f = self.fT.sum(axis=0)        # the element chunks' nodal forces of the last step
         ft = np.zeros((self.n_nodes, 2))
         tr_node, tr_vec, tr_tab = self._tr_arrays
@@ -327,10 +362,9 @@ class Solver:
 
     def velocity_now(self):
         """Nodal velocities at the current (integer) time step."""
-        if not self._prepared:
-            self._prepare()
         return self._integer_step()[0]
 
+    @_on_solver_threads
     def energies(self):
         """kinetic, internal (stored), and the accumulated external work, viscous, fracture,
         absorbed (dashpots) and contact-dissipated energy, with the balance error.
@@ -379,6 +413,23 @@ class Solver:
 def _max_p_modulus(C):
     from .materials import max_p_modulus
     return max_p_modulus(C)
+
+
+def _edge_elements(tri, edges):
+    """The element holding each boundary edge (both its nodes), by a sorted search over the
+    elements' edge keys (vectorised: a 1e6-element mesh takes a fraction of a second)."""
+    tri = np.asarray(tri, dtype=np.int64)
+    n = int(tri.max()) + 1
+    a = tri[:, [0, 1, 2]].ravel()
+    b = tri[:, [1, 2, 0]].ravel()
+    keys = np.minimum(a, b) * n + np.maximum(a, b)
+    order = np.argsort(keys, kind="stable")
+    want = np.minimum(edges[:, 0], edges[:, 1]) * n + np.maximum(edges[:, 0], edges[:, 1])
+    pos = np.minimum(np.searchsorted(keys[order], want), keys.size - 1)
+    if not np.all(keys[order][pos] == want):
+        bad = edges[np.flatnonzero(keys[order][pos] != want)[0]]
+        raise ValueError(f"edge ({bad[0]}, {bad[1]}) is not an edge of any element")
+    return order[pos] // 3
 
 
 def _edge_lumped(X, edges, per_edge):

@@ -206,7 +206,7 @@ def test_non_reflecting_boundary(mat):
         if dashpots:
             bnd = m.boundary_edges()
             top = bnd[(m.X[bnd[:, 0], 1] > (ny - 1e-6) * H) & (m.X[bnd[:, 1], 1] > (ny - 1e-6) * H)]
-            sim.dashpots(top, RHO)
+            sim.dashpots(top)
         probe = np.nonzero(np.abs(m.X[:, 1] - 0.4 * ny * H) < 1e-6 * H)[0]
         ts, vs = [], []
 
