@@ -63,6 +63,25 @@ def _on_solver_threads(method):
 
 
 class Solver:
+    """Explicit total-Lagrangian solver of a 2D plane-strain body (P1 triangles, lumped mass,
+    central difference): the paper's cycle stress divergence -> velocity -> strain -> constitutive
+    update, compiled for many steps per call.
+
+    Arguments: mesh (continuum.mesh.Mesh: X (n, 2) m, tri (m, 3)); material
+    (materials.Elastic or materials.Granular); periodic (left and right sides tied, plane-wave
+    conditions); bulk_viscosity (b1, b2), the linear and quadratic coefficients; safety, the
+    fraction of the critical step taken; gravity (gx, gy) in m/s^2; initial_stress (n_el, 3)
+    second Piola-Kirchhoff (S11, S22, S12) in Pa added to the material's; threads (default: one
+    per 25,000 elements, at most NUMBA_NUM_THREADS).
+
+    Boundary conditions, before the first step: velocity_bc, fixed, nodal_loads (point forces,
+    N per m of thickness), traction, pressure, dashpots (non-reflecting), contact, set_velocity;
+    time functions come from continuum.bcs (constant, ramp, pulse, table).  Then run(t_end,
+    every, callback) or advance(n_steps); velocity_now(), energies(), cauchy_stress() and
+    contact_force() read the state between calls; dt, t and step are attributes.  An unstable
+    step raises InstabilityError with the step and time; the state up to it is kept.
+    """
+
     def __init__(self, mesh, material, *, periodic=False, bulk_viscosity=(0.0, 0.0), safety=0.8,
                  gravity=(0.0, 0.0), initial_stress=None, threads=None):
         self.mesh = mesh
@@ -148,12 +167,13 @@ class Solver:
         crit = kernels.critical_length(self.tri, self.G, self.u, self.h, self.material.kind, self.stab)
         return CST_FACTOR * float(crit) / self.c_max * self.visc_factor
 
-    def _F(self):
-        ue = self.u[self.tri]                       # (n_el, 3, 2)
-        F11 = 1 + np.einsum("ea,ea->e", ue[:, :, 0], self.gx)
-        F12 = np.einsum("ea,ea->e", ue[:, :, 0], self.gy)
-        F21 = np.einsum("ea,ea->e", ue[:, :, 1], self.gx)
-        F22 = 1 + np.einsum("ea,ea->e", ue[:, :, 1], self.gy)
+    def _F(self, elements=slice(None)):
+        ue = self.u[self.tri[elements]]             # (n_el, 3, 2)
+        gx, gy = self.gx[elements], self.gy[elements]
+        F11 = 1 + np.einsum("ea,ea->e", ue[:, :, 0], gx)
+        F12 = np.einsum("ea,ea->e", ue[:, :, 0], gy)
+        F21 = np.einsum("ea,ea->e", ue[:, :, 1], gx)
+        F22 = 1 + np.einsum("ea,ea->e", ue[:, :, 1], gy)
         return F11, F12, F21, F22
 
     def _master(self, nodes):
@@ -332,37 +352,50 @@ class Solver:
             self.v[self.slaves[:, 1]] = self.v[self.slaves[:, 0]]
 
     # --- diagnostics ---------------------------------------------------------------------------
-    def _integer_step(self):
+    def _integer_step(self, nodes=None):
         """v^n = v^{n-1/2} + dt/2 a^n (BLM Box 6.1), prescribed components at t^n; with the
-        internal and traction forces at t^n."""
+        internal and traction forces at t^n.  For all nodes, or only for `nodes` (sorted unique
+        indices; a probe's cost then does not grow with the mesh): returns (vn, f, ft) of those."""
         if not self._prepared:
             self._prepare()
-        f = self.fT.sum(axis=0)        # the element chunks' nodal forces of the last step
-        ft = np.zeros((self.n_nodes, 2))
+        idx = np.arange(self.n_nodes) if nodes is None else np.asarray(nodes, dtype=np.int64)
+        if self._ct is not None and nodes is not None:
+            idx = np.union1d(idx, np.concatenate(self._ct[:2]))   # tied pairs need both sides
+        f = self.fT[:, idx].sum(axis=0)        # the element chunks' nodal forces of the last step
+        ft = np.zeros((idx.size, 2))
+        tv = self.tables.values(self.t)
         tr_node, tr_vec, tr_tab = self._tr_arrays
-        if tr_node.size:
-            tv = self.tables.values(self.t)
-            np.add.at(ft, tr_node, tr_vec * tv[tr_tab][:, None])
-        a = (f + ft) * self.minv[:, None] + self.gravity * (self.mass > 0)[:, None]
-        vn = self.v + 0.5 * self.dt * a
+        pos, inside = _positions(idx, tr_node)
+        if inside.any():
+            np.add.at(ft, pos[inside], (tr_vec * tv[tr_tab][:, None])[inside])
+        a = (f + ft) * self.minv[idx, None] + self.gravity * (self.mass[idx] > 0)[:, None]
+        vn = self.v[idx] + 0.5 * self.dt * a
         if self._ct is not None:
             # tied contact pairs move together: the common normal velocity (momentum-weighted)
-            a, b, n = self._ct
+            ca, cb, n = self._ct
             tied = self.ct_force > 0
-            a, b, n = a[tied], b[tied], n[tied]
-            ma, mb = self.mass[a], self.mass[b]
-            va, vb = np.sum(vn[a] * n, axis=1), np.sum(vn[b] * n, axis=1)
+            ca, cb, n = _positions(idx, ca[tied])[0], _positions(idx, cb[tied])[0], n[tied]
+            ma, mb = self.mass[idx[ca]], self.mass[idx[cb]]
+            va, vb = np.sum(vn[ca] * n, axis=1), np.sum(vn[cb] * n, axis=1)
             vc = (ma * va + mb * vb) / (ma + mb)
-            vn[a] += (vc - va)[:, None] * n
-            vn[b] += (vc - vb)[:, None] * n
+            vn[ca] += (vc - va)[:, None] * n
+            vn[cb] += (vc - vb)[:, None] * n
         vb_node, vb_dir, vb_tab = self._vb_arrays
-        if vb_node.size:
-            vn[vb_node, vb_dir] = self.tables.values(self.t)[vb_tab]
+        pos, inside = _positions(idx, vb_node)
+        if inside.any():
+            vn[pos[inside], vb_dir[inside]] = tv[vb_tab][inside]
+        if nodes is not None and idx.size != len(nodes):
+            keep = _positions(idx, np.asarray(nodes, dtype=np.int64))[0]
+            vn, f, ft = vn[keep], f[keep], ft[keep]
         return vn, f, ft
 
-    def velocity_now(self):
-        """Nodal velocities at the current (integer) time step."""
-        return self._integer_step()[0]
+    def velocity_now(self, nodes=None):
+        """Nodal velocities at the current (integer) time step: all nodes, or the given ones."""
+        if nodes is None:
+            return self._integer_step()[0]
+        nodes = np.asarray(nodes, dtype=np.int64)
+        uniq, inv = np.unique(nodes, return_inverse=True)
+        return self._integer_step(uniq)[0][inv]
 
     @_on_solver_threads
     def energies(self):
@@ -394,11 +427,12 @@ class Solver:
         """Total compressive normal force (N per m) across the contact interface this step."""
         return float(np.sum(self.ct_force)) if self._ct is not None else 0.0
 
-    def cauchy_stress(self):
-        """Cauchy stress sigma = F S F^T / J per element: (s11, s22, s12)."""
-        F11, F12, F21, F22 = self._F()
+    def cauchy_stress(self, elements=None):
+        """Cauchy stress sigma = F S F^T / J per element, all or the given ones: (s11, s22, s12)."""
+        els = slice(None) if elements is None else np.asarray(elements, dtype=np.int64)
+        F11, F12, F21, F22 = self._F(els)
         J = F11 * F22 - F12 * F21
-        S11, S22, S12 = self.S[:, 0], self.S[:, 1], self.S[:, 2]
+        S11, S22, S12 = self.S[els, 0], self.S[els, 1], self.S[els, 2]
         # F S
         A11 = F11 * S11 + F12 * S12
         A12 = F11 * S12 + F12 * S22
@@ -413,6 +447,13 @@ class Solver:
 def _max_p_modulus(C):
     from .materials import max_p_modulus
     return max_p_modulus(C)
+
+
+def _positions(idx, items):
+    """Positions of items in the sorted index array idx, and which of them are in it."""
+    pos = np.minimum(np.searchsorted(idx, items), max(idx.size - 1, 0))
+    inside = idx[pos] == items if idx.size else np.zeros(len(items), dtype=bool)
+    return pos, inside
 
 
 def _edge_elements(tri, edges):
