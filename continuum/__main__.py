@@ -1,11 +1,41 @@
 """python -m continuum run CASE_DIR [--out DIR] [--set section.key=value ...] [--quiet]
 
-Exit status: 0 done, 2 bad case file (the message names the file, the key and what was
-expected), 3 the run went unstable (the output written so far is kept)."""
+Exit status: 0 done, 2 bad case file or option (the message names the file, the key and what
+was expected), 3 the run went unstable or could not write its results (the output written so
+far is kept), 128 + the signal's number (130 for SIGINT, 143 for SIGTERM) when interrupted:
+summary.json then says "interrupted"."""
 import argparse
+import signal
 import sys
 
 from .case import CaseError
+
+
+def key_figures(s):
+    """The case's key figures, from its summary: wave speed against theory, contact stress
+    against rho c v / 2 and the spall band, damaged elements."""
+    lines = []
+    if "theory_speed_m_s" in s:
+        if s.get("measured_speed_m_s") is not None:
+            lines.append(f"  measured speed {s['measured_speed_m_s']:.2f} m/s, theory {s['theory_speed_m_s']:.2f} m/s "
+                         f"(ratio {s['measured_over_theory']:.4f})")
+        else:
+            lines.append(f"  wave speed not measured ({s.get('pick_error', 'no arrival')}); "
+                         f"theory {s['theory_speed_m_s']:.2f} m/s")
+    if "contact_stress_theory_Pa" in s and "contact_stress_median_Pa" in s:
+        med, th = s["contact_stress_median_Pa"], s["contact_stress_theory_Pa"]
+        ratio = f" (ratio {med / th:.4f})" if th > 0 else ""
+        lines.append(f"  contact stress {med / 1e6:.4g} MPa (median while closed), theory rho c v / 2 = "
+                     f"{th / 1e6:.4g} MPa{ratio}")
+    if "spall_theory_m" in s:
+        band = s.get("spall_band_m")
+        where = (f"{band[0] * 1e3:.2f}-{band[1] * 1e3:.2f} mm from the target's back ({s['spall_elements']} elements)"
+                 if band else "none")
+        lines.append(f"  spall band {where}; theory {s['spall_theory_m'] * 1e3:.2f} mm (the flyer's thickness)")
+    if s.get("damaged_elements"):
+        lines.append(f"  damaged elements {s['damaged_elements']} of {s['n_elements']} "
+                     f"({100 * s['damaged_fraction']:.2f} %), max damage {s['max_damage']:.3f}")
+    return lines
 
 
 def main(argv=None):
@@ -25,14 +55,19 @@ def main(argv=None):
     except CaseError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("interrupted before the run started", file=sys.stderr)
+        return 128 + signal.SIGINT
     out = a.out or f"{c['_dir']}/results"
     rate = s["ns_per_element_cycle"]
     rate = "" if rate is None else f", {rate:.1f} ns per element-cycle after the first (compiling) call"
-    line = (f"{s['case']}: {s['status']}, {s['steps']} steps, t = {s['t_final_s']:.4g} s, "
-            f"{s['n_elements']} elements{rate}; output in {out}")
-    print(line)
-    if "measured_speed_m_s" in s:
-        print(f"  measured speed {s['measured_speed_m_s']:.2f} m/s, theory {s['theory_speed_m_s']:.2f} m/s")
+    print(f"{s['case']}: {s['status']}, {s['steps']} steps, t = {s['t_final_s']:.4g} s, "
+          f"{s['n_elements']} elements, {s['threads']} thread{'s' * (s['threads'] > 1)}{rate}; output in {out}")
+    for line in key_figures(s):
+        print(line)
+    if s["status"] == "interrupted":
+        print(f"{s['message']}; summary.json says \"interrupted\"", file=sys.stderr)
+        return 128 + s.get("signal", signal.SIGINT)
     if s["status"] != "ok":
         print(f"error: {s['message']}", file=sys.stderr)
         return 3

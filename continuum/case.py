@@ -1,11 +1,16 @@
 """The case file (CASE_DIR/case.toml): schema, validation and --set overrides.
 
-Every key is checked: unknown keys, wrong types, missing required keys and out-of-range values
-raise CaseError naming the file, the key and what was expected.  The whole schema is the
-SCHEMA table below; docs/continuum.md describes it for users.
+Every key is checked: unknown keys, keys that do not apply to the chosen kind / type / model,
+wrong types, missing required keys, non-finite numbers (also inside lists) and out-of-range
+values raise CaseError naming the file, the key and what was expected.  The whole schema is the
+SCHEMA table below; docs/continuum.md describes it for users.  The size of a generated mesh and
+the memory it needs are estimated here, before anything is allocated (`check_size`).
 """
 import copy
 import math
+import os
+import re
+import stat
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,11 +19,21 @@ from constitutive import fabric
 
 from .picking import PICK_FRACTION
 
+
 class CaseError(ValueError):
     """A bad case file: the message names the file, the key and what was expected."""
 
 
 NUM = (int, float)
+NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}"     # a run name is a file name: no path, no glob characters
+MAX_CASE_BYTES = 1 << 20                             # a case file is a page of text
+MAX_NESTING = 32                                     # tables / lists inside each other
+MAX_ELEMENTS = 4_000_000                             # default of [mesh] max_elements
+MEMORY_FRACTION = 0.8                                # default of [mesh] max_memory_gb: this share of the RAM
+# bytes of a run (measured peak RSS of runner.run, 2e4 and 1e5 elements): the interpreter and
+# libraries, then per element (its nodes included) for the elastic law, plus per bin and element
+# for the granular law (beta, the bin stiffnesses, the output's copies)
+BASE_BYTES, ELEMENT_BYTES, BIN_BYTES = 250e6, 700, 36
 
 
 @dataclass(frozen=True)
@@ -31,6 +46,10 @@ class Key:
     positive: bool = False
     nonneg: bool = False
     length: int = 0            # for lists: exact length (0: any)
+    range: tuple = ()          # (lo, hi): lo <= value <= hi (a physical range)
+    items: str = "number"      # for lists: "number", "point" [x, y], "circle" [x, y, r > 0], "table"
+    max_items: int = 0         # for lists: at most this many entries (0: any)
+    pattern: str = ""          # for strings: a regular expression the whole value must match
 
 
 def K(types, default=None, doc="", **kw):
@@ -46,17 +65,19 @@ FUNCTION = {  # time functions (continuum.bcs)
     "value": K(NUM, None, "amplitude (constant, ramp, pulse)"),
     "t_rise": K(NUM, None, "ramp: rise time (s)", positive=True),
     "duration": K(NUM, None, "pulse: total duration (s)", positive=True),
-    "rise": K(NUM, 0.0, "pulse: rise and fall time (s); 0 = rectangular", nonneg=True),
-    "t": K(list, None, "table: times (s)"),
+    "rise": K(NUM, 0.0, "pulse: rise and fall time (s), at most duration / 2; 0 = rectangular", nonneg=True),
+    "t": K(list, None, "table: times (s), non-decreasing"),
     "values": K(list, None, "table: values"),
 }
 FUNCTION_NEEDS = {"constant": ("value",), "ramp": ("value", "t_rise"), "pulse": ("value", "duration"),
                   "table": ("t", "values")}
+FUNCTION_KEYS = {"constant": ("value",), "ramp": ("value", "t_rise"), "pulse": ("value", "duration", "rise"),
+                 "table": ("t", "values")}
 
 DAMAGE = {  # constitutive.damage.from_spec
     "kind": R(str, "isotropic | case1 | case2 | tabulated | rotated",
               choices=("isotropic", "case1", "case2", "tabulated", "rotated")),
-    "beta0": K(NUM, None, "crack half-width over R (isotropic, case1, case2)", nonneg=True),
+    "beta0": K(NUM, None, "crack half-width over R (isotropic, case1, case2); every beta < alpha", nonneg=True),
     "beta1": K(NUM, None, "case1: cos^2 amplitude (Eq. 9); case2: the beta of |theta| < phi (Eq. 10)", nonneg=True),
     "phi_deg": K(NUM, None, "case1/case2 angle (degrees)"),
     "theta_deg": K(list, None, "tabulated: bond angles (degrees)"),
@@ -64,6 +85,9 @@ DAMAGE = {  # constitutive.damage.from_spec
     "of": K(dict, None, "rotated: the pattern to rotate"),
     "psi_deg": K(NUM, None, "rotated: counter-clockwise rotation (degrees)"),
 }
+DAMAGE_NEEDS = {"isotropic": ("beta0",), "case1": ("beta0", "beta1"), "case2": ("beta0", "beta1", "phi_deg"),
+                "tabulated": ("theta_deg", "beta"), "rotated": ("of", "psi_deg")}
+DAMAGE_KEYS = dict(DAMAGE_NEEDS, case1=("beta0", "beta1", "phi_deg"))
 
 GRIFFITH = {
     "T": R(NUM, "surface energy of the cement (J/m^2), Eq. 2", positive=True),
@@ -73,7 +97,8 @@ GRIFFITH = {
 
 SCHEMA = {
     "case": {
-        "name": K(str, "", "a name for the run"),
+        "name": K(str, "", "a name for the run, used in file names: letters, digits, _ . - (at most 64, starting "
+                  "with a letter or digit); default: the case directory's name", pattern=f"(|{NAME_PATTERN})"),
         "description": K(str, "", "free text"),
     },
     "mesh": {
@@ -85,43 +110,52 @@ SCHEMA = {
         "radius": K(NUM, None, "disk radius (m)", positive=True),
         "n_rings": K(int, None, "disk: rings of elements", positive=True),
         "x0": K(NUM, 0.0, "disk centre x (m)"), "y0": K(NUM, 0.0, "disk centre y (m)"),
-        "file": K(str, None, "file: mesh path relative to the case directory (.msh, .vtu, ...)"),
-        "holes": K(list, None, "circular cavities [[xc, yc, r], ...]: elements with their centroid inside removed"),
+        "file": K(str, None, "file: mesh path relative to the case directory and inside it (.msh, .vtu, ...)"),
+        "holes": K(list, None, "circular cavities [[xc, yc, r], ...]: elements with their centroid inside removed",
+                   items="circle"),
+        "max_elements": K(int, MAX_ELEMENTS, "refuse a mesh with more elements than this (2 nx ny for a rectangle, "
+                          "6 n_rings^2 for a disk, checked before the mesh is made)", positive=True),
+        "max_memory_gb": K(NUM, None, "refuse a run whose estimated memory exceeds this (GB); default "
+                           f"{MEMORY_FRACTION:.0%} of this machine's RAM", positive=True),
     },
     "sets": "SETS",
     "material": {
         "model": R(str, "elastic | granular", choices=("elastic", "granular")),
-        "density": R(NUM, "mass density (kg/m^3)", positive=True),
-        "E": K(NUM, None, "elastic: Young's modulus (Pa)", positive=True),
-        "nu": K(NUM, None, "elastic: Poisson ratio"),
-        "alpha": K(NUM, None, "granular: cement half-width over R", positive=True),
-        "delta": K(NUM, None, "granular: half gap over R", positive=True),
-        "R": K(NUM, None, "granular: grain radius (m)", positive=True),
-        "E_b": K(NUM, None, "granular: cement Young's modulus (Pa)", positive=True),
-        "nu_b": K(NUM, None, "granular: cement Poisson ratio"),
+        "density": R(NUM, "mass density (kg/m^3)", positive=True, range=(0.1, 1e5)),
+        "E": K(NUM, None, "elastic: Young's modulus (Pa)", positive=True, range=(1e3, 1e13)),
+        "nu": K(NUM, None, "elastic: Poisson ratio, -1 < nu < 0.5"),
+        "alpha": K(NUM, None, "granular: cement half-width over R, 0 < alpha < 1", positive=True),
+        "delta": K(NUM, None, "granular: half gap over R", range=(1e-6, 10.0)),
+        "R": K(NUM, None, "granular: grain radius (m)", range=(1e-9, 10.0)),
+        "E_b": K(NUM, None, "granular: cement Young's modulus (Pa)", positive=True, range=(1e3, 1e13)),
+        "nu_b": K(NUM, None, "granular: cement Poisson ratio, -1 < nu_b < 0.5"),
         "bond_density": K(NUM, None, "granular: bonds per m^2 (or coordination + solid_fraction)", positive=True),
-        "coordination": K(NUM, None, "granular: bonds per grain", positive=True),
-        "solid_fraction": K(NUM, None, "granular: area fraction of grains", positive=True),
-        "n_theta": K(int, 36, "granular: orientation bins", positive=True),
+        "coordination": K(NUM, None, "granular: bonds per grain", range=(1e-3, 20.0)),
+        "solid_fraction": K(NUM, None, "granular: area fraction of grains", range=(1e-3, 1.0)),
+        "n_theta": K(int, 36, "granular: orientation bins", range=(4, 3600)),
         "stiffness": K(str, "linear", "granular: linear (Eq. 8) | exact (Eq. 1)", choices=("linear", "exact")),
         "shear": K(bool, False, "granular: bond shear stiffness on"),
-        "fabric_weights": K(list, None, "granular: bond fraction per bin (n_theta values; default isotropic)"),
+        "fabric_weights": K(list, None, "granular: bond fraction per bin (n_theta values >= 0, not all 0; "
+                            "default isotropic)"),
         "fabric_sample": K(str, None, "granular: a DEM sample file (sample.npz of python -m dem_validation sample, "
-                           "path relative to the case directory) whose bond orientations give the fabric weights"),
+                           "path relative to the case directory and inside it) whose bond orientations give the "
+                           "fabric weights"),
         "damage": K(dict, None, "granular: initial damage pattern (table, see [material.damage])"),
         "griffith": K((str, dict), "off", "granular: \"off\" or {T, v_max, dbeta_max}"),
         "crack_closure": K(bool, False, "granular: compressed cracked bonds carry intact stiffness"),
-        "damage_region": K(list, None, "granular: [[material.damage_region]] set = name, damage = {...}"),
+        "damage_region": K(list, None, "granular: [[material.damage_region]] set = name, damage = {...}",
+                           items="table"),
     },
     "solver": {
         "t_end": R(NUM, "end time (s)", positive=True),
         "safety": K(NUM, 0.8, "time step / critical step", positive=True),
         "b1": K(NUM, 0.06, "linear bulk viscosity (0 = off)", nonneg=True),
         "b2": K(NUM, 1.2, "quadratic bulk viscosity (0 = off)", nonneg=True),
-        "periodic": K(bool, False, "pair the x_min and x_max sides"),
+        "periodic": K(bool, False, "pair the x_min and x_max sides (rectangle or file meshes with straight sides)"),
         "gravity": K(list, None, "[g_x, g_y] (m/s^2)", length=2),
         "chunk": K(int, 200, "steps per compiled call between callbacks", positive=True),
-        "max_steps": K(int, 50_000_000, "stop (error) beyond this many steps", positive=True),
+        "max_steps": K(int, 50_000_000, "refuse a run whose t_end / dt (dt the initial, largest step) exceeds this "
+                       "before it starts, and stop (error) beyond this many steps", positive=True),
     },
     "bc": "BC",
     "initial": "INITIAL",
@@ -140,16 +174,23 @@ SCHEMA = {
         "vtu": K(bool, True, "write .vtu + .pvd"),
         "png": K(bool, False, "render PNG snapshots (pyvista, needs EGL/OSMesa)"),
         "png_field": K(str, "von_mises", "cell or point field to render"),
-        "probes": K(list, [], "points [[x, y], ...]: velocity, stress and damage in history.csv"),
+        "probes": K(list, [], "points [[x, y], ...]: velocity, stress and damage in history.csv", items="point",
+                    max_items=1000),
+        "max_outputs": K(int, 10_000, "refuse more output times (t_end / every) than this", positive=True),
     },
     "wave": {
         "type": R(str, "p | s", choices=("p", "s")),
-        "n_slabs": K(int, 40, "horizontal slabs", positive=True),
-        "fraction": K(NUM, PICK_FRACTION, "pick at this fraction of the first peak (the project protocol, shared with the DEM)", positive=True),
+        "n_slabs": K(int, 40, "horizontal slabs", range=(2, 100_000)),
+        "fraction": K(NUM, PICK_FRACTION, "pick at this fraction of the first peak (the project protocol, shared with "
+                      "the DEM), 0 < fraction <= 1", range=(1e-6, 1.0)),
         "interior": K(list, [0.2, 0.8], "slab range used in the fit (fractions of the height)", length=2),
         "direction_deg": K(NUM, 90.0, "propagation direction for the theory speed (degrees from x)"),
     },
 }
+MESH_KEYS = {"rectangle": ("x_min", "x_max", "y_min", "y_max", "nx", "ny"), "disk": ("radius", "n_rings", "x0", "y0"),
+             "file": ("file",)}
+MESH_NEEDS = {"rectangle": ("x_max", "y_max", "nx", "ny"), "disk": ("radius", "n_rings"), "file": ("file",)}
+MESH_COMMON = ("holes", "max_elements", "max_memory_gb")
 
 SETS_ENTRY = {
     "x_min": K(NUM, None, "box bound"), "x_max": K(NUM, None, "box bound"),
@@ -158,18 +199,32 @@ SETS_ENTRY = {
 }
 
 BC = {
-    "set": R(str, "node/edge set name (from [sets] or the mesh's physical groups)"),
-    "type": R(str, "velocity | fixed | traction | pressure | nonreflecting",
-              choices=("velocity", "fixed", "traction", "pressure", "nonreflecting")),
+    "set": K(str, None, "node/edge set name (from [sets] or the mesh's physical groups); required except for a "
+             "point_force given `at`"),
+    "type": R(str, "velocity | fixed | traction | pressure | nonreflecting | point_force",
+              choices=("velocity", "fixed", "traction", "pressure", "nonreflecting", "point_force")),
     "component": K(str, "both", "velocity/fixed: x | y | both", choices=("x", "y", "both")),
-    "function": K(dict, None, "time function (velocity: m/s; traction/pressure: a factor)"),
-    "vector": K(list, None, "traction: [t_x, t_y] (Pa)", length=2),
+    "function": K(dict, None, "time function (velocity: m/s; traction/pressure/point_force: a factor, default 1)"),
+    "vector": K(list, None, "traction: [t_x, t_y] (Pa); point_force: [F_x, F_y] (N per m thickness), the total "
+                "force, shared equally by the set's nodes", length=2),
     "value": K(NUM, None, "pressure (Pa, positive pushes inward)"),
+    "at": K(list, None, "point_force: [x, y] (m), the force acts on the nearest node (within one element size)",
+            length=2),
 }
+BC_KEYS = {"velocity": ("set", "component", "function"), "fixed": ("set", "component"),
+           "traction": ("set", "vector", "function"), "pressure": ("set", "value", "function"),
+           "nonreflecting": ("set",), "point_force": ("set", "at", "vector", "function")}
+BC_NEEDS = {"velocity": ("set", "function"), "fixed": ("set",), "traction": ("set", "vector"),
+            "pressure": ("set", "value"), "nonreflecting": ("set",), "point_force": ("vector",)}
 INITIAL = {
     "set": K(str, "all", "element or node set (\"all\": every node)"),
     "velocity": R(list, "[v_x, v_y] (m/s)", length=2),
 }
+STRESS_KEYS = {"uniform": ("stress",), "geostatic": ("surface_y", "k0")}
+STRESS_NEEDS = {"uniform": ("stress",), "geostatic": ("surface_y",)}
+MATERIAL_KEYS = {"elastic": ("density", "E", "nu"),
+                 "granular": tuple(k for k in SCHEMA["material"] if k not in ("model", "E", "nu"))}
+MATERIAL_NEEDS = {"elastic": ("E", "nu"), "granular": ("alpha", "delta", "R", "E_b", "nu_b", "damage")}
 
 TOP = {"case", "mesh", "sets", "material", "solver", "bc", "initial", "initial_stress", "contact", "output", "wave"}
 REQUIRED_TOP = ("mesh", "material", "solver")
@@ -181,6 +236,38 @@ def _type_name(types):
     if "integer" in t and "number" in t:
         t.remove("integer")
     return " or ".join(t)
+
+
+def is_number(v):
+    """A finite int or float (not a bool; an int too large for a float is not finite)."""
+    if isinstance(v, bool) or not isinstance(v, NUM):
+        return False
+    try:
+        return math.isfinite(float(v))
+    except OverflowError:
+        return False
+
+
+def _check_items(v, key, k, where, file):
+    """The entries of a list: numbers, points [x, y], circles [x, y, r > 0] or tables; all finite."""
+    bad = f"{file}: [{where}] key {k!r}"
+    if key.max_items and len(v) > key.max_items:
+        raise CaseError(f"{bad}: at most {key.max_items} entries, got {len(v)}")
+    if key.items == "table":
+        for i, x in enumerate(v):
+            if not isinstance(x, dict):
+                raise CaseError(f"{bad}: entry {i} must be a table, got {x!r}")
+        return
+    if key.items == "number":
+        for i, x in enumerate(v):
+            if not is_number(x):
+                raise CaseError(f"{bad}: expected a list of finite numbers, entry {i} is {x!r}")
+        return
+    n, form = {"point": (2, "[x, y]"), "circle": (3, "[xc, yc, r] with r > 0")}[key.items]
+    for i, x in enumerate(v):
+        if not (isinstance(x, list) and len(x) == n and all(is_number(y) for y in x)) or (
+                key.items == "circle" and not x[2] > 0):
+            raise CaseError(f"{bad}: entry {i} must be {form} of finite numbers, got {x!r}")
 
 
 def check_table(table, schema, where, file):
@@ -203,7 +290,7 @@ def check_table(table, schema, where, file):
         if not ok:
             raise CaseError(f"{file}: [{where}] key {k!r}: expected {_type_name(key.types)} ({key.doc}), "
                             f"got {v!r}")
-        if isinstance(v, float) and not math.isfinite(v):
+        if isinstance(v, NUM) and not isinstance(v, bool) and not is_number(v):
             raise CaseError(f"{file}: [{where}] key {k!r}: expected a finite number, got {v!r}")
         if key.choices and v not in key.choices:
             raise CaseError(f"{file}: [{where}] key {k!r}: expected one of {list(key.choices)}, got {v!r}")
@@ -211,11 +298,15 @@ def check_table(table, schema, where, file):
             raise CaseError(f"{file}: [{where}] key {k!r}: expected a positive value ({key.doc}), got {v!r}")
         if key.nonneg and isinstance(v, NUM) and not v >= 0:
             raise CaseError(f"{file}: [{where}] key {k!r}: expected a value >= 0 ({key.doc}), got {v!r}")
+        if key.range and isinstance(v, NUM) and not key.range[0] <= v <= key.range[1]:
+            raise CaseError(f"{file}: [{where}] key {k!r}: expected {key.range[0]:g} <= {k} <= {key.range[1]:g} "
+                            f"({key.doc}), got {v!r}")
+        if key.pattern and isinstance(v, str) and not re.fullmatch(key.pattern, v):
+            raise CaseError(f"{file}: [{where}] key {k!r}: {v!r} is not allowed: expected {key.doc}")
         if key.length and isinstance(v, list) and len(v) != key.length:
             raise CaseError(f"{file}: [{where}] key {k!r}: expected a list of {key.length} values, got {v!r}")
-        if isinstance(v, list) and k not in ("damage_region", "probes", "holes") and not all(
-                isinstance(x, NUM) and not isinstance(x, bool) for x in v):
-            raise CaseError(f"{file}: [{where}] key {k!r}: expected a list of numbers, got {v!r}")
+        if isinstance(v, list):
+            _check_items(v, key, k, where, file)
         out[k] = v
     return out
 
@@ -226,9 +317,28 @@ def _need(tab, keys, where, file, why):
             raise CaseError(f"{file}: [{where}] missing key {k!r} (required {why})")
 
 
+def _by_kind(tab, given, field, keys, needs, where, file, common=()):
+    """Keys that depend on tab[field] (a kind, type or model): the needed ones must be given, any
+    other given key must apply to it (like an unknown key), defaults of the other kinds go."""
+    kind = tab[field]
+    _need(tab, needs[kind], where, file, f"for {field} = {kind!r}")
+    allowed = {field, *keys[kind], *common}
+    extra = sorted(k for k in given if k not in allowed)
+    if extra:
+        raise CaseError(f"{file}: [{where}] key {extra[0]!r} does not apply to {field} = {kind!r}; "
+                        f"expected {sorted(allowed)}")
+    for k in list(tab):
+        if k not in allowed:
+            del tab[k]
+    return tab
+
+
 def check_function(f, where, file):
-    f = check_table(f, FUNCTION, where, file)
-    _need(f, FUNCTION_NEEDS[f["kind"]], where, file, f"for kind = {f['kind']!r}")
+    given = f if isinstance(f, dict) else {}
+    f = _by_kind(check_table(f, FUNCTION, where, file), given, "kind", FUNCTION_KEYS, FUNCTION_NEEDS, where, file)
+    if f["kind"] == "pulse" and f["rise"] > 0.5 * f["duration"]:
+        raise CaseError(f"{file}: [{where}] key 'rise': expected rise <= duration / 2 = {0.5 * f['duration']:g} "
+                        f"(rise and fall must fit in the pulse), got {f['rise']!r}")
     if f["kind"] == "table":
         if len(f["t"]) != len(f["values"]) or not f["t"]:
             raise CaseError(f"{file}: [{where}] t and values must be non-empty lists of equal length")
@@ -250,28 +360,94 @@ def function_table(f):
     return bcs.table(f["t"], f["values"])
 
 
-def check_damage(d, where, file):
-    d = check_table(d, DAMAGE, where, file)
-    needs = {"isotropic": ("beta0",), "case1": ("beta0", "beta1"), "case2": ("beta0", "beta1", "phi_deg"),
-             "tabulated": ("theta_deg", "beta"), "rotated": ("of", "psi_deg")}[d["kind"]]
-    _need(d, needs, where, file, f"for kind = {d['kind']!r}")
-    allowed = set(needs) | {"kind", "phi_deg"} if d["kind"] == "case1" else set(needs) | {"kind"}
-    extra = [k for k in d if k not in allowed]
-    if extra:
-        raise CaseError(f"{file}: [{where}] key {extra[0]!r} does not apply to kind = {d['kind']!r}; "
-                        f"expected {sorted(allowed)}")
+def check_damage(d, where, file, alpha=None):
+    """A damage pattern table; with alpha, every bond's beta must stay below alpha (Eq. 8 would
+    otherwise clip the bond to zero stiffness)."""
+    given = d if isinstance(d, dict) else {}
+    d = _by_kind(check_table(d, DAMAGE, where, file), given, "kind", DAMAGE_KEYS, DAMAGE_NEEDS, where, file)
     if d["kind"] == "rotated":
         d["of"] = check_damage(d["of"], where + ".of", file)
     try:
+        import numpy as np
         from constitutive import damage
-        damage.from_spec(d)
+        pat = damage.from_spec(d)
+        theta = np.linspace(-0.5 * np.pi, 0.5 * np.pi, 3601)
+        top = float(np.max(pat(theta)))
     except ValueError as exc:
         raise CaseError(f"{file}: [{where}] {exc}") from None
+    if alpha is not None and not top < alpha:
+        raise CaseError(f"{file}: [{where}] beta reaches {top:.6g}, expected beta < alpha = {alpha:g} for every bond "
+                        "(a bond with beta >= alpha has no cement left)")
     return d
 
 
-def validate(raw, file="case.toml"):
-    """Check a parsed case dict; returns the resolved case (defaults filled in)."""
+def _check_sets(sets, file):
+    from .mesh import MeshError, parse_expression
+    if not isinstance(sets, dict):
+        raise CaseError(f"{file}: [sets] must be a table of named sets")
+    out = {}
+    for name, spec in sets.items():
+        w = f"sets.{name}"
+        s = check_table(spec, SETS_ENTRY, w, file)
+        if not s:
+            raise CaseError(f"{file}: [{w}] needs a box bound (x_min, x_max, y_min, y_max) or expr")
+        if "expr" in s and len(s) > 1:
+            raise CaseError(f"{file}: [{w}] give either expr or box bounds, not both")
+        for lo, hi in (("x_min", "x_max"), ("y_min", "y_max")):
+            if lo in s and hi in s and s[lo] > s[hi]:
+                raise CaseError(f"{file}: [{w}] key {lo!r}: expected {lo} <= {hi}, got {s[lo]!r} > {s[hi]!r}")
+        if "expr" in s:
+            import numpy as np
+            try:
+                parse_expression(s["expr"], f"{file}: [{w}] key 'expr'")(np.zeros(2), np.ones(2))
+            except MeshError as exc:
+                raise CaseError(str(exc)) from None
+        out[name] = s
+    return out
+
+
+def _check_bcs(bcl, file):
+    if not isinstance(bcl, list):
+        raise CaseError(f"{file}: bc must be an array of tables ([[bc]])")
+    out = []
+    for i, b in enumerate(bcl):
+        w = f"bc.{i}"
+        given = b if isinstance(b, dict) else {}
+        b = _by_kind(check_table(b, BC, w, file), given, "type", BC_KEYS, BC_NEEDS, w, file)
+        if b["type"] in ("traction", "pressure", "point_force"):
+            b["function"] = b.get("function", {"kind": "constant", "value": 1.0})
+        if "function" in b:
+            b["function"] = check_function(b["function"], w + ".function", file)
+        if b["type"] == "point_force" and ("set" in b) == ("at" in b):
+            raise CaseError(f"{file}: [{w}] type = 'point_force' needs either 'set' (a node set) or 'at' ([x, y]), "
+                            "not both")
+        out.append(b)
+    return out
+
+
+def _check_names(c, file):
+    """Sets named by the boundary conditions, initial conditions and contact exist (a mesh file's
+    physical groups are checked when it is read)."""
+    names = set(c["sets"])
+    if c["mesh"]["kind"] == "file":
+        return
+    for i, b in enumerate(c["bc"]):
+        if "set" in b and b["set"] not in names:
+            raise CaseError(f"{file}: [bc.{i}] key 'set': unknown set {b['set']!r}; defined: {sorted(names)}")
+    for i, b in enumerate(c["initial"]):
+        if b["set"] != "all" and b["set"] not in names:
+            raise CaseError(f"{file}: [initial.{i}] key 'set': unknown set {b['set']!r}; defined: {sorted(names)}")
+    if "contact" in c and c["contact"]["body"] not in names:
+        raise CaseError(f"{file}: [contact] key 'body': unknown set {c['contact']['body']!r}")
+
+
+def validate(raw, file="case.toml", base_dir=None):
+    """Check a parsed case dict; returns the resolved case (defaults filled in).  Files the case
+    names (fabric_sample) resolve inside base_dir (default: the case file's folder)."""
+    if not isinstance(raw, dict):
+        raise CaseError(f"{file}: expected a TOML document of tables, got {type(raw).__name__}")
+    _check_nesting(raw, file)
+    base_dir = Path(file).parent if base_dir is None else Path(base_dir)
     for k in raw:
         if k not in TOP:
             raise CaseError(f"{file}: unknown section [{k}]; expected one of {sorted(TOP)}")
@@ -282,50 +458,16 @@ def validate(raw, file="case.toml"):
     for sec in ("case", "mesh", "material", "solver", "initial_stress", "contact", "output", "wave"):
         if sec in raw or sec in ("case", "output"):
             c[sec] = check_table(raw.get(sec, {}), SCHEMA[sec], sec, file)
-    m = c["mesh"]
-    _need(m, {"rectangle": ("x_max", "y_max", "nx", "ny"), "disk": ("radius", "n_rings"),
-              "file": ("file",)}[m["kind"]], "mesh", file, f"for kind = {m['kind']!r}")
+    m = _by_kind(c["mesh"], raw["mesh"], "kind", MESH_KEYS, MESH_NEEDS, "mesh", file, MESH_COMMON)
     if m["kind"] == "rectangle":
         if not (m["x_max"] > m["x_min"] and m["y_max"] > m["y_min"]):
             raise CaseError(f"{file}: [mesh] expected x_max > x_min and y_max > y_min")
-    for i, hole in enumerate(m.get("holes") or []):
-        if not (isinstance(hole, list) and len(hole) == 3 and all(isinstance(x, NUM) for x in hole) and hole[2] > 0):
-            raise CaseError(f"{file}: [mesh] key 'holes': entry {i} must be [xc, yc, r] with r > 0, got {hole!r}")
-    sets = raw.get("sets", {})
-    if not isinstance(sets, dict):
-        raise CaseError(f"{file}: [sets] must be a table of named sets")
-    c["sets"] = {}
-    for name, spec in sets.items():
-        s = check_table(spec, SETS_ENTRY, f"sets.{name}", file)
-        if not s:
-            raise CaseError(f"{file}: [sets.{name}] needs a box bound (x_min, x_max, y_min, y_max) or expr")
-        if "expr" in s and len(s) > 1:
-            raise CaseError(f"{file}: [sets.{name}] give either expr or box bounds, not both")
-        if "expr" in s:
-            from .mesh import MeshError, parse_expression
-            try:
-                parse_expression(s["expr"], f"{file}: [sets.{name}] key 'expr'")
-            except MeshError as exc:
-                raise CaseError(str(exc)) from None
-        c["sets"][name] = s
-    _check_material(c["material"], set(raw["material"]) if isinstance(raw["material"], dict) else set(), file)
-    c["bc"] = []
-    bcl = raw.get("bc", [])
-    if not isinstance(bcl, list):
-        raise CaseError(f"{file}: bc must be an array of tables ([[bc]])")
-    for i, b in enumerate(bcl):
-        w = f"bc.{i}"
-        b = check_table(b, BC, w, file)
-        if b["type"] in ("velocity", "traction", "pressure"):
-            b["function"] = check_function(b.get("function", {"kind": "constant", "value": 1.0}) if b["type"] != "velocity"
-                                           else _needed_function(b, w, file), w + ".function", file)
-        elif "function" in b:
-            raise CaseError(f"{file}: [{w}] key 'function' does not apply to type = {b['type']!r}")
-        if b["type"] == "traction":
-            _need(b, ("vector",), w, file, "for type = 'traction'")
-        if b["type"] == "pressure":
-            _need(b, ("value",), w, file, "for type = 'pressure'")
-        c["bc"].append(b)
+    if c["solver"]["periodic"] and m["kind"] == "disk":
+        raise CaseError(f"{file}: [solver] key 'periodic': a disk has no straight x_min and x_max sides to pair; "
+                        "expected periodic = false, or a rectangle or file mesh")
+    c["sets"] = _check_sets(raw.get("sets", {}), file)
+    _check_material(c["material"], raw["material"], file, base_dir)
+    c["bc"] = _check_bcs(raw.get("bc", []), file)
     c["initial"] = []
     il = raw.get("initial", [])
     if not isinstance(il, list):
@@ -333,82 +475,159 @@ def validate(raw, file="case.toml"):
     for i, b in enumerate(il):
         c["initial"].append(check_table(b, INITIAL, f"initial.{i}", file))
     if "initial_stress" in c:
-        s = c["initial_stress"]
-        _need(s, ("stress",) if s["kind"] == "uniform" else ("surface_y",), "initial_stress", file,
-              f"for kind = {s['kind']!r}")
+        s = _by_kind(c["initial_stress"], raw["initial_stress"], "kind", STRESS_KEYS, STRESS_NEEDS,
+                     "initial_stress", file)
         if s["kind"] == "geostatic" and not c["solver"].get("gravity"):
             raise CaseError(f"{file}: [initial_stress] kind = 'geostatic' needs [solver] gravity")
     o = c["output"]
-    for i, p in enumerate(o.get("probes", [])):
-        if not (isinstance(p, list) and len(p) == 2 and all(isinstance(x, NUM) for x in p)):
-            raise CaseError(f"{file}: [output] key 'probes': entry {i} must be [x, y], got {p!r}")
+    n_out = c["solver"]["t_end"] / o["every"] if o.get("every") else 10
+    if n_out > o["max_outputs"]:
+        raise CaseError(f"{file}: [output] key 'every': t_end / every = {n_out:.4g} output times, more than "
+                        f"max_outputs = {o['max_outputs']} (raise [output] max_outputs to allow it)")
     if "wave" in c:
         lo, hi = c["wave"]["interior"]
         if not 0 <= lo < hi <= 1:
             raise CaseError(f"{file}: [wave] key 'interior': expected 0 <= lo < hi <= 1, got {[lo, hi]}")
-    names = set(c["sets"])
-    for i, b in enumerate(c["bc"]):
-        if b["set"] not in names and m["kind"] != "file":
-            raise CaseError(f"{file}: [bc.{i}] key 'set': unknown set {b['set']!r}; defined: {sorted(names)}")
-    for i, b in enumerate(c["initial"]):
-        if b["set"] != "all" and b["set"] not in names and m["kind"] != "file":
-            raise CaseError(f"{file}: [initial.{i}] key 'set': unknown set {b['set']!r}; defined: {sorted(names)}")
-    if "contact" in c and c["contact"]["body"] not in names and m["kind"] != "file":
-        raise CaseError(f"{file}: [contact] key 'body': unknown set {c['contact']['body']!r}")
+    _check_names(c, file)
+    size = generated_size(m)
+    if size is not None:
+        check_size(c, *size, file)
     return c
 
 
-def _needed_function(b, where, file):
-    if "function" not in b:
-        raise CaseError(f"{file}: [{where}] missing key 'function' (required for type = 'velocity')")
-    return b["function"]
-
-
-def _check_material(mat, given, file):
-    if mat["model"] == "elastic":
-        _need(mat, ("E", "nu"), "material", file, "for model = 'elastic'")
-        if not -1 < mat["nu"] < 0.5:
-            raise CaseError(f"{file}: [material] key 'nu': expected -1 < nu < 0.5, got {mat['nu']!r}")
-        allowed = {"model", "density", "E", "nu"}
+def _check_material(mat, given, file, base_dir):
+    model = mat["model"]
+    _by_kind(mat, given, "model", MATERIAL_KEYS, MATERIAL_NEEDS, "material", file)
+    key = "nu" if model == "elastic" else "nu_b"
+    if not -1 < mat[key] < 0.5:
+        raise CaseError(f"{file}: [material] key {key!r}: expected -1 < {key} < 0.5, got {mat[key]!r}")
+    if model == "elastic":
+        return
+    if "bond_density" not in mat and not ("coordination" in mat and "solid_fraction" in mat):
+        raise CaseError(f"{file}: [material] needs bond_density, or coordination and solid_fraction")
+    if not 0 < mat["alpha"] < 1:
+        raise CaseError(f"{file}: [material] key 'alpha': expected 0 < alpha < 1, got {mat['alpha']!r}")
+    mat["damage"] = check_damage(mat["damage"], "material.damage", file, mat["alpha"])
+    g = mat["griffith"]
+    if isinstance(g, str):
+        if g != "off":
+            raise CaseError(f"{file}: [material] key 'griffith': expected \"off\" or a table {{T, v_max}}, got {g!r}")
     else:
-        _need(mat, ("alpha", "delta", "R", "E_b", "nu_b", "damage"), "material", file, "for model = 'granular'")
-        if "bond_density" not in mat and not ("coordination" in mat and "solid_fraction" in mat):
-            raise CaseError(f"{file}: [material] needs bond_density, or coordination and solid_fraction")
-        if not 0 < mat["alpha"] < 1:
-            raise CaseError(f"{file}: [material] key 'alpha': expected 0 < alpha < 1, got {mat['alpha']!r}")
-        mat["damage"] = check_damage(mat["damage"], "material.damage", file)
-        g = mat["griffith"]
-        if isinstance(g, str):
-            if g != "off":
-                raise CaseError(f"{file}: [material] key 'griffith': expected \"off\" or a table {{T, v_max}}, got {g!r}")
-        else:
-            mat["griffith"] = check_table(g, GRIFFITH, "material.griffith", file)
-        if mat.get("fabric_sample"):
-            if mat.get("fabric_weights") is not None:
-                raise CaseError(f"{file}: [material] give fabric_weights or fabric_sample, not both")
-            try:
-                w = fabric.weights_from_sample_file(Path(file).parent / mat["fabric_sample"], mat["n_theta"])
-            except ValueError as exc:
-                raise CaseError(f"{file}: [material] key 'fabric_sample': {exc}") from None
-            mat["fabric_weights"] = w.tolist()   # the resolved case records the weights used
-        if mat.get("fabric_weights") is not None and len(mat["fabric_weights"]) != mat["n_theta"]:
-            raise CaseError(f"{file}: [material] key 'fabric_weights': expected {mat['n_theta']} values (n_theta)")
-        regs = []
-        for i, r in enumerate(mat.get("damage_region") or []):
-            w = f"material.damage_region.{i}"
-            r = check_table(r, {"set": R(str, "element set"), "damage": R(dict, "damage pattern")}, w, file)
-            r["damage"] = check_damage(r["damage"], w + ".damage", file)
-            regs.append(r)
-        if regs:
-            mat["damage_region"] = regs
-        allowed = set(SCHEMA["material"]) - {"E", "nu"}
-    for k in sorted(given):
-        if k not in allowed:
-            raise CaseError(f"{file}: [material] key {k!r} does not apply to model = {mat['model']!r}")
-    for k in list(mat):
-        if k not in allowed:
-            del mat[k]          # defaults of the other model
+        mat["griffith"] = check_table(g, GRIFFITH, "material.griffith", file)
+    if mat.get("fabric_sample"):
+        if mat.get("fabric_weights") is not None:
+            raise CaseError(f"{file}: [material] give fabric_weights or fabric_sample, not both")
+        path = inside(base_dir, mat["fabric_sample"], f"{file}: [material] key 'fabric_sample'")
+        try:
+            w = fabric.weights_from_sample_file(path, mat["n_theta"])
+        except ValueError as exc:
+            raise CaseError(f"{file}: [material] key 'fabric_sample': {exc}") from None
+        mat["fabric_weights"] = w.tolist()   # the resolved case records the weights used
+    fw = mat.get("fabric_weights")
+    if fw is not None:
+        if len(fw) != mat["n_theta"]:
+            raise CaseError(f"{file}: [material] key 'fabric_weights': expected {mat['n_theta']} values (n_theta), "
+                            f"got {len(fw)}")
+        if min(fw) < 0 or not sum(fw) > 0:
+            raise CaseError(f"{file}: [material] key 'fabric_weights': expected values >= 0 with a positive sum "
+                            f"(bond fractions), got min {min(fw)!r} and sum {sum(fw)!r}")
+    regs = []
+    for i, r in enumerate(mat.get("damage_region") or []):
+        w = f"material.damage_region.{i}"
+        r = check_table(r, {"set": R(str, "element set"), "damage": R(dict, "damage pattern")}, w, file)
+        r["damage"] = check_damage(r["damage"], w + ".damage", file, mat["alpha"])
+        regs.append(r)
+    if regs:
+        mat["damage_region"] = regs
 
+
+def _check_nesting(raw, file):
+    """Refuse tables / lists nested deeper than MAX_NESTING (iteratively: no recursion limit)."""
+    stack = [(raw, 0)]
+    while stack:
+        v, depth = stack.pop()
+        if depth > MAX_NESTING:
+            raise CaseError(f"{file}: tables or lists nested deeper than {MAX_NESTING} levels")
+        if isinstance(v, dict):
+            stack.extend((x, depth + 1) for x in v.values())
+        elif isinstance(v, list):
+            stack.extend((x, depth + 1) for x in v)
+
+
+# --- sizes, paths, names ---------------------------------------------------------------------
+
+def generated_size(m):
+    """(nodes, elements) of a generated mesh from its [mesh] table (None for a file mesh):
+    a rectangle has (nx + 1)(ny + 1) nodes and 2 nx ny triangles; a disk 1 + 3 n (n + 1) nodes
+    (ring k has 6 k) and 6 n^2 triangles (a Delaunay triangulation: 2 nodes - 2 - hull nodes)."""
+    if m["kind"] == "rectangle":
+        return (m["nx"] + 1) * (m["ny"] + 1), 2 * m["nx"] * m["ny"]
+    if m["kind"] == "disk":
+        n = m["n_rings"]
+        return 1 + 3 * n * (n + 1), 6 * n * n
+    return None
+
+
+def memory_estimate(c, n_elements):
+    """Bytes a run needs: BASE_BYTES + n_el (ELEMENT_BYTES + BIN_BYTES n_theta for the granular law)."""
+    mat = c["material"]
+    per = ELEMENT_BYTES + (BIN_BYTES * mat["n_theta"] if mat["model"] == "granular" else 0)
+    return BASE_BYTES + n_elements * per
+
+
+def machine_memory():
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return 8 << 30
+
+
+def check_size(c, n_nodes, n_elements, file):
+    """Refuse a mesh beyond [mesh] max_elements, or a run whose memory estimate exceeds
+    [mesh] max_memory_gb, with the numbers and the limit."""
+    m = c["mesh"]
+    what = {"rectangle": f"nx = {m.get('nx')}, ny = {m.get('ny')}", "disk": f"n_rings = {m.get('n_rings')}",
+            "file": f"file {m.get('file')!r}"}[m["kind"]]
+    if n_elements > m["max_elements"]:
+        raise CaseError(f"{file}: [mesh] {what}: {n_elements:,} elements ({n_nodes:,} nodes), more than "
+                        f"max_elements = {m['max_elements']:,} (raise [mesh] max_elements to allow it)")
+    need = memory_estimate(c, n_elements)
+    limit = m.get("max_memory_gb")
+    limit_b = limit * 1e9 if limit else MEMORY_FRACTION * machine_memory()
+    if need > limit_b:
+        src = f"max_memory_gb = {limit:g}" if limit else f"{MEMORY_FRACTION:.0%} of this machine's RAM"
+        raise CaseError(f"{file}: [mesh] {what}: {n_elements:,} elements need about {need / 1e9:.3g} GB, more than "
+                        f"{src} = {limit_b / 1e9:.3g} GB (set [mesh] max_memory_gb to allow it)")
+
+
+def inside(base_dir, rel, where):
+    """The regular file `rel` resolved (links followed) inside base_dir; CaseError otherwise."""
+    base = Path(base_dir).resolve()
+    p = (base / rel).resolve()
+    if not p.is_relative_to(base):
+        raise CaseError(f"{where}: {rel!r} resolves to {str(p)!r}, outside the case folder {str(base)!r}; "
+                        "expected a path inside it (the folder alone reproduces the run)")
+    try:
+        mode = p.stat().st_mode
+    except OSError as exc:
+        raise CaseError(f"{where}: no such file {str(p)!r} ({exc.strerror})") from None
+    if not stat.S_ISREG(mode):
+        raise CaseError(f"{where}: {str(p)!r} is not a regular file")
+    return p
+
+
+def run_name(c):
+    """The run's name (file names of its output): [case] name, or the case directory's name
+    with characters outside letters, digits, _ . - replaced by _."""
+    name = c["case"].get("name") or re.sub(r"[^A-Za-z0-9_.-]", "_", Path(c["_dir"]).name).lstrip(".-")[:64]
+    name = name or "run"
+    if not re.fullmatch(NAME_PATTERN, name):
+        raise CaseError(f"{c['_file']}: [case] key 'name': {name!r} is not allowed: expected "
+                        f"{SCHEMA['case']['name'].doc}")
+    return name
+
+
+# --- overrides and loading -------------------------------------------------------------------
 
 def parse_override(text):
     """'section.key=value' -> (['section', 'key'], value); the value is read as TOML (a number,
@@ -423,6 +642,8 @@ def parse_override(text):
         value = tomllib.loads(f"v = {val.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         value = val.strip()
+    except RecursionError:
+        raise CaseError(f"--set {text!r}: the value is nested too deeply") from None
     return keys, value
 
 
@@ -431,16 +652,21 @@ def apply_overrides(raw, overrides):
     for text in overrides:
         keys, value = parse_override(text)
         d = raw
-        for k in keys[:-1]:
+        for j, k in enumerate(keys[:-1]):
             if isinstance(d, list):
                 try:
                     d = d[int(k)]
                 except (ValueError, IndexError):
-                    raise CaseError(f"--set {text!r}: {k!r} is not an index of the list") from None
+                    raise CaseError(f"--set {text!r}: {k!r} is not an index of the list "
+                                    f"{'.'.join(keys[:j])} ({len(d)} entries)") from None
             else:
                 d = d.setdefault(k, {})
+            if not isinstance(d, (dict, list)):
+                raise CaseError(f"--set {text!r}: {'.'.join(keys[:j + 1])} is a {type(d).__name__} ({d!r}), "
+                                "not a table: it has no keys to set")
         if isinstance(d, list):
-            raise CaseError(f"--set {text!r}: cannot set an element of a list")
+            raise CaseError(f"--set {text!r}: {'.'.join(keys[:-1])} is a list; set the whole list, "
+                            f"e.g. --set {'.'.join(keys[:-1])}=[...], or a key of one of its tables")
         d[keys[-1]] = value
     return raw
 
@@ -448,22 +674,52 @@ def apply_overrides(raw, overrides):
 def from_dict(raw, base_dir=".", name="<dict>", overrides=()):
     """Validate a case given as a dict (e.g. built by dem_validation for a side-by-side run);
     relative paths resolve against base_dir, errors name `name` as the file."""
-    case = validate(apply_overrides(raw, overrides), name)
+    if isinstance(raw, dict):
+        _check_nesting(raw, name)
+    case = validate(apply_overrides(raw, overrides), name, base_dir)
     case["_dir"] = str(Path(base_dir).resolve())
     case["_file"] = name
     return case
+
+
+def read_case_text(file):
+    """The text of a case file: a regular file (not a directory, FIFO or device) of at most
+    MAX_CASE_BYTES of UTF-8."""
+    try:
+        st = os.stat(file)
+    except FileNotFoundError:
+        raise CaseError(f"{file}: no such case file") from None
+    except OSError as exc:
+        raise CaseError(f"{file}: cannot read the case file ({exc.strerror})") from None
+    if not stat.S_ISREG(st.st_mode):
+        kind = "a directory" if stat.S_ISDIR(st.st_mode) else ("a FIFO" if stat.S_ISFIFO(st.st_mode) else "a device")
+        raise CaseError(f"{file}: the case file is {kind}, expected a regular file (case.toml)")
+    if st.st_size > MAX_CASE_BYTES:
+        raise CaseError(f"{file}: {st.st_size:,} bytes; a case file has at most {MAX_CASE_BYTES:,}")
+    try:
+        with open(file, "rb") as f:
+            data = f.read(MAX_CASE_BYTES + 1)
+    except OSError as exc:
+        raise CaseError(f"{file}: cannot read the case file ({exc.strerror})") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise CaseError(f"{file}: not UTF-8 text (byte {data[exc.start]:#04x} at offset {exc.start}); "
+                        "save the case file as UTF-8") from None
 
 
 def load(case_dir, overrides=()):
     """Read, override and validate CASE_DIR/case.toml (or a .toml path)."""
     p = Path(case_dir)
     file = p / "case.toml" if p.is_dir() else p
-    if not file.exists():
-        raise CaseError(f"{file}: no such case file")
+    text = read_case_text(file)
     try:
-        raw = tomllib.loads(file.read_text())
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise CaseError(f"{file}: not valid TOML: {exc}") from None
+    except RecursionError:
+        raise CaseError(f"{file}: not valid TOML: tables or lists nested too deeply") from None
+    _check_nesting(raw, file)
     raw = apply_overrides(raw, overrides)
     case = validate(raw, str(file))
     case["_dir"] = str(file.parent.resolve())
@@ -478,6 +734,10 @@ def schema_markdown():
         for k, key in schema.items():
             d = "required" if key.required else ("" if key.default is None else repr(key.default))
             doc = key.doc + (f" (one of {', '.join(map(str, key.choices))})" if key.choices and "|" not in key.doc else "")
+            if key.range:
+                doc += f" (range {key.range[0]:g} to {key.range[1]:g})"
+            if key.max_items:
+                doc += f" (at most {key.max_items} entries)"
             out.append(f"| `{k}` | {_type_name(key.types)} | {d} | {doc.replace(chr(124), chr(92) + chr(124))} |")
         return "\n".join(out)
     parts = []

@@ -22,6 +22,7 @@ class Mesh:
     node_sets: dict = field(default_factory=dict)
     edge_sets: dict = field(default_factory=dict)
     elem_sets: dict = field(default_factory=dict)
+    warnings: list = field(default_factory=list)   # e.g. empty physical groups of a mesh file
 
     def __post_init__(self):
         self.X = np.ascontiguousarray(self.X[:, :2], dtype=np.float64)
@@ -109,25 +110,57 @@ def disk(radius, n_rings, x0=0.0, y0=0.0):
     return Mesh(X, tri)
 
 
-_GMSH_DIM = {"line": 1, "triangle": 2, "vertex": 0}
+_READ_TYPES = ("triangle", "line", "vertex")    # cell blocks read; any other type is refused
 
 
 def read(path):
     """Any 2D triangle mesh meshio reads (.msh with physical groups, .vtu, ...).  Physical
-    groups become sets: lines -> edge and node sets, triangles -> element sets, points -> node sets."""
+    groups become sets: lines -> edge and node sets, triangles -> element sets, points -> node sets.
+
+    Refused (MeshError): cells other than 3-node triangles, lines and points (quads, 6-node
+    triangles, tetrahedra are not silently dropped), points off a plane z = const, non-finite
+    coordinates, node indices outside the point list.  A named physical group without cells is
+    reported in mesh.warnings."""
     import meshio
     try:
         m = meshio.read(str(path))
     except Exception as exc:  # meshio raises several types
         raise MeshError(f"{path}: cannot read mesh: {exc}") from None
+    points = np.asarray(m.points, dtype=np.float64)
+    if points.ndim != 2 or points.shape[0] == 0 or points.shape[1] < 2:
+        raise MeshError(f"{path}: expected 2D or 3D point coordinates, got an array of shape {points.shape}")
+    if not np.isfinite(points).all():
+        raise MeshError(f"{path}: {int(np.sum(~np.isfinite(points).all(axis=1)))} points have non-finite coordinates")
+    if points.shape[1] > 2:
+        z = points[:, 2:]
+        span = max(float(np.ptp(points[:, 0])), float(np.ptp(points[:, 1])))
+        if np.ptp(z, axis=0).max() > 1e-9 * max(span, 1e-300):
+            raise MeshError(f"{path}: the points are not in a plane z = const (z from {z.min():.6g} to {z.max():.6g}); "
+                            "only 2D meshes (plane strain, x-y plane) are supported")
+    other = sorted({b.type for b in m.cells if b.type not in _READ_TYPES})
+    if other:
+        counts = {t: sum(len(b.data) for b in m.cells if b.type == t) for t in other}
+        raise MeshError(f"{path}: cells of type {', '.join(f'{t!r} ({counts[t]})' for t in other)} are not supported: "
+                        "only 3-node triangles (with lines and points for physical groups); "
+                        "mesh with linear triangles, e.g. gmsh -2 -order 1 without recombination")
+    n_pts = points.shape[0]
+    for b in m.cells:
+        d = np.asarray(b.data)
+        if d.size and (d.min() < 0 or d.max() >= n_pts):
+            bad = int(d.min()) if d.min() < 0 else int(d.max())
+            raise MeshError(f"{path}: a {b.type} refers to node index {bad}, outside the {n_pts} points (0..{n_pts - 1})")
     names = {}
     for name, (tag, dim) in (m.field_data or {}).items():
         names[(int(dim), int(tag))] = name
     phys = m.cell_data.get("gmsh:physical")
     tris, tri_tags, line_sets, node_sets = [], [], {}, {}
+    used_tags = set()
     n_tri = 0
+    dims = {"line": 1, "triangle": 2, "vertex": 0}
     for b, block in enumerate(m.cells):
         tags = phys[b] if phys is not None else None
+        if tags is not None:
+            used_tags |= {(dims[block.type], int(t)) for t in np.unique(tags)}
         if block.type == "triangle":
             tris.append(block.data)
             if tags is not None:
@@ -143,7 +176,10 @@ def read(path):
                 node_sets.setdefault(nm, []).append(block.data[tags == tag].ravel())
     if not tris:
         raise MeshError(f"{path}: no triangles in the mesh (only 3-node triangles are supported)")
-    mesh = Mesh(m.points, np.concatenate(tris))
+    mesh = Mesh(points, np.concatenate(tris))
+    for (dim, tag), nm in sorted(names.items()):
+        if (dim, tag) not in used_tags:
+            mesh.warnings.append(f"{path}: physical group {nm!r} (dimension {dim}, tag {tag}) has no cells")
     for off, tags in tri_tags:
         for tag in np.unique(tags):
             nm = names.get((2, int(tag)), f"region_{int(tag)}")
@@ -171,34 +207,49 @@ def _orient_edges(mesh, edges):
 # --- sets from predicates -------------------------------------------------------------------
 
 _ALLOWED_FUNCS = {"abs": np.abs, "sqrt": np.sqrt, "hypot": np.hypot, "minimum": np.minimum, "maximum": np.maximum}
+_ARITY = {"abs": 1, "sqrt": 1, "hypot": 2, "minimum": 2, "maximum": 2}   # a third positional of a ufunc is `out`
 _ALLOWED_NODES = (ast.Expression, ast.BoolOp, ast.BinOp, ast.UnaryOp, ast.Compare, ast.Name, ast.Load,
                   ast.Constant, ast.Call, ast.And, ast.Or, ast.Not, ast.Add, ast.Sub, ast.Mult, ast.Div,
                   ast.Pow, ast.USub, ast.UAdd, ast.Lt, ast.LtE, ast.Gt, ast.GtE, ast.Eq, ast.NotEq)
+MAX_EXPRESSION_CHARS = 2000
 
 
 def parse_expression(text, where="expression"):
     """Check a restricted arithmetic/boolean expression in x, y (numbers, + - * / **, comparisons,
-    and/or/not, abs sqrt hypot minimum maximum).  Returns a function (x, y) -> bool array."""
+    and/or/not, abs sqrt (one argument), hypot minimum maximum (two)).  Returns a function
+    (x, y) -> bool array that evaluates on copies of x and y (the caller's arrays, e.g. the mesh
+    coordinates, are never written); any failure, and a result that is not true/false, is a
+    MeshError naming `where`."""
+    if len(text) > MAX_EXPRESSION_CHARS:
+        raise MeshError(f"{where}: expression of {len(text)} characters; at most {MAX_EXPRESSION_CHARS}")
+    shown = repr(text) if len(text) <= 80 else repr(text[:77] + "...")
     try:
         tree = ast.parse(text, mode="eval")
     except SyntaxError as exc:
-        raise MeshError(f"{where}: cannot parse {text!r}: {exc.msg}") from None
+        raise MeshError(f"{where}: cannot parse {shown}: {exc.msg}") from None
+    except (RecursionError, MemoryError, ValueError) as exc:
+        raise MeshError(f"{where}: cannot parse {shown}: nested too deeply or too long ({type(exc).__name__})") from None
     for node in ast.walk(tree):
         if not isinstance(node, _ALLOWED_NODES):
-            raise MeshError(f"{where}: {type(node).__name__} is not allowed in {text!r}")
+            raise MeshError(f"{where}: {type(node).__name__} is not allowed in {shown}")
         if isinstance(node, ast.Name) and node.id not in ("x", "y") and node.id not in _ALLOWED_FUNCS:
-            raise MeshError(f"{where}: unknown name {node.id!r} in {text!r} (use x, y, "
+            raise MeshError(f"{where}: unknown name {node.id!r} in {shown} (use x, y, "
                             f"{', '.join(sorted(_ALLOWED_FUNCS))})")
-        if isinstance(node, ast.Call) and not (isinstance(node.func, ast.Name) and node.func.id in _ALLOWED_FUNCS):
-            raise MeshError(f"{where}: only {sorted(_ALLOWED_FUNCS)} may be called in {text!r}")
-        if isinstance(node, ast.Constant) and not isinstance(node.value, (int, float)):
-            raise MeshError(f"{where}: constant {node.value!r} is not a number in {text!r}")
+        if isinstance(node, ast.Call):
+            if not (isinstance(node.func, ast.Name) and node.func.id in _ALLOWED_FUNCS):
+                raise MeshError(f"{where}: only {sorted(_ALLOWED_FUNCS)} may be called in {shown}")
+            n = _ARITY[node.func.id]
+            if len(node.args) != n or node.keywords:
+                raise MeshError(f"{where}: {node.func.id}() takes {n} argument{'s' * (n > 1)}, "
+                                f"got {len(node.args) + len(node.keywords)} in {shown}")
+        if isinstance(node, ast.Constant) and (isinstance(node.value, bool) or not isinstance(node.value, (int, float))):
+            raise MeshError(f"{where}: constant {node.value!r} is not a number in {shown}")
 
     def ev(node, x, y):
         if isinstance(node, ast.Expression):
             return ev(node.body, x, y)
         if isinstance(node, ast.Constant):
-            return node.value
+            return float(node.value)
         if isinstance(node, ast.Name):
             return {"x": x, "y": y}[node.id]
         if isinstance(node, ast.UnaryOp):
@@ -225,12 +276,20 @@ def parse_expression(text, where="expression"):
                                        ast.NotEq: np.not_equal}[type(op)](left, right))
                 left = right
             return r
-        if isinstance(node, ast.Call):
-            return _ALLOWED_FUNCS[node.func.id](*[ev(a, x, y) for a in node.args])
-        raise MeshError(f"{where}: unsupported {type(node).__name__}")
+        return _ALLOWED_FUNCS[node.func.id](*[ev(a, x, y) for a in node.args])   # ast.Call (checked above)
 
     def fn(x, y):
-        return np.broadcast_to(np.asarray(ev(tree, x, y), dtype=bool), np.shape(x))
+        x = np.array(x, dtype=np.float64)          # copies: the expression never sees the caller's arrays
+        y = np.array(y, dtype=np.float64)
+        try:
+            with np.errstate(all="ignore"):        # 1/0 -> inf, sqrt(-1) -> nan: comparisons are then false
+                r = np.asarray(ev(tree, x, y))
+        except (ArithmeticError, ValueError, TypeError, MemoryError, RecursionError) as exc:
+            raise MeshError(f"{where}: evaluating {shown} failed: {type(exc).__name__}: {exc}") from None
+        if r.dtype != bool:
+            raise MeshError(f"{where}: {shown} gives numbers, not true/false; write a condition, "
+                            "e.g. \"hypot(x, y) < 0.1\"")
+        return np.broadcast_to(r, np.shape(x)).copy()
 
     return fn
 
@@ -291,6 +350,13 @@ def periodic_pairs(mesh, tol=None):
     left = np.nonzero(np.abs(x - x.min()) <= tol)[0]
     right = np.nonzero(np.abs(x - x.max()) <= tol)[0]
     # equal y (nodes duplicated at a contact interface): the lower id first on both sides
+    y = mesh.X[:, 1]
+    for side, nodes in (("x_min", left), ("x_max", right)):
+        # a periodic side is straight and spans the whole height (a disk's extreme points do not)
+        if nodes.size < 2 or np.ptp(y[nodes]) < np.ptp(y) - tol:
+            raise MeshError(f"periodic sides: the mesh's {side} side is not a straight side over its whole height "
+                            f"({nodes.size} nodes at x = {x.min() if side == 'x_min' else x.max():.6g} spanning "
+                            f"{np.ptp(y[nodes]) if nodes.size else 0.0:.6g} of a height {np.ptp(y):.6g})")
     left = left[np.lexsort((left, mesh.X[left, 1]))]
     right = right[np.lexsort((right, mesh.X[right, 1]))]
     if left.size != right.size or np.any(np.abs(mesh.X[left, 1] - mesh.X[right, 1]) > tol):

@@ -5,6 +5,12 @@
     summary = runner.run(c, out_dir="results")
 """
 import math
+import os
+import re
+import signal
+import sys
+import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -24,13 +30,19 @@ def build_mesh(c):
     elif m["kind"] == "disk":
         msh = mesh_mod.disk(m["radius"], m["n_rings"], m["x0"], m["y0"])
     else:
-        path = Path(c["_dir"]) / m["file"]
-        if not path.exists():
-            raise CaseError(f"{c['_file']}: [mesh] key 'file': no such file {str(path)!r}")
+        where = f"{c['_file']}: [mesh] key 'file'"
+        path = case_mod.inside(c["_dir"], m["file"], where)
+        size, limit = path.stat().st_size, m["max_elements"] * MESH_FILE_BYTES_PER_ELEMENT
+        if size > limit:
+            raise CaseError(f"{where}: {size:,} bytes, more than a mesh of max_elements = {m['max_elements']:,} "
+                            f"elements needs ({limit:,} bytes; raise [mesh] max_elements to allow it)")
         try:
             msh = mesh_mod.read(path)
         except mesh_mod.MeshError as exc:
-            raise CaseError(f"{c['_file']}: [mesh] {exc}") from None
+            raise CaseError(f"{where}: {exc}") from None
+        for w in msh.warnings:
+            print(f"warning: {c['_file']}: [mesh] {w}", file=sys.stderr)
+        case_mod.check_size(c, msh.n_nodes, msh.n_elements, c["_file"])
     if m.get("holes"):
         try:
             msh = mesh_mod.cut_holes(msh, m["holes"])
@@ -39,10 +51,13 @@ def build_mesh(c):
     return msh
 
 
+MESH_FILE_BYTES_PER_ELEMENT = 400    # an ASCII .msh / .vtu stores a triangle and its share of nodes in less
+
+
 def define_sets(c, msh):
     for name, spec in c["sets"].items():
         try:
-            mesh_mod.add_set(msh, name, spec, f"{c['_file']}: [sets.{name}]")
+            mesh_mod.add_set(msh, name, spec, f"{c['_file']}: [sets.{name}]" + (" key 'expr'" if "expr" in spec else ""))
         except mesh_mod.MeshError as exc:
             raise CaseError(str(exc)) from None
 
@@ -107,13 +122,14 @@ def build(c):
         sim = Solver(msh, material, periodic=sol["periodic"], bulk_viscosity=(sol["b1"], sol["b2"]),
                      safety=sol["safety"], gravity=sol.get("gravity") or (0.0, 0.0),
                      initial_stress=initial_stress(c, msh, material.density))
-    except mesh_mod.MeshError as exc:
-        raise CaseError(f"{c['_file']}: [solver] {exc}") from None
+    except mesh_mod.MeshError as exc:          # the periodic sides do not pair
+        raise CaseError(f"{c['_file']}: [solver] key 'periodic': {exc}") from None
+    check_steps(c, sim)
     if pairs is not None:
         sim.contact(pairs, normals)
     for i, b in enumerate(c["bc"]):
         w = f"bc.{i}"
-        comps = ("x", "y") if b["component"] == "both" else (b["component"],)
+        comps = ("x", "y") if b.get("component", "both") == "both" else (b["component"],)
         if b["type"] in ("velocity", "fixed"):
             nodes = _set(c, msh, b["set"], w, "node")
             for comp in comps:
@@ -125,6 +141,10 @@ def build(c):
             sim.traction(_set(c, msh, b["set"], w, "edge"), b["vector"], case_mod.function_table(b["function"]))
         elif b["type"] == "pressure":
             sim.pressure(_set(c, msh, b["set"], w, "edge"), b["value"], case_mod.function_table(b["function"]))
+        elif b["type"] == "point_force":
+            nodes = _point_force_nodes(c, msh, b, w)
+            share = np.asarray(b["vector"], dtype=np.float64) / nodes.size      # the total force, shared equally
+            sim.nodal_loads(nodes, np.tile(share, (nodes.size, 1)), case_mod.function_table(b["function"]))
         else:
             sim.dashpots(_set(c, msh, b["set"], w, "edge"), material.density)
     for i, b in enumerate(c["initial"]):
@@ -145,6 +165,35 @@ def build(c):
     return sim, rec
 
 
+def _point_force_nodes(c, msh, b, where):
+    """The nodes of a point force: its node set, or the node nearest to `at` (refused when that
+    node is more than one element size away: the point is off the body)."""
+    if "set" in b:
+        return np.asarray(_set(c, msh, b["set"], where, "node"), dtype=np.int64)
+    node = int(probes.nearest_nodes(msh.X, [b["at"]])[0])
+    dist, size = float(np.hypot(*(msh.X[node] - b["at"]))), mesh_mod.typical_size(msh)
+    if dist > size:
+        raise CaseError(f"{c['_file']}: [{where}] key 'at': the nearest node, at {msh.X[node].tolist()}, is {dist:.4g} m "
+                        f"away, more than an element size ({size:.4g} m); expected a point on the body")
+    return np.array([node], dtype=np.int64)
+
+
+def check_steps(c, sim):
+    """Refuse, before anything runs, a case whose t_end needs more than [solver] max_steps time
+    steps: t_end / dt with dt the initial step (deformation only shortens it, so this is a lower
+    bound of the count)."""
+    sol = c["solver"]
+    if not (math.isfinite(sim.dt) and sim.dt > 0):
+        raise CaseError(f"{c['_file']}: [material] the stable time step is {sim.dt!r} for this material and mesh; "
+                        "expected a positive number (check density and moduli)")
+    steps = math.ceil(sol["t_end"] / sim.dt * (1 - 1e-12))
+    if steps > sol["max_steps"]:
+        raise CaseError(f"{c['_file']}: [solver] key 't_end': t_end / dt = {sol['t_end']:g} s / {sim.dt:.4g} s = "
+                        f"{steps:,} steps, more than max_steps = {sol['max_steps']:,} (dt is set by the smallest "
+                        "element and the fastest wave; raise [solver] max_steps to allow it)")
+    return steps
+
+
 def theory_speed(c, sim):
     """The plane-wave speed the theory predicts for the case's material and direction:
     constitutive.theory.wave_speeds on the Eq. 8 moduli (granular) or the elastic moduli."""
@@ -162,12 +211,82 @@ def theory_speed(c, sim):
     return cp if w["type"] == "p" else cs
 
 
+def prepare_out_dir(out_dir):
+    """Create the output directory and check that it takes files (CaseError naming --out)."""
+    out = Path(out_dir)
+    where = f"--out {str(out)!r}"
+    if out.exists() and not out.is_dir():
+        raise CaseError(f"{where}: exists and is not a directory; expected a directory for the results")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        raise CaseError(f"{where}: cannot write the results there ({exc.strerror or exc}); expected a writable "
+                        "directory") from None
+    for sub in ("vtu", "png"):
+        p = out / sub
+        if p.is_symlink() or (p.exists() and not p.is_dir()):
+            raise CaseError(f"{where}: {sub!r} in it is a link or a file; expected a plain directory (or none)")
+    return out
+
+
+def clear_previous_run(out, name):
+    """Remove what an earlier run named `name` wrote in `out`, by the exact names this code gives
+    its files (summary.json, history.csv, NAME.pvd, vtu/NAME_00000.vtu, png/NAME_00000.png, ...),
+    so no stale result stays beside the new ones; nothing else is touched."""
+    for f in ("summary.json", "summary.json.tmp", "history.csv", f"{name}.pvd", f"{name}.pvd.tmp"):
+        p = out / f
+        if p.is_symlink() or p.is_file():
+            p.unlink()
+    for sub in ("vtu", "png"):
+        d = out / sub
+        if d.is_dir() and not d.is_symlink():
+            own = re.compile(re.escape(name) + r"_\d{5,}\." + sub)
+            for e in os.scandir(d):
+                if own.fullmatch(e.name) and (e.is_symlink() or e.is_file()):
+                    os.unlink(e.path)
+
+
+class _Stop:
+    """SIGINT / SIGTERM during a run: the first asks the time loop to stop after the current
+    compiled call (the run ends with status "interrupted" and its summary), a second interrupts
+    at once (KeyboardInterrupt, also caught by run)."""
+
+    def __init__(self):
+        self.signum = None
+        self._old = {}
+
+    def __enter__(self):
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self._old[sig] = signal.signal(sig, self._handle)
+        return self
+
+    def _handle(self, signum, frame):
+        if self.signum is not None:
+            raise KeyboardInterrupt
+        self.signum = signum
+
+    def __exit__(self, *exc):
+        for sig, handler in self._old.items():
+            signal.signal(sig, handler)
+        return False
+
+
 def run(c, out_dir=None, progress=True):
-    """Run a validated case; returns the summary dict (also written to summary.json)."""
+    """Run a validated case; returns the summary dict (also written to summary.json).
+
+    Before anything is written: the run name (a file name, NAME_PATTERN), the output directory
+    (writable), the mesh size and memory, and the step count t_end / dt are checked (CaseError).
+    A SIGINT or SIGTERM stops the loop after the current compiled call with status
+    "interrupted" (summary["signal"] the signal's number)."""
     import constitutive
-    import numba
-    out_dir = Path(out_dir) if out_dir else Path(c["_dir"]) / "results"
+    name = case_mod.run_name(c)
+    out_dir = prepare_out_dir(out_dir if out_dir else Path(c["_dir"]) / "results")
     t_wall0 = time.perf_counter()
+    if progress:
+        print("compiling (first run only) ...", file=sys.stderr, flush=True)
     sim, rec = build(c)
     o, sol = c["output"], c["solver"]
     t_end = sol["t_end"]
@@ -176,16 +295,22 @@ def run(c, out_dir=None, progress=True):
     probe_cols = []
     for k in range(len(rec["probe_nodes"])):
         probe_cols += [f"p{k}_vx", f"p{k}_vy", f"p{k}_sxx", f"p{k}_syy", f"p{k}_sxy", f"p{k}_damage"]
-    out = Output(out_dir, sim, name=c["case"].get("name") or Path(c["_dir"]).name, vtu=o["vtu"], png=o["png"],
-                 png_field=o["png_field"], probe_cols=probe_cols)
-    summary = {"case": c["case"].get("name") or Path(c["_dir"]).name, "status": "running",
-               "n_elements": sim.n_el, "n_nodes": sim.n_nodes, "threads": numba.get_num_threads(),
+    clear_previous_run(out_dir, name)
+    try:
+        out = Output(out_dir, sim, name=name, vtu=o["vtu"], png=o["png"], png_field=o["png_field"],
+                     probe_cols=probe_cols)
+    except OSError as exc:
+        raise CaseError(f"--out {str(out_dir)!r}: cannot write the results there ({exc})") from None
+    summary = {"case": name, "status": "running", "n_elements": sim.n_el, "n_nodes": sim.n_nodes,
+               "threads": sim.threads, "steps_estimate": math.ceil(t_end / sim.dt * (1 - 1e-12)),
                "code_version": constitutive.__version__, "resolved_case": _public(c)}
+    out.summary(summary)                         # a run that dies leaves "running", never an older summary
     max_contact = [0.0]
     contact_hist = []
     width = _contact_length(sim)
     if width > 0:
         summary["contact_stress_theory_Pa"] = impact_stress_theory(c, sim)
+    damage0 = np.array(sim.material.fields(sim.n_el)[0], dtype=np.float64)
 
     def history_row():
         e = sim.energies()
@@ -206,76 +331,118 @@ def run(c, out_dir=None, progress=True):
         return e
 
     bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=round(t_end * 1e6, 3), unit="us", desc=summary["case"], leave=True,
-                   bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.4g}/{total:.4g} us [{elapsed}<{remaining}]")
     status, message = "ok", ""
     e0 = None
     t_loop = 0.0
     steps0 = 0
     first_call_s = None    # the first compiled call also loads or compiles the kernels: timed apart
-    try:
-        sim._prepare()
-        e0 = history_row()
-        out.snapshot()
-        next_h, next_o = h_every, every
-        while sim.t < t_end * (1 - 1e-12):
-            if sim.step > sol["max_steps"]:
-                raise InstabilityError(f"stopped: more than max_steps = {sol['max_steps']} steps", sim.step, sim.t)
-            target = min(next_h, next_o, t_end)
-            n = max(1, min(sol["chunk"], int(math.ceil((target - sim.t) / sim.dt - 1e-9))))
-            t0 = time.perf_counter()
-            s0 = sim.step
-            try:
-                sim.advance(n)
-            finally:
-                if first_call_s is None:
-                    first_call_s = time.perf_counter() - t0
-                else:
-                    t_loop += time.perf_counter() - t0
-                    steps0 += sim.step - s0
-                if bar is not None:
-                    bar.update(round(min(sim.t, t_end) * 1e6, 3) - bar.n)
-            if sim.t >= next_h * (1 - 1e-9) or sim.t >= t_end * (1 - 1e-12):
-                history_row()
-                next_h = (math.floor(sim.t / h_every + 1e-9) + 1) * h_every
-            if sim.t >= next_o * (1 - 1e-9) or sim.t >= t_end * (1 - 1e-12):
-                out.snapshot()
-                next_o = (math.floor(sim.t / every + 1e-9) + 1) * every
-    except InstabilityError as exc:
-        status, message = "unstable", str(exc)
+    with _Stop() as stop:
         try:
-            history_row()
+            sim._prepare()
+            e0 = history_row()
             out.snapshot()
-        except Exception as exc2:  # the state may be NaN; the earlier output stays
-            message += f" (final snapshot not written: {exc2})"
-    finally:
-        if bar is not None:
-            bar.close()
-        out.close()
-    e = sim.energies()
-    summary.update({
-        "status": status, "message": message, "steps": sim.step, "t_final_s": sim.t, "dt_s": sim.dt,
-        "wall_s": time.perf_counter() - t_wall0, "loop_s": t_loop, "first_call_s": first_call_s,
-        "ns_per_element_cycle": 1e9 * t_loop / steps0 / sim.n_el if steps0 else None,
-        "energy_J_per_m": {k: e[k] for k in ("kinetic", "internal", "fracture", "viscous", "absorbed",
-                                              "contact", "external")},
-        "energy_balance_error": (e["balance"] - e0["balance"]) / max(abs(e0["balance"]), abs(e["external"]),
-                                                                     e["kinetic"] + e["internal"], 1e-300)
-        if e0 else None,
-        "outputs": len(out.entries), "pvd": f"{out.name}.pvd" if out.vtu else None,
-        "png": out.pngs, "png_error": out.png_error,
-    })
+            next_h, next_o = h_every, every
+            while sim.t < t_end * (1 - 1e-12) and stop.signum is None:
+                if sim.step > sol["max_steps"]:
+                    raise InstabilityError(f"stopped: more than max_steps = {sol['max_steps']} steps", sim.step, sim.t)
+                target = min(next_h, next_o, t_end)
+                n = max(1, min(sol["chunk"], int(math.ceil((target - sim.t) / sim.dt - 1e-9))))
+                if first_call_s is None:
+                    n = 1          # the compiling call: one step, so the step rate (and the ETA) is measured after it
+                t0 = time.perf_counter()
+                s0 = sim.step
+                try:
+                    sim.advance(n)
+                finally:
+                    if first_call_s is None:
+                        first_call_s = time.perf_counter() - t0
+                    else:
+                        t_loop += time.perf_counter() - t0
+                        steps0 += sim.step - s0
+                    if progress:
+                        bar = _progress(bar, name, sim.t, t_end)
+                if sim.t >= next_h * (1 - 1e-9) or sim.t >= t_end * (1 - 1e-12):
+                    history_row()
+                    next_h = (math.floor(sim.t / h_every + 1e-9) + 1) * h_every
+                if sim.t >= next_o * (1 - 1e-9) or sim.t >= t_end * (1 - 1e-12):
+                    out.snapshot()
+                    next_o = (math.floor(sim.t / every + 1e-9) + 1) * every
+            if stop.signum is not None:
+                raise KeyboardInterrupt
+        except InstabilityError as exc:
+            status, message = "unstable", str(exc)
+            message += _final_output(history_row, out)
+        except KeyboardInterrupt:
+            signum = stop.signum or signal.SIGINT
+            status = "interrupted"
+            message = f"interrupted by {signal.Signals(signum).name} at step {sim.step}, t = {sim.t:.6g} s"
+            summary["signal"] = int(signum)
+            message += _final_output(history_row, out)
+        except OSError as exc:
+            status, message = "failed", f"cannot write the results in {str(out_dir)!r}: {exc}"
+        finally:
+            if bar is not None:
+                bar.close()
+            out.close()
+        e = sim.energies()
+        summary.update({
+            "status": status, "message": message, "steps": sim.step, "t_final_s": sim.t, "dt_s": sim.dt,
+            "wall_s": time.perf_counter() - t_wall0, "loop_s": t_loop, "first_call_s": first_call_s,
+            "ns_per_element_cycle": 1e9 * t_loop / steps0 / sim.n_el if steps0 else None,
+            "energy_J_per_m": {k: e[k] for k in ("kinetic", "internal", "fracture", "viscous", "absorbed",
+                                                  "contact", "external")},
+            "energy_balance_error": (e["balance"] - e0["balance"]) / max(abs(e0["balance"]), abs(e["external"]),
+                                                                         e["kinetic"] + e["internal"], 1e-300)
+            if e0 else None,
+            "outputs": len(out.entries), "pvd": f"{out.name}.pvd" if out.vtu else None,
+            "png": out.pngs, "png_error": out.png_error,
+        })
+        summarise(c, sim, rec, summary, status, damage0, width, max_contact[0], contact_hist)
+        try:
+            out.summary(summary)
+        except OSError as exc:
+            summary["status"], summary["message"] = "failed", f"cannot write summary.json: {exc}"
+    return summary
+
+
+def _final_output(history_row, out):
+    """A last history row and snapshot after a stop; the state may be NaN: the earlier output stays."""
+    try:
+        history_row()
+        out.snapshot()
+        return ""
+    except Exception as exc:  # noqa: BLE001 -- any failure here only loses the last snapshot
+        return f" (final snapshot not written: {exc})"
+
+
+def _progress(bar, name, t, t_end):
+    """The progress bar in microseconds of simulated time, made after the first (compiling) call
+    so that its rate and ETA come from real steps."""
+    now = round(min(t, t_end) * 1e6, 3)
+    if bar is None:
+        from tqdm import tqdm
+        return tqdm(total=round(t_end * 1e6, 3), initial=now, unit="us", desc=name, leave=True,
+                    bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.4g}/{total:.4g} us [{elapsed}<{remaining}]")
+    bar.update(now - bar.n)
+    return bar
+
+
+def summarise(c, sim, rec, summary, status, damage0, width, max_contact, contact_hist):
+    """The case's key figures into the summary: contact stress and spall band (contact cases),
+    damaged elements, measured and theory wave speed ([wave])."""
     if width > 0:
-        summary["max_contact_stress_Pa"] = max_contact[0]
+        summary["max_contact_stress_Pa"] = max_contact
         ch = np.array(contact_hist)
         # median over the history rows with the interface closed: the plateau rho c v / 2
         summary["contact_stress_median_Pa"] = float(np.median(ch[ch > 0])) if np.any(ch > 0) else 0.0
-    dmg = sim.material.fields(sim.n_el)[0]
+    dmg = np.asarray(sim.material.fields(sim.n_el)[0], dtype=np.float64)
     summary["max_damage"] = float(np.max(dmg)) if dmg.size else 0.0
-    summary["damaged_elements"] = int(np.sum(dmg > np.min(dmg) + 1e-9)) if c["material"]["model"] == "granular" and \
-        c["material"]["griffith"] != "off" else 0
+    griffith = c["material"]["model"] == "granular" and c["material"]["griffith"] != "off"
+    grown = dmg - damage0
+    summary["damaged_elements"] = int(np.sum(grown > 1e-9)) if griffith else 0
+    summary["damaged_fraction"] = summary["damaged_elements"] / sim.n_el
+    if griffith and width > 0:
+        summary.update(spall_band(c, sim, grown))
     if "wave" in rec and status == "ok":
         w = c["wave"]
         try:
@@ -289,8 +456,29 @@ def run(c, out_dir=None, progress=True):
         summary["theory_speed_m_s"] = theory_speed(c, sim)
         if summary.get("measured_speed_m_s"):
             summary["measured_over_theory"] = summary["measured_speed_m_s"] / summary["theory_speed_m_s"]
-    out.summary(summary)
-    return summary
+
+
+SPALL_GROWTH = 0.05    # damage growth (mean beta / alpha) that marks an element of the spall band
+
+
+def spall_band(c, sim, grown):
+    """Where a struck target cracked: the distance range of its elements whose damage grew by
+    more than SPALL_GROWTH from its free back (the face opposite the contact), beside the
+    theory: the two release waves (from the flyer's back and the target's) meet at the flyer's
+    thickness from the target's back."""
+    n = sim._ct[2].mean(axis=0)
+    n /= np.linalg.norm(n)                          # out of the target into the flyer
+    body = np.zeros(sim.n_el, dtype=bool)
+    body[sim.mesh.elem_sets[c["contact"]["body"]]] = True
+    xn = sim.mesh.X @ n
+    back = float(xn[sim.mesh.tri[~body]].min())
+    flyer = float(np.ptp(xn[sim.mesh.tri[body]]))
+    cracked = ~body & (grown > SPALL_GROWTH)
+    d = sim.mesh.centroids()[cracked] @ n - back
+    out = {"spall_theory_m": flyer, "spall_elements": int(cracked.sum())}
+    if d.size:
+        out["spall_band_m"] = [float(d.min()), float(d.max())]
+    return out
 
 
 def impact_stress_theory(c, sim):
