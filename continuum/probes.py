@@ -1,4 +1,4 @@
-"""Recorders of a run: slab-mean velocities (the wave-speed protocol of PHYSICS.md section 5,
+"""Recorders of a run: slab-mean velocities (the wave-speed protocol of docs/continuum.md section 4,
 picked by continuum.picking) and point probes (nearest node / containing element)."""
 import numpy as np
 

@@ -13,6 +13,12 @@ from continuum.case import CaseError
 
 ROOT = Path(__file__).resolve().parents[1]
 GOOD = (ROOT / "cases" / "plane_wave_p" / "case.toml").read_text()
+MATERIAL_ELASTIC = """[material]
+model = "elastic"
+density = 2300.0
+E = 20e9
+nu = 0.25
+"""
 
 
 def write_case(tmp_path, text):
@@ -77,6 +83,9 @@ def test_cli_runs_plane_wave_and_output_reads_back(tmp_path):
     s = json.loads((out / "summary.json").read_text())
     assert s["status"] == "ok"
     assert abs(s["measured_speed_m_s"] / s["theory_speed_m_s"] - 1) < 5e-3
+    # the key figures on the console: measured against theory
+    assert (f"measured speed {s['measured_speed_m_s']:.2f} m/s, theory {s['theory_speed_m_s']:.2f} m/s "
+            f"(ratio {s['measured_over_theory']:.4f})") in r.stdout
     assert abs(s["energy_balance_error"]) < 1e-3
     assert s["code_version"] and s["resolved_case"]["material"]["density"] == 2070.0
     import meshio
@@ -116,12 +125,15 @@ def test_unstable_run_stops_cleanly_and_keeps_output(tmp_path):
     assert (out / "history.csv").read_text().count("\n") >= 2
 
 
-def test_plate_impact_case_contact_stress_and_spall(tmp_path):
+def test_plate_impact_case_contact_stress_and_spall(tmp_path, capsys):
     """The shipped plate impact: contact stress rho c v / 2 within 1 % until the flyer separates;
     the spall plane (where the two release waves meet, 10 mm from the target's back) is where
-    the damage is; the energy balance closes with fracture, viscous and contact terms."""
-    c = case.load(ROOT / "cases" / "plate_impact")
-    s = runner.run(c, tmp_path, progress=False)
+    the damage is; the energy balance closes with fracture, viscous and contact terms.  The
+    console prints these figures."""
+    from continuum.__main__ import main
+    assert main(["run", str(ROOT / "cases" / "plate_impact"), "--out", str(tmp_path), "--quiet"]) == 0
+    printed = capsys.readouterr().out
+    s = json.loads((tmp_path / "summary.json").read_text())
     assert s["status"] == "ok"
     assert s["contact_stress_median_Pa"] / s["contact_stress_theory_Pa"] == pytest.approx(1, abs=0.01)
     import meshio
@@ -132,6 +144,14 @@ def test_plate_impact_case_contact_stress_and_spall(tmp_path):
     assert cracked.any()
     assert np.all(np.abs(y[cracked] - 0.010) < 0.0015)
     assert abs(s["energy_balance_error"]) < 2e-3
+    # the spall band of the summary: the cracked target elements' distance from its back (y = 0)
+    assert s["spall_theory_m"] == pytest.approx(0.010, rel=1e-9)                # the flyer's thickness
+    assert s["spall_band_m"] == pytest.approx([y[cracked].min(), y[cracked].max()], abs=1e-9)
+    assert s["spall_band_m"][0] < 0.010 < s["spall_band_m"][1]
+    assert f"theory rho c v / 2 = {s['contact_stress_theory_Pa'] / 1e6:.4g} MPa" in printed
+    assert (f"spall band {1e3 * s['spall_band_m'][0]:.2f}-{1e3 * s['spall_band_m'][1]:.2f} mm from the target's "
+            "back") in printed and "theory 10.00 mm" in printed
+    assert f"damaged elements {s['damaged_elements']} of 6400" in printed
 
 
 def test_brazilian_disk_splits_along_loaded_diameter(tmp_path):
@@ -150,6 +170,10 @@ def test_brazilian_disk_splits_along_loaded_diameter(tmp_path):
     assert np.all(np.abs(xy[cracked, 0]) < 0.2 * R)
     assert np.ptp(xy[cracked, 1]) > 1.0 * R
     assert abs(s["energy_balance_error"]) < 1e-3
+    # damaged elements (any growth) include the cracked ones; the console line reports them
+    assert cracked.sum() <= s["damaged_elements"] == round(s["damaged_fraction"] * s["n_elements"])
+    from continuum.__main__ import key_figures
+    assert any(f"damaged elements {s['damaged_elements']} of {s['n_elements']}" in x for x in key_figures(s))
 
 
 def test_anisotropic_fabric_from_case(tmp_path):
@@ -178,6 +202,31 @@ def test_png_snapshots_and_a_failed_render_continues(tmp_path):
     assert s["outputs"] == 3
 
 
+FILE_CASE = """
+[mesh]
+kind = "file"
+file = "{file}"
+""" + MATERIAL_ELASTIC + """[solver]
+t_end = 2e-6
+[[bc]]
+set = "base"
+type = "fixed"
+"""
+
+
+def write_gmsh(path, m, lines):
+    """Mesh m as a gmsh 2.2 file: its triangles the physical group 'rock' (tag 3), the boundary
+    edges lines[tag] the line groups of tags 1 'base' and 2 'lid'."""
+    import meshio
+    tags = np.concatenate([np.full(len(e), t) for t, e in lines.items()])
+    mm = meshio.Mesh(np.hstack([m.X, np.zeros((m.n_nodes, 1))]),
+                     [("line", np.vstack(list(lines.values()))), ("triangle", m.tri)],
+                     cell_data={"gmsh:physical": [tags, np.full(m.n_elements, 3)],
+                                "gmsh:geometrical": [tags, np.full(m.n_elements, 3)]},
+                     field_data={"base": np.array([1, 1]), "lid": np.array([2, 1]), "rock": np.array([3, 2])})
+    meshio.write(path, mm, file_format="gmsh22", binary=False)
+
+
 def test_file_mesh_case_with_physical_groups(tmp_path):
     """[mesh] kind = "file": a gmsh mesh's physical groups name the sets the case uses."""
     import meshio
@@ -186,31 +235,10 @@ def test_file_mesh_case_with_physical_groups(tmp_path):
     bnd = m.boundary_edges()
     bottom = bnd[(m.X[bnd, 1] < 1e-12).all(axis=1)]
     top = bnd[(m.X[bnd, 1] > 0.01 - 1e-12).all(axis=1)]
-    pts = np.hstack([m.X, np.zeros((m.n_nodes, 1))])
-    mm = meshio.Mesh(pts, [("line", np.vstack([bottom, top])), ("triangle", m.tri)],
-                     cell_data={"gmsh:physical": [np.r_[np.full(len(bottom), 1), np.full(len(top), 2)],
-                                                  np.full(m.n_elements, 3)],
-                                "gmsh:geometrical": [np.r_[np.full(len(bottom), 1), np.full(len(top), 2)],
-                                                     np.full(m.n_elements, 3)]},
-                     field_data={"base": np.array([1, 1]), "lid": np.array([2, 1]), "rock": np.array([3, 2])})
     d = tmp_path / "filecase"
     d.mkdir()
-    meshio.write(d / "block.msh", mm, file_format="gmsh22", binary=False)
-    (d / "case.toml").write_text("""
-[mesh]
-kind = "file"
-file = "block.msh"
-[material]
-model = "elastic"
-density = 2300.0
-E = 20e9
-nu = 0.25
-[solver]
-t_end = 2e-6
-[[bc]]
-set = "base"
-type = "fixed"
-[[bc]]
+    write_gmsh(d / "block.msh", m, {1: bottom, 2: top})
+    (d / "case.toml").write_text(FILE_CASE.format(file="block.msh") + """[[bc]]
 set = "lid"
 type = "pressure"
 value = 1e6
@@ -263,3 +291,59 @@ def test_any_unknown_key_is_named(section):
         assert "h.toml" in msg and f"[{section}]" in msg and repr(key) in msg
 
     check()
+
+
+def _free_block(force):
+    return f"""
+[mesh]
+kind = "rectangle"
+x_max = 0.02
+y_max = 0.01
+nx = 8
+ny = 4
+
+[sets.left]
+x_max = 0.0
+
+{MATERIAL_ELASTIC}
+[solver]
+t_end = 3e-4
+
+[[bc]]
+type = "point_force"
+{force}
+vector = [3.0, -4.0]
+function = {{ kind = "pulse", value = 2.0, duration = 2e-4, rise = 5e-5 }}
+"""
+
+
+@pytest.mark.parametrize("where", ["at = [0.0199, 0.0051]", 'set = "left"'])
+def test_point_force_impulse_is_the_momentum_of_a_free_body(where):
+    """A point force (the line load of Lamb's problem) F(t) on a free body, at a point or shared
+    by a node set: afterwards the body's momentum is the impulse, the integral of F over the
+    trapezoid pulse: vector * value * (duration - rise) (internal forces sum to zero)."""
+    c = case.from_dict(__import__("tomllib").loads(_free_block(where)), name="free.toml")
+    sim, _ = runner.build(c)
+    sim.run(3e-4, every=200)
+    momentum = (sim.mass[:, None] * sim.velocity_now()).sum(axis=0)
+    np.testing.assert_allclose(momentum, np.array([3.0, -4.0]) * 2.0 * (2e-4 - 5e-5), rtol=1e-4)
+    loaded = np.unique(sim._tr_arrays[0])
+    assert loaded.size == (1 if where.startswith("at") else 5)
+    if where.startswith("at"):
+        assert sim.mesh.X[loaded[0]].tolist() == [0.02, 0.005]           # the nearest node
+
+
+def test_empty_physical_group_is_named_on_stderr(tmp_path, capsys):
+    from continuum import mesh as mesh_mod
+    from continuum.__main__ import main
+    m = mesh_mod.rectangle(0, 0.01, 0, 0.01, 2, 2)
+    bnd = m.boundary_edges()
+    bottom = bnd[(m.X[bnd, 1] < 1e-12).all(axis=1)]
+    d = tmp_path / "c"
+    d.mkdir()
+    write_gmsh(d / "m.msh", m, {1: bottom})                     # no line of group 2, 'lid'
+    (d / "case.toml").write_text(FILE_CASE.format(file="m.msh"))
+    assert main(["run", str(d), "--out", str(tmp_path / "out"), "--quiet"]) == 0
+    err = capsys.readouterr().err
+    assert "warning: " in err and "m.msh: physical group 'lid' (dimension 1, tag 2) has no cells" in err
+    assert "'base'" not in err and "'rock'" not in err
