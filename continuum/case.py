@@ -28,6 +28,8 @@ NUM = (int, float)
 NAME_PATTERN = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}"     # a run name is a file name: no path, no glob characters
 MAX_CASE_BYTES = 1 << 20                             # a case file is a page of text
 MAX_NESTING = 32                                     # tables / lists inside each other
+COORD = (-1e6, 1e6)                                  # m: the range of generated mesh coordinates
+MIN_RESOLUTION = 1e-9                                # element size / coordinate magnitude (float64 resolves it)
 MAX_ELEMENTS = 4_000_000                             # default of [mesh] max_elements
 MEMORY_FRACTION = 0.8                                # default of [mesh] max_memory_gb: this share of the RAM
 # bytes of a run (measured peak RSS of runner.run, 2e4 and 1e5 elements): the interpreter and
@@ -79,11 +81,11 @@ DAMAGE = {  # constitutive.damage.from_spec
               choices=("isotropic", "case1", "case2", "tabulated", "rotated")),
     "beta0": K(NUM, None, "crack half-width over R (isotropic, case1, case2); every beta < alpha", nonneg=True),
     "beta1": K(NUM, None, "case1: cos^2 amplitude (Eq. 9); case2: the beta of |theta| < phi (Eq. 10)", nonneg=True),
-    "phi_deg": K(NUM, None, "case1/case2 angle (degrees)"),
+    "phi_deg": K(NUM, None, "case1/case2 angle (degrees)", range=(-360.0, 360.0)),
     "theta_deg": K(list, None, "tabulated: bond angles (degrees)"),
     "beta": K(list, None, "tabulated: beta at theta_deg"),
     "of": K(dict, None, "rotated: the pattern to rotate"),
-    "psi_deg": K(NUM, None, "rotated: counter-clockwise rotation (degrees)"),
+    "psi_deg": K(NUM, None, "rotated: counter-clockwise rotation (degrees)", range=(-360.0, 360.0)),
 }
 DAMAGE_NEEDS = {"isotropic": ("beta0",), "case1": ("beta0", "beta1"), "case2": ("beta0", "beta1", "phi_deg"),
                 "tabulated": ("theta_deg", "beta"), "rotated": ("of", "psi_deg")}
@@ -103,13 +105,13 @@ SCHEMA = {
     },
     "mesh": {
         "kind": R(str, "rectangle | disk | file", choices=("rectangle", "disk", "file")),
-        "x_min": K(NUM, 0.0, "rectangle (m)"), "x_max": K(NUM, None, "rectangle (m)"),
-        "y_min": K(NUM, 0.0, "rectangle (m)"), "y_max": K(NUM, None, "rectangle (m)"),
+        "x_min": K(NUM, 0.0, "rectangle (m)", range=COORD), "x_max": K(NUM, None, "rectangle (m)", range=COORD),
+        "y_min": K(NUM, 0.0, "rectangle (m)", range=COORD), "y_max": K(NUM, None, "rectangle (m)", range=COORD),
         "nx": K(int, None, "rectangle: squares along x", positive=True),
         "ny": K(int, None, "rectangle: squares along y", positive=True),
-        "radius": K(NUM, None, "disk radius (m)", positive=True),
+        "radius": K(NUM, None, "disk radius (m)", positive=True, range=(1e-6, COORD[1])),
         "n_rings": K(int, None, "disk: rings of elements", positive=True),
-        "x0": K(NUM, 0.0, "disk centre x (m)"), "y0": K(NUM, 0.0, "disk centre y (m)"),
+        "x0": K(NUM, 0.0, "disk centre x (m)", range=COORD), "y0": K(NUM, 0.0, "disk centre y (m)", range=COORD),
         "file": K(str, None, "file: mesh path relative to the case directory and inside it (.msh, .vtu, ...)"),
         "holes": K(list, None, "circular cavities [[xc, yc, r], ...]: elements with their centroid inside removed",
                    items="circle"),
@@ -148,9 +150,9 @@ SCHEMA = {
     },
     "solver": {
         "t_end": R(NUM, "end time (s)", positive=True),
-        "safety": K(NUM, 0.8, "time step / critical step", positive=True),
-        "b1": K(NUM, 0.06, "linear bulk viscosity (0 = off)", nonneg=True),
-        "b2": K(NUM, 1.2, "quadratic bulk viscosity (0 = off)", nonneg=True),
+        "safety": K(NUM, 0.8, "time step / critical step", positive=True, range=(1e-6, 2.0)),
+        "b1": K(NUM, 0.06, "linear bulk viscosity (0 = off)", range=(0.0, 10.0)),
+        "b2": K(NUM, 1.2, "quadratic bulk viscosity (0 = off)", range=(0.0, 100.0)),
         "periodic": K(bool, False, "pair the x_min and x_max sides (rectangle or file meshes with straight sides)"),
         "gravity": K(list, None, "[g_x, g_y] (m/s^2)", length=2),
         "chunk": K(int, 200, "steps per compiled call between callbacks", positive=True),
@@ -162,8 +164,8 @@ SCHEMA = {
     "initial_stress": {
         "kind": R(str, "uniform | geostatic", choices=("uniform", "geostatic")),
         "stress": K(list, None, "uniform: [s11, s22, s12] (Pa)", length=3),
-        "surface_y": K(NUM, None, "geostatic: y of the free surface (m)"),
-        "k0": K(NUM, 1.0, "geostatic: horizontal / vertical stress ratio", nonneg=True),
+        "surface_y": K(NUM, None, "geostatic: y of the free surface (m)", range=COORD),
+        "k0": K(NUM, 1.0, "geostatic: horizontal / vertical stress ratio", nonneg=True, range=(0.0, 100.0)),
     },
     "contact": {
         "body": R(str, "element set that may separate from the rest (tension-free interface)"),
@@ -184,7 +186,8 @@ SCHEMA = {
         "fraction": K(NUM, PICK_FRACTION, "pick at this fraction of the first peak (the project protocol, shared with "
                       "the DEM), 0 < fraction <= 1", range=(1e-6, 1.0)),
         "interior": K(list, [0.2, 0.8], "slab range used in the fit (fractions of the height)", length=2),
-        "direction_deg": K(NUM, 90.0, "propagation direction for the theory speed (degrees from x)"),
+        "direction_deg": K(NUM, 90.0, "propagation direction for the theory speed (degrees from x)",
+                           range=(-360.0, 360.0)),
     },
 }
 MESH_KEYS = {"rectangle": ("x_min", "x_max", "y_min", "y_max", "nx", "ny"), "disk": ("radius", "n_rings", "x0", "y0"),
@@ -249,7 +252,8 @@ def is_number(v):
 
 
 def _check_items(v, key, k, where, file):
-    """The entries of a list: numbers, points [x, y], circles [x, y, r > 0] or tables; all finite."""
+    """The entries of a list: numbers, points [x, y], circles [x, y, r > 0] (returned as floats)
+    or tables (returned as they are); all finite."""
     bad = f"{file}: [{where}] key {k!r}"
     if key.max_items and len(v) > key.max_items:
         raise CaseError(f"{bad}: at most {key.max_items} entries, got {len(v)}")
@@ -257,17 +261,18 @@ def _check_items(v, key, k, where, file):
         for i, x in enumerate(v):
             if not isinstance(x, dict):
                 raise CaseError(f"{bad}: entry {i} must be a table, got {x!r}")
-        return
+        return v
     if key.items == "number":
         for i, x in enumerate(v):
             if not is_number(x):
                 raise CaseError(f"{bad}: expected a list of finite numbers, entry {i} is {x!r}")
-        return
+        return [float(x) for x in v]
     n, form = {"point": (2, "[x, y]"), "circle": (3, "[xc, yc, r] with r > 0")}[key.items]
     for i, x in enumerate(v):
         if not (isinstance(x, list) and len(x) == n and all(is_number(y) for y in x)) or (
                 key.items == "circle" and not x[2] > 0):
             raise CaseError(f"{bad}: entry {i} must be {form} of finite numbers, got {x!r}")
+    return [[float(y) for y in x] for x in v]
 
 
 def check_table(table, schema, where, file):
@@ -306,7 +311,9 @@ def check_table(table, schema, where, file):
         if key.length and isinstance(v, list) and len(v) != key.length:
             raise CaseError(f"{file}: [{where}] key {k!r}: expected a list of {key.length} values, got {v!r}")
         if isinstance(v, list):
-            _check_items(v, key, k, where, file)
+            v = _check_items(v, key, k, where, file)
+        elif float in key.types and isinstance(v, int) and not isinstance(v, bool):
+            v = float(v)                       # numpy takes a float; a Python int beyond 2**63 it does not
         out[k] = v
     return out
 
@@ -462,6 +469,14 @@ def validate(raw, file="case.toml", base_dir=None):
     if m["kind"] == "rectangle":
         if not (m["x_max"] > m["x_min"] and m["y_max"] > m["y_min"]):
             raise CaseError(f"{file}: [mesh] expected x_max > x_min and y_max > y_min")
+        h = min((m["x_max"] - m["x_min"]) / m["nx"], (m["y_max"] - m["y_min"]) / m["ny"])
+        scale = max(abs(m[k]) for k in ("x_min", "x_max", "y_min", "y_max"))
+    elif m["kind"] == "disk":
+        h, scale = m["radius"] / m["n_rings"], max(abs(m["x0"]), abs(m["y0"])) + m["radius"]
+    if m["kind"] != "file" and h < MIN_RESOLUTION * scale:
+        raise CaseError(f"{file}: [mesh] elements of {h:.3g} m at coordinates up to {scale:.3g} m: below the "
+                        f"resolution of the numbers ({MIN_RESOLUTION:g} of the coordinates); expected larger "
+                        "elements or coordinates nearer the origin")
     if c["solver"]["periodic"] and m["kind"] == "disk":
         raise CaseError(f"{file}: [solver] key 'periodic': a disk has no straight x_min and x_max sides to pair; "
                         "expected periodic = false, or a rectangle or file mesh")

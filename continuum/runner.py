@@ -345,6 +345,9 @@ def run(c, out_dir=None, progress=True):
             while sim.t < t_end * (1 - 1e-12) and stop.signum is None:
                 if sim.step > sol["max_steps"]:
                     raise InstabilityError(f"stopped: more than max_steps = {sol['max_steps']} steps", sim.step, sim.t)
+                if not sim.dt > 0:           # the deformed mesh's critical step collapsed (not finite or 0)
+                    raise InstabilityError(f"unstable at step {sim.step}, t = {sim.t:.6g} s: the time step fell to "
+                                           f"{sim.dt!r} (an element collapsed)", sim.step, sim.t)
                 target = min(next_h, next_o, t_end)
                 n = max(1, min(sol["chunk"], int(math.ceil((target - sim.t) / sim.dt - 1e-9))))
                 if first_call_s is None:
