@@ -15,7 +15,9 @@ import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
-from constitutive import fabric
+import numpy as np
+
+from constitutive import damage, fabric
 
 from .picking import PICK_FRACTION
 
@@ -375,8 +377,6 @@ def check_damage(d, where, file, alpha=None):
     if d["kind"] == "rotated":
         d["of"] = check_damage(d["of"], where + ".of", file)
     try:
-        import numpy as np
-        from constitutive import damage
         pat = damage.from_spec(d)
         theta = np.linspace(-0.5 * np.pi, 0.5 * np.pi, 3601)
         top = float(np.max(pat(theta)))
@@ -404,7 +404,6 @@ def _check_sets(sets, file):
             if lo in s and hi in s and s[lo] > s[hi]:
                 raise CaseError(f"{file}: [{w}] key {lo!r}: expected {lo} <= {hi}, got {s[lo]!r} > {s[hi]!r}")
         if "expr" in s:
-            import numpy as np
             try:
                 parse_expression(s["expr"], f"{file}: [{w}] key 'expr'")(np.zeros(2), np.ones(2))
             except MeshError as exc:

@@ -70,6 +70,12 @@ damage = { kind = "isotropic", beta0 = 0.05 }
 BOTTOM = "[sets.bottom]\ny_max = 0.0\n"
 
 
+def disk(radius, n_rings):
+    """The edit that turns the rectangle of ELASTIC / GRANULAR into a disk."""
+    return ('kind = "rectangle"\nx_max = 0.01\ny_max = 0.01\nnx = 2\nny = 2',
+            f'kind = "disk"\nradius = {radius}\nn_rings = {n_rings}')
+
+
 def edited(base, *edits, append=""):
     text = base
     for old, new in edits:
@@ -242,8 +248,7 @@ TABLE = [
       r"\[mesh\] key 'file': .*the points are not in a plane z = const", id="3d-triangles-in-mesh-file"),
     P(lambda tmp: file_mesh_case(tmp, tri=[[0, 1, 2], [0, 2, -1]]),
       r"\[mesh\] key 'file': .*a triangle refers to node index -1", id="node-index-minus-one"),
-    P(case_with(ELASTIC, ('kind = "rectangle"\nx_max = 0.01\ny_max = 0.01\nnx = 2\nny = 2',
-                          'kind = "disk"\nradius = 0.01\nn_rings = 2'), ("t_end = 2e-6", "t_end = 2e-6\nperiodic = true")),
+    P(case_with(ELASTIC, disk("0.01", 2), ("t_end = 2e-6", "t_end = 2e-6\nperiodic = true")),
       r"\[solver\] key 'periodic': a disk has no straight x_min and x_max sides", id="periodic-on-a-disk"),
     P(case_with(ELASTIC, ("t_end = 2e-6", "t_end = 2e-6\ngravity = [nan, 0.0]")),
       r"\[solver\] key 'gravity': expected a list of finite numbers, entry 0 is nan", id="nan-in-gravity"),
@@ -259,8 +264,7 @@ TABLE = [
       r"\[bc\.1\.function\] key 'value': expected a finite number", id="integer-beyond-float"),
     P(case_with(ELASTIC, ("t_end = 2e-6", "t_end = 2e-6\nsafety = 1e300")),
       r"\[solver\] key 'safety': expected 1e-06 <= safety <= 2", id="safety-1e300-overflows-dt-squared"),
-    P(case_with(ELASTIC, ('kind = "rectangle"\nx_max = 0.01\ny_max = 0.01\nnx = 2\nny = 2',
-                          'kind = "disk"\nradius = 1e-300\nn_rings = 2')),
+    P(case_with(ELASTIC, disk("1e-300", 2)),
       r"\[mesh\] key 'radius': expected 1e-06 <= radius <= 1e\+06", id="disk-radius-1e-300"),
     P(case_with(ELASTIC, ("x_max = 0.01", "x_min = 999999.0\nx_max = 999999.000001")),
       r"\[mesh\] elements of 5e-07 m at coordinates up to 1e\+06 m: below the resolution", id="mesh-below-float-resolution"),
@@ -270,8 +274,7 @@ TABLE = [
     P(case_with(ELASTIC, ("nx = 2\nny = 2", "nx = 100000\nny = 100000")),
       r"\[mesh\] nx = 100000, ny = 100000: 20,000,000,000 elements .* more than max_elements = 4,000,000",
       id="nx-1e5"),
-    P(case_with(ELASTIC, ('kind = "rectangle"\nx_max = 0.01\ny_max = 0.01\nnx = 2\nny = 2',
-                          'kind = "disk"\nradius = 0.01\nn_rings = 1000000')),
+    P(case_with(ELASTIC, disk("0.01", 1000000)),
       r"\[mesh\] n_rings = 1000000: 6,000,000,000,000 elements .* more than max_elements", id="n_rings-1e6"),
     P(case_with(ELASTIC, ("ny = 2", "ny = 2\nmax_memory_gb = 0.01")),
       r"\[mesh\] nx = 2, ny = 2: 8 elements need about 0\.25 GB, more than max_memory_gb = 0\.01", id="memory-limit"),
