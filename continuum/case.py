@@ -370,8 +370,8 @@ def function_table(f):
 
 
 def check_damage(d, where, file, alpha=None):
-    """A damage pattern table; with alpha, every bond's beta must stay below alpha (Eq. 8 would
-    otherwise clip the bond to zero stiffness)."""
+    """A damage pattern table; with alpha, no bond's beta may exceed alpha (beta = alpha is a
+    severed bond, zero stiffness; a larger beta has no meaning and used to be clipped silently)."""
     given = d if isinstance(d, dict) else {}
     d = _by_kind(check_table(d, DAMAGE, where, file), given, "kind", DAMAGE_KEYS, DAMAGE_NEEDS, where, file)
     if d["kind"] == "rotated":
@@ -382,9 +382,9 @@ def check_damage(d, where, file, alpha=None):
         top = float(np.max(pat(theta)))
     except ValueError as exc:
         raise CaseError(f"{file}: [{where}] {exc}") from None
-    if alpha is not None and not top < alpha:
-        raise CaseError(f"{file}: [{where}] beta reaches {top:.6g}, expected beta < alpha = {alpha:g} for every bond "
-                        "(a bond with beta >= alpha has no cement left)")
+    if alpha is not None and not top <= alpha * (1 + 1e-12):
+        raise CaseError(f"{file}: [{where}] beta reaches {top:.6g}, expected beta <= alpha = {alpha:g} for every bond "
+                        "(beta = alpha is a severed bond; a crack cannot be wider than the cement)")
     return d
 
 

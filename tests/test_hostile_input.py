@@ -224,7 +224,7 @@ TABLE = [
     P(fifo_mesh, r"\[mesh\] key 'file': .*m\.vtu' is not a regular file", id="mesh-file-is-a-fifo"),
     # -- silently wrong before
     P(case_with(GRANULAR, ("beta0 = 0.05", "beta0 = 0.6")),
-      r"\[material\.damage\] beta reaches 0\.6, expected beta < alpha = 0\.5", id="beta-above-alpha"),
+      r"\[material\.damage\] beta reaches 0\.6, expected beta <= alpha = 0\.5", id="beta-above-alpha"),
     P(case_with(GRANULAR, ('kind = "isotropic", beta0 = 0.05', 'kind = "case1", beta0 = 0.3, beta1 = 0.3')),
       r"\[material\.damage\] beta reaches 0\.6", id="case1-peak-above-alpha"),
     P(case_with(ELASTIC, ("E = 20e9", "E = 1e-300")), r"\[material\] key 'E': expected 1000 <= E <= 1e\+13", id="E-1e-300"),
