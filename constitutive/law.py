@@ -319,9 +319,11 @@ def voigt_array(mat: GranularLaw):
                      np.stack([v[:, 4], v[:, 5], v[:, 2]], -1)], axis=1)
 
 
-def damage_scalar(mat: GranularLaw):
-    """Mean beta/alpha per element (fabric-weighted): 0 intact, 1 all bonds severed."""
-    return mat.beta @ mat.weights / mat.fabric.alpha
+def damage_scalar(mat: GranularLaw, elements=None):
+    """Mean beta/alpha per element (fabric-weighted): 0 intact, 1 all bonds severed; for all
+    elements or only the given ones."""
+    beta = mat.beta if elements is None else mat.beta[np.asarray(elements, dtype=np.int64)]
+    return beta @ mat.weights / mat.fabric.alpha
 
 
 def damage_tensor(mat: GranularLaw):

@@ -746,6 +746,38 @@ def wave_modulus_ratios(gvoigt, closure, m0inv, stab):
         stab[e] = wave_modulus_ratio(gvoigt, e, closure, m0inv)
 
 
+@njit(cache=True, inline="always")
+def interior_velocity(i, fT, minv, mass, v, gravity, dt):
+    """v^n = v^{n-1/2} + dt/2 (f^n / m + g) of node i, f^n the element chunks' forces fT summed."""
+    fx = 0.0
+    fy = 0.0
+    for t in range(fT.shape[0]):
+        fx += fT[t, i, 0]
+        fy += fT[t, i, 1]
+    g = 1.0 if mass[i] > 0.0 else 0.0
+    return (v[i, 0] + 0.5 * dt * (fx * minv[i] + g * gravity[0]),
+            v[i, 1] + 0.5 * dt * (fy * minv[i] + g * gravity[1]))
+
+
+@njit(cache=True, parallel=True)
+def kinetic_energy_interior(fT, minv, mass, v, u, gravity, dt, fix_nodes):
+    """Kinetic energy at the integer step with interior_velocity at every node, that part of it
+    on fix_nodes alone (whose v^n the boundary fix-ups change: the caller replaces it), and the
+    work of gravity sum m g.u; one pass."""
+    ke = 0.0
+    wg = 0.0
+    for i in prange(v.shape[0]):
+        vx, vy = interior_velocity(i, fT, minv, mass, v, gravity, dt)
+        ke += 0.5 * mass[i] * (vx * vx + vy * vy)
+        wg += mass[i] * (gravity[0] * u[i, 0] + gravity[1] * u[i, 1])
+    ke_fix = 0.0
+    for k in range(fix_nodes.shape[0]):
+        i = fix_nodes[k]
+        vx, vy = interior_velocity(i, fT, minv, mass, v, gravity, dt)
+        ke_fix += 0.5 * mass[i] * (vx * vx + vy * vy)
+    return ke, ke_fix, wg
+
+
 @njit(cache=True, parallel=True)
 def strain_energy_total(tri, G, u, S):
     """Stored energy sum_e A (S : E)/2 for a law linear in E at fixed damage (secant form; with an

@@ -62,6 +62,10 @@ class Elastic:
         """Cell fields for output: damage, damage direction, effective moduli (n_el, 6)."""
         return np.zeros(n_el), np.zeros(n_el), np.tile(voigt6(self.C), (n_el, 1))
 
+    def damage(self, elements):
+        """The damage scalar of the given elements (none: elastic)."""
+        return np.zeros(len(elements))
+
 
 @dataclass
 class Granular:
@@ -81,6 +85,10 @@ class Granular:
 
     def fields(self, n_el):
         return law.damage_scalar(self.law), law.damage_direction(self.law), self.law.voigt[:, :6].copy()
+
+    def damage(self, elements):
+        """The damage scalar (constitutive.law.damage_scalar) of the given elements only."""
+        return law.damage_scalar(self.law, elements)
 
 
 def granular_from_spec(spec, n_el, beta_init):

@@ -320,11 +320,12 @@ def run(c, out_dir=None, progress=True):
         row = [sim.t, e["kinetic"], e["internal"], e["fracture"], e["viscous"], e["absorbed"], e["contact"],
                e["external"], e["balance"], cs, sim.dt]
         if len(rec["probe_nodes"]):
-            vn = sim.velocity_now()
-            sig = sim.cauchy_stress()
-            dmg = sim.material.fields(sim.n_el)[0]
-            for n_, e_ in zip(rec["probe_nodes"], rec["probe_elems"]):
-                row += [vn[n_, 0], vn[n_, 1], sig[e_, 0], sig[e_, 1], sig[e_, 2], float(dmg[e_])]
+            # the probes' own nodes and elements only: a row's cost does not grow with the mesh
+            vn = sim.velocity_now(rec["probe_nodes"])
+            sig = sim.cauchy_stress(rec["probe_elems"])
+            dmg = sim.material.damage(rec["probe_elems"])
+            for k in range(len(rec["probe_nodes"])):
+                row += [vn[k, 0], vn[k, 1], sig[k, 0], sig[k, 1], sig[k, 2], float(dmg[k])]
         out.history([float(x) for x in row])
         if "wave" in rec:
             rec["wave"](sim)

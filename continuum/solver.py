@@ -284,6 +284,8 @@ class Solver:
                    ct_a, ct_b, ct_n, self.ct_open, self.ct_force, vb_node, vb_dir, vb_tab,
                    np.zeros(vb_node.shape[0]))
         self._vb_arrays = (vb_node, vb_dir, vb_tab)
+        # the nodes whose integer-step velocity a boundary fix-up changes (energies() treats them apart)
+        self._fix_nodes = np.unique(np.concatenate([tr_node, vb_node, ct_a, ct_b])).astype(np.int64)
         self._tr_arrays = (tr_node, tr_vec, tr_tab)
         self.mat_arrays = self.material.kernel_arrays(self.n_el)
         self._prepared = True
@@ -405,20 +407,29 @@ class Solver:
         The accumulated work runs to the last half step; the half step to t^n is added here
         (reactions and tractions at t^n times the mean of v^{n-1/2} and v^n over dt/2), which
         keeps the balance second-order accurate with the integer-step kinetic energy."""
-        vn, f, ft = self._integer_step()
-        ke = 0.5 * float(np.sum(self.mass[:, None] * vn * vn))
+        if not self._prepared:
+            self._prepare()
+        # one compiled pass over all nodes with the interior formula v^n = v + dt/2 a; the few
+        # boundary nodes whose v^n the fix-ups change (tractions, prescribed velocities, contact)
+        # are then recomputed exactly by _integer_step on them alone
+        ke_all, ke_fix_plain, work_g = kernels.kinetic_energy_interior(self.fT, self.minv, self.mass, self.v,
+                                                                       self.u, self.gravity, self.dt,
+                                                                       self._fix_nodes)
+        fix = self._fix_nodes
+        vn, f, ft = self._integer_step(fix)
+        ke = ke_all - ke_fix_plain + 0.5 * float(np.sum(self.mass[fix, None] * vn * vn))
         ie = float(kernels.strain_energy_total(self.tri, self.G, self.u, self.S))
         d = dict(zip(ENERGY_KEYS, (float(x) for x in self.energy)))
-        vmid = 0.5 * (self.v + vn)
+        v = self.v[fix]
         half = 0.25 * self.dt
-        d["external"] += float(np.sum(ft * (self.v + vn))) * half
+        d["external"] += float(np.sum(ft * (v + vn))) * half
         vb_node, vb_dir, _ = self._vb_arrays
         if vb_node.size:
-            i, k = vb_node, vb_dir
-            r = self.mass[i] * (vn[i, k] - self.v[i, k]) * 2.0 / self.dt - f[i, k] - ft[i, k] - self.mass[i] * self.gravity[k]
-            d["external"] += float(np.sum(r * vmid[i, k])) * 0.5 * self.dt
-        if np.any(self.gravity):
-            d["external"] += float(np.sum(self.mass[:, None] * self.gravity * self.u))
+            i, k = _positions(fix, vb_node)[0], vb_dir
+            m = self.mass[vb_node]
+            r = m * (vn[i, k] - v[i, k]) * 2.0 / self.dt - f[i, k] - ft[i, k] - m * self.gravity[k]
+            d["external"] += float(np.sum(r * 0.5 * (v[i, k] + vn[i, k]))) * 0.5 * self.dt
+        d["external"] += work_g
         d["kinetic"], d["internal"] = ke, ie
         d["balance"] = ke + ie + d["viscous"] + d["fracture"] + d["absorbed"] + d["contact"] - d["external"]
         return d
