@@ -1,6 +1,6 @@
 """Fibre model of one cement bond between two disks (paper Fig. 1, Eq. 1).
 
-Geometry (PHYSICS.md section 1), per unit out-of-plane thickness, SI units:
+Geometry (docs/theory.md section 1), per unit out-of-plane thickness, SI units:
     alpha  half-width of the cement, over the (smaller) radius
     beta   half-width of the crack in the cement's mid-plane, over the (smaller) radius
     delta  half the surface-to-surface gap, over the (smaller) radius; a = 1 + delta
@@ -14,6 +14,13 @@ Two evaluations of the same integrals:
     - sqrt(R_j^2 - y^2), with alpha, beta relative to the smaller radius (parallel-bond
     convention).  `pair_stiffnesses` picks the right one; both are tested against each other.
 
+Two stiffness models (`model_stiffnesses`, the one function the DEM, the continuum law, the
+theory and the Griffith growth all take their stiffnesses from):
+  * "exact" (STIFFNESS_EXACT): the fibre integrals above at the current crack, Eq. 1 family;
+  * "linear" (STIFFNESS_LINEAR): Eq. 8's linearisation, every stiffness of the intact bond scaled
+    by the intact ligament fraction, k(beta) = k(0) (alpha - beta) / alpha.
+A model travels into compiled code as a float code (a slot of a solver's parameter array).
+
 Every function here is a numba njit function over float64 scalars, callable from numba
 kernels (DEM, continuum law) and from Python; `*_array` wrappers take numpy arrays.
 """
@@ -26,6 +33,18 @@ from numba import njit
 # 1/h(y) is analytic with its nearest singularity at distance ~sqrt(gap * R) from the
 # interval, so 32 points reach round-off for delta >= 0.02 (tested).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(32)
+
+# stiffness models: float codes (solvers carry them in their float parameter arrays)
+STIFFNESS_EXACT = 0.0
+STIFFNESS_LINEAR = 1.0
+STIFFNESS_MODELS = {"exact": STIFFNESS_EXACT, "linear": STIFFNESS_LINEAR}
+
+
+def stiffness_code(name):
+    """The float code of a stiffness model name ("exact" or "linear"); ValueError otherwise."""
+    if not isinstance(name, str) or name not in STIFFNESS_MODELS:
+        raise ValueError(f"stiffness must be one of {sorted(STIFFNESS_MODELS)}, got {name!r}")
+    return STIFFNESS_MODELS[name]
 
 
 @njit(cache=True)
@@ -65,7 +84,7 @@ def bond_normal_stiffness(alpha, beta, delta, E_b):
 
 @njit(cache=True)
 def bond_shear_stiffness(alpha, beta, delta, E_b, nu_b):
-    """Shear analogue of Eq. 1 (PHYSICS.md section 2): k_s = G_b [S(asin alpha) - S(asin beta)]."""
+    """Shear analogue of Eq. 1 (docs/theory.md section 2): k_s = G_b [S(asin alpha) - S(asin beta)]."""
     G_b = E_b / (2.0 * (1.0 + nu_b))
     return bond_normal_stiffness(alpha, beta, delta, G_b)
 
@@ -118,28 +137,46 @@ def pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b):
 
 
 @njit(cache=True)
+def model_stiffnesses(model, alpha, beta, R_i, R_j, d, E_b, nu_b):
+    """(k_n, k_s, k_b) of a bond under stiffness model `model` (STIFFNESS_EXACT or
+    STIFFNESS_LINEAR, see the module docstring); arguments as `pair_stiffnesses`.
+
+    "exact" is `pair_stiffnesses` at the current crack beta; "linear" is Eq. 8's
+    k(beta) = k(0) (alpha - beta) / alpha applied to all three stiffnesses of the intact bond.
+    """
+    if beta >= alpha:
+        return 0.0, 0.0, 0.0
+    if model == STIFFNESS_LINEAR:
+        kn, ks, kb = pair_stiffnesses(alpha, 0.0, R_i, R_j, d, E_b, nu_b)
+        lin = (alpha - beta) / alpha
+        return kn * lin, ks * lin, kb * lin
+    return pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b)
+
+
+@njit(cache=True)
 def pair_delta(R_i, R_j, d):
-    """delta of a pair: half the surface gap over the smaller radius (PHYSICS.md section 1)."""
+    """delta of a pair: half the surface gap over the smaller radius (docs/theory.md section 1)."""
     return 0.5 * (d - R_i - R_j) / min(R_i, R_j)
 
 
 @njit(cache=True)
-def _stiffness_arrays(alpha, beta, R_i, R_j, d, E_b, nu_b, kn, ks, kb):
+def _stiffness_arrays(model, alpha, beta, R_i, R_j, d, E_b, nu_b, kn, ks, kb):
     for b in range(beta.shape[0]):
-        kn[b], ks[b], kb[b] = pair_stiffnesses(alpha[b], beta[b], R_i[b], R_j[b], d[b], E_b, nu_b)
+        kn[b], ks[b], kb[b] = model_stiffnesses(model, alpha[b], beta[b], R_i[b], R_j[b], d[b], E_b, nu_b)
 
 
-def pair_stiffnesses_array(alpha, beta, R_i, R_j, d, E_b, nu_b):
-    """Vectorised `pair_stiffnesses` over arrays of bonds; returns (k_n, k_s, k_b) arrays."""
+def pair_stiffnesses_array(alpha, beta, R_i, R_j, d, E_b, nu_b, stiffness="exact"):
+    """Vectorised `model_stiffnesses` over arrays of bonds; returns (k_n, k_s, k_b) arrays."""
+    model = stiffness_code(stiffness)
     arrs = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (alpha, beta, R_i, R_j, d)))
     flat = [np.ascontiguousarray(x.ravel()) for x in arrs]
     out = [np.empty_like(flat[0]) for _ in range(3)]
-    _stiffness_arrays(*flat, float(E_b), float(nu_b), *out)
+    _stiffness_arrays(model, *flat, float(E_b), float(nu_b), *out)
     return tuple(o.reshape(arrs[0].shape) for o in out)
 
 
-def bond_stiffnesses_array(alpha, beta, delta, R, E_b, nu_b):
-    """(k_n, k_s, k_b) for equal-radius bonds given (alpha, beta, delta, R) arrays (Eq. 1 family)."""
+def bond_stiffnesses_array(alpha, beta, delta, R, E_b, nu_b, stiffness="exact"):
+    """(k_n, k_s, k_b) for equal-radius bonds given (alpha, beta, delta, R) arrays."""
     alpha, beta, delta, R = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (alpha, beta, delta, R)))
     d = 2.0 * R * (1.0 + delta)
-    return pair_stiffnesses_array(alpha, beta, R, R, d, E_b, nu_b)
+    return pair_stiffnesses_array(alpha, beta, R, R, d, E_b, nu_b, stiffness)

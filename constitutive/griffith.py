@@ -1,7 +1,9 @@
 """Generalized Griffith criterion (paper Eq. 2) and finite-rate, subcycled crack growth.
 
 One implementation serves the DEM's bonds and the continuum law's orientation bins, so that
-"identical damage" means identical code (PHYSICS.md section 3).
+"identical damage" means identical code (docs/theory.md section 5).  The stiffness that turns a
+displacement into the ligament stress is the bond's stiffness model (`bond.model_stiffnesses`),
+the same one the solver's stress uses: the force that cracks a bond is the force it carries.
 
 Conventions: c = beta * R is the current crack length (R the smaller radius of the pair),
 sigma_n and sigma_s are the mean normal and shear stress on the intact ligament of width
@@ -13,7 +15,7 @@ import math
 
 from numba import njit
 
-from .bond import pair_stiffnesses
+from .bond import model_stiffnesses
 
 
 @njit(cache=True)
@@ -42,21 +44,22 @@ def bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T):
 
 @njit(cache=True)
 def crack_growth_rate(f, v_max):
-    """Finite-rate growth law dc/dt = v_max (1 - 1/f) for f > 1, else 0 (PHYSICS.md section 3)."""
+    """Finite-rate growth law dc/dt = v_max (1 - 1/f) for f > 1, else 0 (docs/theory.md section 5)."""
     if f <= 1.0:
         return 0.0
     return v_max * (1.0 - 1.0 / f)
 
 
 @njit(cache=True)
-def grow_crack_subcycled(beta, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max):
+def grow_crack_subcycled(beta, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max, stiffness):
     """Grow a bond's crack over one time step dt at imposed bond displacements (u_n, u_s).
 
     Subcycling (paper, after Eq. 2): within the step the displacement is imposed; the crack
     grows in sub-steps, the stiffness, ligament stress and Griffith ratio being recomputed
     after each, until the step is used up or f <= 1.  A sub-step grows beta by at most
     dbeta_max (forward Euler in the rate law; first order in dbeta_max).  A crack reaching
-    alpha severs the bond: the returned beta is then exactly alpha.
+    alpha severs the bond: the returned beta is then exactly alpha.  `stiffness` is the model
+    code (bond.STIFFNESS_EXACT or bond.STIFFNESS_LINEAR) of `bond.model_stiffnesses`.
 
     Returns (beta_new, n_substeps).
     """
@@ -64,7 +67,7 @@ def grow_crack_subcycled(beta, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max
     t = 0.0
     n_sub = 0
     while t < dt:
-        k_n, k_s, k_b = pair_stiffnesses(alpha, beta, R_i, R_j, d, E, nu)
+        k_n, k_s, k_b = model_stiffnesses(stiffness, alpha, beta, R_i, R_j, d, E, nu)
         f = bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)
         rate = crack_growth_rate(f, v_max) / R  # d(beta)/dt
         if rate <= 0.0:

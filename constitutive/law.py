@@ -3,17 +3,21 @@
     2) the moduli and the strain give the stress;
     3) the bond stresses update the damage by Griffith's law (Eq. 2, subcycled growth).
 
-Kinematic constraint (PHYSICS.md section 6, like a microplane model): the bonds of bin k,
+Kinematic constraint (docs/theory.md section 6, like a microplane model): the bonds of bin k,
 direction tau_k = (cos, sin), normal n_k, follow the element's Green-Lagrange strain E in the
 reference configuration: bond stretch u_n = d tau.E.tau, shear displacement u_s = d n.E.tau.
 Bond forces k_n u_n, k_s u_s summed with the Love-Weber average give the second Piola-Kirchhoff
 stress  S = n_b d^2 sum_k p_k [k_n,k (tau.E.tau) tau tau + k_s,k (n.E.tau) sym(n tau)],
 i.e. S = M(beta) : E with M the Eq. 8 tensor of `theory.moduli_tensor` (tested equal).
 
+One stiffness per option: the stress, the Griffith bound and the crack growth of a bin all take
+its (k_n, k_s) from `bond.model_stiffnesses` with the fabric's stiffness model ("linear" or
+"exact"), so the force that cracks a bond is the force it carries.
+
 Speed: the law is linear in E at fixed beta, so each element caches its Voigt moduli; and the
-Griffith ratio of every bin is bounded by  f_k <= A max(e1, 0)^2 + B ((e1 - e2)/2)^2  (e1, e2 the
-principal strains; A, B the largest per-bin coefficients), so an element whose bound is below 1
-costs one 3x3 product.  Only elements that may crack loop over their bins.
+Griffith ratio of every bin is bounded by `griffith_bound` (the exact maximum of Eq. 2's ratio
+over all bond directions with the largest per-bin coefficients), so an element whose bound is
+below 1 costs one 3x3 product.  Only elements that may crack loop over their bins.
 
 State per element (structure of arrays, float64, C-contiguous):
     beta   (n_el, n_theta)      crack half-width over R per bin
@@ -28,13 +32,14 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .bond import bond_normal_stiffness
+from .bond import model_stiffnesses, stiffness_code
 from .damage import DamagePattern, bin_centres
 from .griffith import grow_crack_subcycled
 from .theory import BondFabric
 
 # layout of the packed parameter vector
-P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_EXACT, P_DELTA, P_KN0 = range(15)
+# P_STIFFNESS holds the stiffness model's code (bond.STIFFNESS_EXACT / STIFFNESS_LINEAR)
+P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_STIFFNESS, P_DELTA, P_KN0 = range(15)
 N_PARAMS = 15
 
 
@@ -61,18 +66,11 @@ def elastic_voigt(E, nu):
 
 @njit(cache=True)
 def bin_stiffness(beta, params):
-    """(k_n, k_s) of a bin's representative bond: Eq. 1 family ("exact") or Eq. 8's linear
-    (alpha - beta) scaled to the intact bond ("linear"); k_s = 0 without bond shear."""
-    alpha, delta, E_b, nu_b = params[P_ALPHA], params[P_DELTA], params[P_EB], params[P_NUB]
-    if beta >= alpha:
-        return 0.0, 0.0
-    if params[P_EXACT] > 0.5:
-        kn = bond_normal_stiffness(alpha, beta, delta, E_b)
-    else:
-        kn = bond_normal_stiffness(alpha, 0.0, delta, E_b) * (alpha - beta) / alpha
-    # the shear stiffness is the same fibre integral with G_b (bond_shear_stiffness): no second Eq. 1
-    ks = kn / (2.0 * (1.0 + nu_b)) if params[P_SHEAR] > 0.5 else 0.0
-    return kn, ks
+    """(k_n, k_s) of a bin's representative bond (equal radii R, centre distance d) under the
+    law's stiffness model (`bond.model_stiffnesses`); k_s = 0 without bond shear."""
+    R, d = params[P_R], params[P_D]
+    kn, ks, _ = model_stiffnesses(params[P_STIFFNESS], params[P_ALPHA], beta, R, R, d, params[P_EB], params[P_NUB])
+    return kn, (ks if params[P_SHEAR] > 0.5 else 0.0)
 
 
 @njit(cache=True)
@@ -101,14 +99,12 @@ def refresh_element(e, beta, voigt, kbins, params, cs, sn, w):
         c13 += gn * a1 * a3 + gs * b1 * b3
         c23 += gn * a2 * a3 + gs * b2 * b3
         if params[P_GRIFFITH] > 0.5 and beta[e, k] < alpha:
-            # f_k = A_k max(eps_n, 0)^2 + B_k gamma_k^2 (Eq. 2 with sigma = k u / (2 R (alpha - beta))),
-            # with the exact Eq.-1 stiffnesses that grow_crack_subcycled uses, whatever the moduli option
+            # f_k = A_k max(eps_n, 0)^2 + B_k gamma_k^2 (Eq. 2 with sigma = k u / (2 R (alpha - beta)),
+            # u = d eps): the very (k_n, k_s) of the stress above, which grow_crack_subcycled also uses
             g = 2.0 * (1.0 - nu_b * nu_b) * beta[e, k] * R / (math.pi * T * E_b)
             lig = 2.0 * R * (alpha - beta[e, k])
-            kn_g = kn if params[P_EXACT] > 0.5 else bond_normal_stiffness(alpha, beta[e, k], params[P_DELTA], E_b)
-            ks_g = kn_g / (2.0 * (1.0 + nu_b)) if params[P_SHEAR] > 0.5 else 0.0
-            ak = (kn_g * d / lig) ** 2 * g
-            bk = (ks_g * d / lig) ** 2 / (2.0 * (1.0 + nu_b)) * g
+            ak = (kn * d / lig) ** 2 * g
+            bk = (ks * d / lig) ** 2 / (2.0 * (1.0 + nu_b)) * g
             amax = max(amax, ak)
             bmax = max(bmax, bk)
     voigt[e, 0], voigt[e, 1], voigt[e, 2] = c11, c22, c33
@@ -128,12 +124,26 @@ def voigt_stress(voigt, e, E11, E22, G12):
 
 @njit(cache=True)
 def griffith_bound(voigt, e, E11, E22, G12):
-    """Upper bound of the Griffith ratio over all bins of element e (see module docstring)."""
+    """Upper bound of the Griffith ratio over all bins of element e, tight for the worst bin.
+
+    Bin k sees f_k = A_k max(eps_n, 0)^2 + B_k gamma^2 (`refresh_element`) with, on Mohr's circle
+    (centre m, radius r, principal strains e1 = m + r, e2 = m - r), eps_n = m + r c and
+    gamma^2 = r^2 (1 - c^2), c = cos 2(theta - theta_1).  With A, B the largest A_k, B_k and
+    B <= A (k_s <= k_n), h(c) = A max(m + r c, 0)^2 + B r^2 (1 - c^2) is convex where
+    m + r c >= 0 and concave where it is negative, so its maximum over all directions is
+        max(A max(e1, 0)^2, B (r^2 - max(m, 0)^2)),
+    reached at the most tensile direction or where the normal strain changes sign.  It equals
+    the worst bin's ratio under uniaxial tension along that bin.  If B > A (a negative nu_b),
+    the looser A max(e1, 0)^2 + B r^2 is returned."""
     m = 0.5 * (E11 + E22)
     r = math.sqrt(0.25 * (E11 - E22) ** 2 + 0.25 * G12 * G12)
     e1 = m + r
     en = e1 if e1 > 0.0 else 0.0
-    return voigt[e, 6] * en * en + voigt[e, 7] * r * r
+    mp = m if m > 0.0 else 0.0
+    a, b = voigt[e, 6], voigt[e, 7]
+    if b <= a:
+        return max(a * en * en, b * (r * r - mp * mp))
+    return a * en * en + b * r * r
 
 
 @njit(cache=True, fastmath=True)  # reassociating the bin sums lets them vectorise
@@ -182,7 +192,7 @@ def grow_element_cracks(e, E11, E22, G12, dt, beta, params, cs, sn):
         if params[P_SHEAR] < 0.5:
             gam = 0.0
         nb, nsub = grow_crack_subcycled(b, alpha, d * en, d * gam, dt, R, R, d, params[P_EB], params[P_NUB],
-                                        params[P_T], params[P_VMAX], params[P_DBETA])
+                                        params[P_T], params[P_VMAX], params[P_DBETA], params[P_STIFFNESS])
         if nsub > 0:
             beta[e, k] = nb
             changed = True
@@ -284,9 +294,7 @@ class GranularLaw:
         p[P_ALPHA], p[P_R], p[P_D] = fabric.alpha, fabric.R, fabric.centre_distance
         p[P_EB], p[P_NUB], p[P_NB], p[P_DELTA] = fabric.E_b, fabric.nu_b, fabric.bond_density, fabric.delta
         p[P_SHEAR] = 1.0 if fabric.shear else 0.0
-        p[P_EXACT] = 1.0 if fabric.stiffness == "exact" else 0.0
-        if fabric.stiffness not in ("exact", "linear"):
-            raise ValueError(f"fabric stiffness must be 'linear' or 'exact', got {fabric.stiffness!r}")
+        p[P_STIFFNESS] = stiffness_code(fabric.stiffness)
         p[P_CLOSURE] = 1.0 if crack_closure else 0.0
         p[P_KN0] = bin_stiffness(0.0, p)[0]   # the intact normal stiffness a closed crack carries
         if griffith is not None:

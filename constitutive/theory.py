@@ -16,12 +16,13 @@ n_b = bonds per unit area, p_k the fraction of bonds in bin k, d = 2R(1+delta) t
 distance.  With the linearised stiffness k_n(beta) = k_n(0)(alpha - beta)/alpha this is Eq. 8
 with Lbar = R (1+delta)^2 k_n(0) / (alpha E_b)  (-> R (1+delta)^2/delta for small alpha).
 """
+import math
 from dataclasses import dataclass
 
 import numpy as np
 from scipy import integrate
 
-from .bond import bond_normal_stiffness, bond_shear_stiffness
+from .bond import bond_normal_stiffness, pair_stiffnesses_array
 from .damage import DamagePattern, bin_centres
 
 WAVES = ("p", "s")
@@ -119,6 +120,22 @@ def form_factor(speed, angular_integral_value):
 
 # --- Eq. 8: the moduli tensor ---------------------------------------------------------------
 
+def bond_density(R, coordination=None, solid_fraction=None, given=None):
+    """Bonds per unit area n_b of Eq. 8's prefactor: `given` if not None, else
+
+        n_b = coordination * phi / (2 pi R^2).
+
+    Derivation: N disks of radius R in an area A cover phi A = N pi R^2 (phi the solid, i.e.
+    area, fraction), so N / A = phi / (pi R^2); each disk has <N_a> = coordination bonds and
+    each bond joins two disks, so n_b = N <N_a> / (2 A) = coordination phi / (2 pi R^2).
+    (The average-particle assumption of docs/theory.md section 2.)"""
+    if given is not None:
+        return float(given)
+    if coordination is None or solid_fraction is None:
+        raise ValueError("bond_density: give the bond density, or coordination and solid_fraction")
+    return float(coordination) * float(solid_fraction) / (2.0 * math.pi * float(R) ** 2)
+
+
 @dataclass(frozen=True)
 class BondFabric:
     """What Eq. 8 needs of an assembly, SI units.
@@ -129,6 +146,7 @@ class BondFabric:
     bond_density    bonds per unit area n_b = N <N_a> / (2 A)
     weights         fraction of bonds per orientation bin (None: isotropic)
     stiffness       "linear": Eq. 8's (alpha - beta); "exact": the Eq.-1 stiffness k_n(beta)
+                    (the models of `bond.model_stiffnesses`)
     shear           add the bonds' shear stiffness (non-central terms)
     """
     alpha: float
@@ -154,17 +172,10 @@ class BondFabric:
         return 2.0 * self.R * (1.0 + self.delta)
 
     def bin_stiffnesses(self, beta_bins):
-        """(k_n, k_s) per bin: exact Eq. 1 family, or its linearisation in (alpha - beta)."""
+        """(k_n, k_s) per bin of the fabric's stiffness model (`bond.model_stiffnesses`)."""
         beta_bins = np.asarray(beta_bins, dtype=np.float64)
-        if self.stiffness == "exact":
-            kn = np.array([bond_normal_stiffness(self.alpha, b, self.delta, self.E_b) for b in beta_bins])
-            ks = np.array([bond_shear_stiffness(self.alpha, b, self.delta, self.E_b, self.nu_b) for b in beta_bins])
-        elif self.stiffness == "linear":
-            lin = np.clip(self.alpha - beta_bins, 0.0, None) / self.alpha
-            kn = bond_normal_stiffness(self.alpha, 0.0, self.delta, self.E_b) * lin
-            ks = bond_shear_stiffness(self.alpha, 0.0, self.delta, self.E_b, self.nu_b) * lin
-        else:
-            raise ValueError(f"fabric stiffness must be 'linear' or 'exact', got {self.stiffness!r}")
+        kn, ks, _ = pair_stiffnesses_array(self.alpha, beta_bins, self.R, self.R, self.centre_distance,
+                                           self.E_b, self.nu_b, self.stiffness)
         return kn, (ks if self.shear else np.zeros_like(ks))
 
 

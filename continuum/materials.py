@@ -96,11 +96,7 @@ def granular_from_spec(spec, n_el, beta_init):
 
 
 def bond_density(spec):
-    """Bonds per unit area: given, or n_b = coordination * phi / (2 pi R^2) (each bond shared by
-    two grains; phi the solid (area) fraction of disks of radius R)."""
-    if "bond_density" in spec:
-        return float(spec["bond_density"])
-    return float(spec["coordination"] * spec["solid_fraction"] / (2 * np.pi * spec["R"] ** 2))
+    return theory.bond_density(spec["R"], spec.get("coordination"), spec.get("solid_fraction"), spec.get("bond_density"))
 
 
 def damage_pattern(spec):

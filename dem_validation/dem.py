@@ -13,7 +13,7 @@ import math
 
 import numpy as np
 
-from constitutive.bond import pair_stiffnesses_array
+from constitutive.bond import STIFFNESS_MODELS, pair_stiffnesses_array
 
 from . import kernels as K
 from .errors import DEMInputError, TimeStepError, UnstableRunError
@@ -42,6 +42,9 @@ class DEM:
             raise DEMInputError(f"DEM: pos must have shape (2, n) and rad (n,), got {pos.shape} and {rad.shape}")
         if not (np.all(np.isfinite(pos)) and np.all(rad > 0)):
             raise DEMInputError("DEM: positions must be finite and radii > 0")
+        if material.stiffness not in STIFFNESS_MODELS:
+            raise DEMInputError(f"DEM: material stiffness must be one of {sorted(STIFFNESS_MODELS)}, "
+                                f"got {material.stiffness!r}")
         n = rad.size
         self.material = material
         self.width = float(width)
@@ -69,6 +72,7 @@ class DEM:
         p[K.P_EB], p[K.P_NUB], p[K.P_T] = material.E_b, material.nu_b, material.T
         p[K.P_VMAX], p[K.P_DBMAX] = material.v_max, material.dbeta_max
         p[K.P_GRIFFITH] = 1.0
+        p[K.P_STIFFNESS] = STIFFNESS_MODELS[material.stiffness]
         p[K.P_T_OFF] = -1.0
         self.set_bonds(np.zeros((2, 0), np.int64), np.zeros((K.NB_ROWS, 0)))
         self.nl_ptr = np.zeros(n + 1, np.int64)
@@ -110,8 +114,9 @@ class DEM:
     def add_bonds(self, i, j, beta=0.0, alpha=None):
         """Cement the pairs (i, j), stress-free in the current configuration.
 
-        Stiffnesses from constitutive.bond.pair_stiffnesses (alpha, beta relative to the
-        smaller radius; the stiffness distance floored at delta_min, `stiffness_distance`)."""
+        Stiffnesses from constitutive.bond.model_stiffnesses with the material's stiffness model
+        (alpha, beta relative to the smaller radius; the stiffness distance floored at delta_min,
+        `stiffness_distance`)."""
         i, j = np.asarray(i, np.int64), np.asarray(j, np.int64)
         if i.shape != j.shape or np.any(i == j) or np.any((i < 0) | (j < 0) | (i >= self.n) | (j >= self.n)):
             raise DEMInputError("DEM.add_bonds: i, j must be equal-length arrays of distinct particle indices")
@@ -135,7 +140,7 @@ class DEM:
         f = self.bflt
         f[K.B_BETA] = np.clip(np.broadcast_to(np.asarray(beta, dtype=np.float64), (self.n_bonds,)), 0.0, f[K.B_ALPHA])
         kn, ks, kb = pair_stiffnesses_array(f[K.B_ALPHA], f[K.B_BETA], f[K.B_RI], f[K.B_RJ], f[K.B_DEFF],
-                                            self.material.E_b, self.material.nu_b)
+                                            self.material.E_b, self.material.nu_b, self.material.stiffness)
         f[K.B_KN], f[K.B_KS], f[K.B_KB] = kn, ks, kb
         m = self.material
         for b in range(self.n_bonds):

@@ -22,11 +22,11 @@ import math
 import numpy as np
 from numba import njit
 
-from constitutive.bond import pair_stiffnesses
+from constitutive.bond import model_stiffnesses
 from constitutive.griffith import bond_griffith_ratio, grow_crack_subcycled
 
 # --- per-bond rows of bflt ----------------------------------------------------------------
-B_KN, B_KS, B_KB = 0, 1, 2          # stiffnesses (recomputed only when beta changes)
+B_KN, B_KS, B_KB = 0, 1, 2          # stiffnesses of the model P_STIFFNESS (recomputed when beta changes)
 B_D0 = 3                            # bonded (stress-free) centre distance
 B_US = 4                            # accumulated shear displacement at the bond midpoint
 B_ROT0 = 5                          # relative rotation rot_j - rot_i at bonding
@@ -45,7 +45,8 @@ P_EB, P_NUB, P_T, P_VMAX, P_DBMAX = 12, 13, 14, 15, 16   # cement E, nu, surface
 P_GRIFFITH = 17                     # crack growth on (> 0)
 P_T_OFF, P_VDX, P_VDY = 18, 19, 20  # driven particles: velocity (VDX, VDY) until T_OFF, then 0
 P_REC_COMP = 21                     # recorded velocity component (0 x, 1 y)
-NP = 22
+P_STIFFNESS = 22                    # bond stiffness model code (constitutive.bond.STIFFNESS_*)
+NP = 23
 
 # --- int64 counters -------------------------------------------------------------------------
 C_STEP, C_REBUILDS, C_GROWTH, C_SEVERED, C_REC_EVERY, C_NREC = 0, 1, 2, 3, 4, 5
@@ -256,12 +257,12 @@ def griffith_coefficients(alpha, beta, R, E, nu, T):
 
 
 @njit(cache=True)
-def update_bond_stiffness(bflt, b, E, nu, T):
-    """Recompute k_n, k_s, k_b (constitutive.bond.pair_stiffnesses) and the Griffith
-    coefficients of bond b after its beta changed."""
+def update_bond_stiffness(bflt, b, E, nu, T, stiffness):
+    """Recompute k_n, k_s, k_b (constitutive.bond.model_stiffnesses of model `stiffness`) and
+    the Griffith coefficients of bond b after its beta changed."""
     alpha, beta = bflt[B_ALPHA, b], bflt[B_BETA, b]
     ri, rj = bflt[B_RI, b], bflt[B_RJ, b]
-    kn, ks, kb = pair_stiffnesses(alpha, beta, ri, rj, bflt[B_DEFF, b], E, nu)
+    kn, ks, kb = model_stiffnesses(stiffness, alpha, beta, ri, rj, bflt[B_DEFF, b], E, nu)
     bflt[B_KN, b], bflt[B_KS, b], bflt[B_KB, b] = kn, ks, kb
     bflt[B_GN, b], bflt[B_GS, b] = griffith_coefficients(alpha, beta, min(ri, rj), E, nu, T)
 
@@ -273,7 +274,8 @@ def bond_forces(pos, vel, rot, omg, frc, trq, bidx, bflt, prm, ctr):
 
     u_s accumulates the relative tangential velocity at the midpoint over the step.  The
     cheap test f > 1 uses precomputed coefficients; only then the shared
-    constitutive.griffith code confirms and grows the crack by subcycling.
+    constitutive.griffith code confirms and grows the crack by subcycling, with the same
+    stiffness model (prm[P_STIFFNESS]) as the forces.
     """
     dt, width = prm[P_DT], prm[P_WIDTH]
     griffith = prm[P_GRIFFITH] > 0.0
@@ -302,10 +304,10 @@ def bond_forces(pos, vel, rot, omg, frc, trq, bidx, bflt, prm, ctr):
                                        prm[P_EB], prm[P_NUB], prm[P_T]) > 1.0:
                     beta_new, nsub = grow_crack_subcycled(beta, alpha, un, us, dt, ri, rj, bflt[B_DEFF, b],
                                                           prm[P_EB], prm[P_NUB], prm[P_T], prm[P_VMAX],
-                                                          prm[P_DBMAX])
+                                                          prm[P_DBMAX], prm[P_STIFFNESS])
                     if beta_new != beta:
                         bflt[B_BETA, b] = beta_new
-                        update_bond_stiffness(bflt, b, prm[P_EB], prm[P_NUB], prm[P_T])
+                        update_bond_stiffness(bflt, b, prm[P_EB], prm[P_NUB], prm[P_T], prm[P_STIFFNESS])
                         ctr[C_GROWTH] += 1
                         kn, ks = bflt[B_KN, b], bflt[B_KS, b]
                         fn = kn * un

@@ -6,10 +6,15 @@ the default 1042-particle sample (docs/dem.md gives the run), nu_b = 0.25.  delt
 the floor reproduces the paper's isotropic-row ratio K(beta0=0.25)/K(beta0=0.05) (0.917 p,
 0.902 s; ours 0.92, 0.92), the only trace of its bond geometry the paper leaves.  Griffith: surface
 energy T and a growth speed v_max = 0.3 x the cement's shear speed (a fraction of the
-Rayleigh speed, PHYSICS.md section 3).  All values per unit out-of-plane thickness, SI.
+Rayleigh speed, docs/theory.md section 5).  Bond stiffness model: "exact" (the Eq.-1 fibre
+integrals, the default) or "linear" (Eq. 8's (alpha - beta) scaling), the options of
+constitutive.bond.model_stiffnesses that the continuum law offers too.  All values per unit
+out-of-plane thickness, SI.
 """
 import math
 from dataclasses import asdict, dataclass, fields, replace
+
+from constitutive.bond import STIFFNESS_MODELS
 
 from .errors import DEMInputError
 
@@ -29,6 +34,7 @@ class Material:
     contact_kn: float = 2.1e9      # N/m per m, grain contact normal stiffness (wave runs)
     contact_kt_ratio: float = 0.5  # tangential over normal contact stiffness
     friction: float = 0.5          # Coulomb friction of contacts (deposition and runs)
+    stiffness: str = "exact"       # bond stiffness model: "exact" (Eq. 1) or "linear" (Eq. 8)
 
     @property
     def v_max(self):
@@ -43,11 +49,16 @@ class Material:
         bad = sorted(set(d) - names)
         if bad:
             raise DEMInputError(f"{source}: unknown material key(s) {bad}; expected some of {sorted(names)}")
+        vals = dict(d)
+        stiffness = vals.pop("stiffness", cls.stiffness)
+        if stiffness not in STIFFNESS_MODELS:
+            raise DEMInputError(f"{source}: material key 'stiffness' must be one of {sorted(STIFFNESS_MODELS)}, "
+                                f"got {stiffness!r}")
         try:
-            vals = {k: float(v) for k, v in d.items()}
+            vals = {k: float(v) for k, v in vals.items()}
         except (TypeError, ValueError):
             raise DEMInputError(f"{source}: material values must be numbers, got {d!r}") from None
-        m = replace(cls(), **vals)
+        m = replace(cls(), stiffness=stiffness, **vals)
         for k in ("rho_grain", "r_mean", "E_b", "rho_b", "T", "v_max_fraction", "dbeta_max",
                   "alpha", "delta_min", "contact_kn"):
             if not getattr(m, k) > 0.0:

@@ -1,4 +1,5 @@
-"""Eq. 1 and its shear/bending analogues against direct quadrature of the fibre model."""
+"""Eq. 1 and its shear/bending analogues against direct quadrature of the fibre model; the two
+stiffness models of `bond.model_stiffnesses`."""
 import math
 
 import numpy as np
@@ -34,7 +35,7 @@ def test_eq1_matches_paper_arccos_form(delta):
 
 
 def test_eq1_small_alpha_limit_and_large_alpha_correction():
-    """S ~ alpha/delta for small alpha; at alpha = 0.5, delta = 0.05 the exact value is 37% below (PHYSICS.md 2)."""
+    """S ~ alpha/delta for small alpha; at alpha = 0.5, delta = 0.05 the exact value is 37% below (docs/theory.md 2)."""
     assert bond.bond_normal_stiffness(1e-3, 0.0, 0.3, 1.0) == pytest.approx(1e-3 / 0.3, rel=1e-3)
     ratio = bond.bond_normal_stiffness(0.5, 0.0, 0.05, 1.0) / (0.5 / 0.05)
     assert ratio == pytest.approx(0.63, abs=0.01)
@@ -42,13 +43,16 @@ def test_eq1_small_alpha_limit_and_large_alpha_correction():
 
 @pytest.mark.parametrize("delta", [0.05, 0.3, 1.0])
 def test_bending_and_shear_analogues(delta):
+    """Bending: E R^2 int sin^2 p cos p / (a - cos p); shear: the intact fibres as shear springs
+    G dy / h(y), h = d - 2 sqrt(R^2 - y^2), integrated over the fibre offset y (not over p)."""
     R, E, nu, alpha, beta = 2e-3, 7e9, 0.25, 0.6, 0.2
     a = 1 + delta
     kb_quad = E * R * R * integrate.quad(lambda p: math.sin(p) ** 2 * math.cos(p) / (a - math.cos(p)),
                                          math.asin(beta), math.asin(alpha), epsrel=1e-13)[0]
     assert bond.bond_bending_stiffness(alpha, beta, delta, R, E) == pytest.approx(kb_quad, rel=1e-10)
-    ks = bond.bond_shear_stiffness(alpha, beta, delta, E, nu)
-    assert ks == pytest.approx(bond.bond_normal_stiffness(alpha, beta, delta, E) / (2 * (1 + nu)), rel=1e-14)
+    G = E / (2 * (1 + nu))
+    ks_fibres = 2 * G * _quad_fibres(R, R, 2 * R * a, beta * R, alpha * R, 0)    # both sides of the crack
+    assert bond.bond_shear_stiffness(alpha, beta, delta, E, nu) == pytest.approx(ks_fibres, rel=1e-10)
 
 
 def test_unequal_radii_quadrature():
@@ -60,7 +64,7 @@ def test_unequal_radii_quadrature():
     y0, y1 = beta * R_i, alpha * R_i
     assert kn == pytest.approx(2 * E * _quad_fibres(R_i, R_j, d, y0, y1, 0), rel=1e-10)
     assert kb == pytest.approx(2 * E * _quad_fibres(R_i, R_j, d, y0, y1, 2), rel=1e-10)
-    assert ks == pytest.approx(kn / (2 * (1 + nu)), rel=1e-14)
+    assert ks == pytest.approx(2 * E / (2 * (1 + nu)) * _quad_fibres(R_i, R_j, d, y0, y1, 0), rel=1e-10)
     # nearly equal radii take the quadrature branch and must agree with the closed forms
     R = 1e-3
     for delta in (0.02, 0.05, 0.5):
@@ -73,5 +77,31 @@ def test_unequal_radii_quadrature():
 
 def test_severed_bond_has_no_stiffness_and_array_wrapper():
     assert bond.pair_stiffnesses(0.5, 0.5, 1.0, 1.0, 2.2, 1.0, 0.2) == (0.0, 0.0, 0.0)
-    kn, ks, kb = bond.bond_stiffnesses_array([0.5, 0.5], [0.0, 0.25], [0.1, 0.1], 1e-3, 1e9, 0.2)
-    assert kn[0] > kn[1] > 0 and kn[0] == pytest.approx(bond.bond_normal_stiffness(0.5, 0.0, 0.1, 1e9))
+    for model in (bond.STIFFNESS_EXACT, bond.STIFFNESS_LINEAR):
+        assert bond.model_stiffnesses(model, 0.5, 0.5, 1.0, 1.0, 2.2, 1.0, 0.2) == (0.0, 0.0, 0.0)
+    R = 1e-3
+    kn, ks, kb = bond.bond_stiffnesses_array([0.5, 0.5], [0.0, 0.25], [0.1, 0.1], R, 1e9, 0.2)
+    for b, beta in enumerate((0.0, 0.25)):   # normal fibres E dy / h on both sides of the crack
+        assert kn[b] == pytest.approx(2e9 * _quad_fibres(R, R, 2.2 * R, beta * R, 0.5 * R, 0), rel=1e-10)
+    assert kn[0] > kn[1] > 0
+
+
+@pytest.mark.parametrize("R_j", [1.0e-3, 1.3e-3])
+def test_stiffness_models(R_j):
+    """"exact": the fibre integrals at the crack; "linear": the intact bond's three stiffnesses
+    times the intact ligament fraction (alpha - beta) / alpha (Eq. 8's linearisation)."""
+    E, nu, alpha, R_i = 3e9, 0.25, 0.5, 1.0e-3
+    d = R_i + R_j + 2 * 0.1 * R_i
+    G = E / (2 * (1 + nu))
+    betas = np.array([0.05, 0.3, 0.45])
+    lin = np.array(bond.pair_stiffnesses_array(alpha, betas, R_i, R_j, d, E, nu, "linear"))   # (3, n_beta)
+    j0, j2 = (_quad_fibres(R_i, R_j, d, 0.0, alpha * R_i, p) for p in (0, 2))
+    s = (alpha - betas) / alpha
+    np.testing.assert_allclose(lin, [2 * E * j0 * s, 2 * G * j0 * s, 2 * E * j2 * s], rtol=1e-10)
+    for b, beta in enumerate(betas):
+        ex = bond.model_stiffnesses(bond.STIFFNESS_EXACT, alpha, beta, R_i, R_j, d, E, nu)
+        i0, i2 = (_quad_fibres(R_i, R_j, d, beta * R_i, alpha * R_i, p) for p in (0, 2))
+        np.testing.assert_allclose(ex, [2 * E * i0, 2 * G * i0, 2 * E * i2], rtol=1e-10)
+        assert lin[0, b] > ex[0]          # a crack removes the shortest, stiffest fibres first
+    with pytest.raises(ValueError, match=r"stiffness must be one of \['exact', 'linear'\], got 'Exact'"):
+        bond.stiffness_code("Exact")

@@ -13,10 +13,10 @@ from dem_validation.materials import Material
 MAT = Material()
 
 
-def bonded_pair(R1=1.0e-3, R2=0.85e-3, gap=0.3e-3, theta=0.7, beta=0.1):
+def bonded_pair(R1=1.0e-3, R2=0.85e-3, gap=0.3e-3, theta=0.7, beta=0.1, material=MAT):
     d = R1 + R2 + gap
     pos = np.array([[0.0, d * math.cos(theta)], [0.0, d * math.sin(theta)]])
-    dem = DEM(pos, np.array([R1, R2]), MAT)
+    dem = DEM(pos, np.array([R1, R2]), material)
     dem.add_bonds([0], [1], beta=beta)
     dem.prm[K.P_DT] = 1e-9
     return dem, d, np.array([math.cos(theta), math.sin(theta)]), np.array([-math.sin(theta), math.cos(theta)])
@@ -30,15 +30,22 @@ def forces(dem):
     return dem.frc.copy(), dem.trq.copy()
 
 
+@pytest.mark.parametrize("stiffness", ["exact", "linear"])
 @pytest.mark.parametrize("R2,gap", [(0.85e-3, 0.3e-3), (1.0e-3, 0.2e-3), (1.1e-3, 0.01e-3)])
-def test_measured_stiffnesses_equal_constitutive(R2, gap):
+def test_measured_stiffnesses_equal_constitutive(R2, gap, stiffness):
     """Normal, shear and bending stiffness measured on a bonded pair are constitutive's
-    pair_stiffnesses (the last case is below delta_min: the stiffness uses the floor)."""
+    pair_stiffnesses at the crack ("exact", the default) or the intact ones times
+    (alpha - beta) / alpha ("linear"); the last case is below delta_min: the stiffness uses the floor."""
     R1, beta = 1.0e-3, 0.1
-    dem, d, n, t = bonded_pair(R1, R2, gap, beta=beta)
+    mat = Material(stiffness=stiffness)
+    dem, d, n, t = bonded_pair(R1, R2, gap, beta=beta, material=mat)
     rmin = min(R1, R2)
     d_eff = max(d, R1 + R2 + 2 * MAT.delta_min * rmin)
-    kn, ks, kb = pair_stiffnesses(MAT.alpha, beta, R1, R2, d_eff, MAT.E_b, MAT.nu_b)
+    if stiffness == "exact":
+        kn, ks, kb = pair_stiffnesses(MAT.alpha, beta, R1, R2, d_eff, MAT.E_b, MAT.nu_b)
+    else:
+        kn, ks, kb = (k * (MAT.alpha - beta) / MAT.alpha
+                      for k in pair_stiffnesses(MAT.alpha, 0.0, R1, R2, d_eff, MAT.E_b, MAT.nu_b))
     u = 1e-9
     # normal: stretch the pair along n
     dem.pos[:, 1] += u * n

@@ -51,10 +51,11 @@ def test_continuum_case_takes_fabric_from_a_dem_sample(tmp_path):
     d.mkdir()
     np.savez(d / "sample.npz", pos=pos, bonds=bonds, width=width)
     text = (ROOT / "cases" / "plane_wave_p" / "case.toml").read_text()
-    (d / "case.toml").write_text(text.replace("n_theta = 36", "n_theta = 36\nfabric_sample = \"sample.npz\""))
+    (d / "case.toml").write_text(text.replace("n_theta = 36", "n_theta = 9\nfabric_sample = \"sample.npz\""))
     c = case.load(d)
-    expect = fabric.orientation_weights(fabric.bond_angles(pos, bonds, width), 36)
-    np.testing.assert_allclose(c["material"]["fabric_weights"], expect)
+    expect = np.zeros(9)     # 20-degree bins centred on -60, 0, 60: 18, 24, 18 of the 60 bonds
+    expect[[1, 4, 7]] = [18 / 60, 24 / 60, 18 / 60]
+    np.testing.assert_allclose(c["material"]["fabric_weights"], expect, rtol=0, atol=1e-15)
     (d / "case.toml").write_text(text.replace("n_theta = 36", "n_theta = 36\nfabric_sample = \"missing.npz\""))
     with pytest.raises(CaseError, match=r"case.toml: \[material\] key 'fabric_sample': .*missing.npz"):
         case.load(d)

@@ -1,47 +1,67 @@
-"""Eq. 2 and the subcycled finite-rate growth law."""
+"""Eq. 2 and the subcycled finite-rate growth law (exact Eq.-1 stiffness; the linear model:
+tests/test_stiffness_option.py).  Expected values are computed by hand here: Eq. 1 by scipy
+quadrature of its integrand, Eq. 2 with the numbers written out."""
 import math
 
 import pytest
+from scipy import integrate
 
 from constitutive import bond, griffith
 
 R, E, NU, T, VMAX, ALPHA = 1e-3, 10e9, 0.2, 10.0, 500.0, 0.5
+EXACT = bond.STIFFNESS_EXACT
 
 
-def critical_normal_stress(c):
-    """Eq. 2 with sigma_s = 0 solved for sigma_n."""
-    return math.sqrt(math.pi * T * E / (2 * (1 - NU ** 2) * c))
+def test_griffith_ratio_hand_value():
+    """sigma_n = 2 MPa, sigma_s = 1 MPa, c = 0.1 mm, E = 10 GPa, nu = 0.2, T = 10 J/m^2:
+    (4e12 + 1e12 / 2.4) * 2 (1 - 0.04) 1e-4 / (pi 10 1e10) = 8.48e8 / (pi 1e11) = 2.6993e-3."""
+    f = griffith.griffith_ratio(2e6, 1e6, 1e-4, E, NU, T)
+    assert f == pytest.approx(8.48e8 / (math.pi * 1e11), rel=1e-13)
+    assert f == pytest.approx(2.6993e-3, abs=1e-7)
+    # the mean ligament stress is F over the intact width 2 R (alpha - beta) = 0.8 mm
+    assert griffith.ligament_stresses(10.0, 4.0, ALPHA, 0.1, R) == pytest.approx((12500.0, 5000.0), rel=1e-14)
 
 
-def test_griffith_ratio_threshold():
-    c = 0.1 * R
-    s = critical_normal_stress(c)
-    assert griffith.griffith_ratio(s, 0.0, c, E, NU, T) == pytest.approx(1.0, rel=1e-14)
-    # pure shear: sigma_s^2 / (2 (1 + nu)) plays the part of sigma_n^2
-    assert griffith.griffith_ratio(0.0, s * math.sqrt(2 * (1 + NU)), c, E, NU, T) == pytest.approx(1.0, rel=1e-14)
-    # compression does not open the crack
-    sn, ss = griffith.ligament_stresses(-5.0, 0.0, ALPHA, 0.1, R)
-    assert sn == 0.0 and ss == 0.0
+def test_griffith_ratio_scales_as_c_and_sigma_squared():
+    base = griffith.griffith_ratio(3e6, 2e6, 2e-4, E, NU, T)
+    assert griffith.griffith_ratio(3e6, 2e6, 6e-4, E, NU, T) == pytest.approx(3 * base, rel=1e-14)   # f ~ c
+    assert griffith.griffith_ratio(6e6, 4e6, 2e-4, E, NU, T) == pytest.approx(4 * base, rel=1e-14)   # f ~ sigma^2
+    # shear counts 1 / (2 (1 + nu)) of normal stress squared
+    sn = griffith.griffith_ratio(3e6, 0.0, 2e-4, E, NU, T)
+    assert griffith.griffith_ratio(0.0, 3e6, 2e-4, E, NU, T) == pytest.approx(sn / 2.4, rel=1e-14)
+    # a compressed crack does not see its normal stress
+    assert griffith.ligament_stresses(-5.0, 0.0, ALPHA, 0.1, R) == (0.0, 0.0)
+
+
+def _eq1(beta, delta):
+    """k_n of Eq. 1 by quadrature of its integrand E cos p / (a - cos p) over asin beta .. asin alpha."""
+    a = 1 + delta
+    return E * integrate.quad(lambda p: math.cos(p) / (a - math.cos(p)), math.asin(beta), math.asin(ALPHA),
+                              epsabs=0, epsrel=1e-13)[0]
+
+
+def _hand_ratio(u, beta, delta):
+    """Eq. 2 for a bond under stretch u: sigma = k_n u / (2 R (alpha - beta)), c = beta R."""
+    sigma = _eq1(beta, delta) * u / (2 * R * (ALPHA - beta))
+    return sigma ** 2 * 2 * (1 - NU ** 2) * beta * R / (math.pi * T * E)
 
 
 def _stretch_for_ratio(f_target, beta, delta):
-    kn = bond.bond_normal_stiffness(ALPHA, beta, delta, E)
-    f1 = griffith.bond_griffith_ratio(1.0, 0.0, kn, 0.0, ALPHA, beta, R, E, NU, T)
-    return math.sqrt(f_target / f1)
+    return math.sqrt(f_target / _hand_ratio(1.0, beta, delta))
 
 
 def test_no_growth_below_threshold():
     delta, beta0 = 0.2, 0.1
     u = _stretch_for_ratio(0.999, beta0, delta)
-    b, n = griffith.grow_crack_subcycled(beta0, ALPHA, u, 0.0, 1e-3, R, R, 2 * R * (1 + delta), E, NU, T, VMAX, 0.01)
+    b, n = griffith.grow_crack_subcycled(beta0, ALPHA, u, 0.0, 1e-3, R, R, 2 * R * (1 + delta), E, NU, T, VMAX, 0.01, EXACT)
     assert b == beta0 and n == 0
 
 
 def test_growth_runs_to_severance_under_fixed_stretch():
-    """For most geometries f grows with c at fixed stretch (PHYSICS.md 3): growth is unstable."""
+    """For most geometries f grows with c at fixed stretch (docs/theory.md 5): growth is unstable."""
     delta, beta0 = 0.2, 0.05
     u = _stretch_for_ratio(1.2, beta0, delta)
-    b, n = griffith.grow_crack_subcycled(beta0, ALPHA, u, 0.0, 1.0, R, R, 2 * R * (1 + delta), E, NU, T, VMAX, 0.01)
+    b, n = griffith.grow_crack_subcycled(beta0, ALPHA, u, 0.0, 1.0, R, R, 2 * R * (1 + delta), E, NU, T, VMAX, 0.01, EXACT)
     assert b == ALPHA and n > 10
 
 
@@ -50,10 +70,9 @@ def test_growth_arrests_where_f_falls_to_one():
     delta, beta0, dmax = 0.05, 0.3, 1e-4
     d = 2 * R * (1 + delta)
     u = _stretch_for_ratio(1.05, beta0, delta)
-    b, n = griffith.grow_crack_subcycled(beta0, ALPHA, u, 0.0, 1.0, R, R, d, E, NU, T, VMAX, dmax)
+    b, n = griffith.grow_crack_subcycled(beta0, ALPHA, u, 0.0, 1.0, R, R, d, E, NU, T, VMAX, dmax, EXACT)
     assert beta0 < b < ALPHA
-    kn = bond.bond_normal_stiffness(ALPHA, b, delta, E)
-    assert griffith.bond_griffith_ratio(u, 0.0, kn, 0.0, ALPHA, b, R, E, NU, T) == pytest.approx(1.0, abs=2e-3)
+    assert _hand_ratio(u, b, delta) == pytest.approx(1.0, abs=2e-3)
 
 
 def test_subcycling_converges_first_order():
@@ -62,7 +81,7 @@ def test_subcycling_converges_first_order():
     d = 2 * R * (1 + delta)
     u = _stretch_for_ratio(1.5, beta0, delta)
     dt = 0.2 * R / VMAX  # grows beta by ~0.05-0.1 in the step
-    bs = [griffith.grow_crack_subcycled(beta0, ALPHA, u, 0.0, dt, R, R, d, E, NU, T, VMAX, h)[0]
+    bs = [griffith.grow_crack_subcycled(beta0, ALPHA, u, 0.0, dt, R, R, d, E, NU, T, VMAX, h, EXACT)[0]
           for h in (0.008, 0.004, 0.002, 0.001, 0.0005)]
     diffs = [abs(bs[i + 1] - bs[i]) for i in range(len(bs) - 1)]
     rates = [diffs[i] / diffs[i + 1] for i in range(len(diffs) - 1)]
@@ -72,4 +91,6 @@ def test_subcycling_converges_first_order():
 
 def test_growth_rate_law():
     assert griffith.crack_growth_rate(0.9, VMAX) == 0.0
+    assert griffith.crack_growth_rate(1.0, VMAX) == 0.0
     assert griffith.crack_growth_rate(2.0, VMAX) == pytest.approx(0.5 * VMAX)
+    assert griffith.crack_growth_rate(5.0, VMAX) == pytest.approx(0.8 * VMAX)

@@ -1,8 +1,10 @@
 """The per-element law kernel of the continuum: Eq. 8 stress, the Griffith bound, growth, closure."""
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
-from constitutive import bond, damage, griffith, law, theory
+from constitutive import damage, law, theory
 
 FAB = theory.BondFabric(alpha=0.5, delta=0.2, R=1e-3, E_b=10e9, nu_b=0.2, bond_density=2.0e5,
                         stiffness="exact", shear=True)
@@ -14,45 +16,21 @@ def _call(mat, e, E, dt=1e-7):
                                mat.cos, mat.sin, mat.weights)
 
 
-def test_stress_is_eq8_tensor_times_strain():
+@pytest.mark.parametrize("stiffness", ["linear", "exact"])
+def test_stress_is_eq8_tensor_times_strain(stiffness):
+    """The law's cached Voigt sum equals the Eq. 8 tensor assembled by the theory (einsum over
+    bins), for both stiffness models.  (The Griffith bound: tests/test_stiffness_option.py.)"""
     pat = damage.case1(0.05, 0.4, 30.0)
-    mat = law.GranularLaw(FAB, 3, pat, n_theta=36)
-    C = theory.voigt(theory.moduli_tensor(FAB, pat.bins(36)[1]))
+    fab = replace(FAB, stiffness=stiffness)
+    mat = law.GranularLaw(fab, 3, pat, n_theta=36)
+    C = theory.voigt(theory.moduli_tensor(fab, pat.bins(36)[1]))
     rng = np.random.default_rng(1)
     for _ in range(5):
         E = rng.normal(scale=1e-4, size=3)
         S = np.array(_call(mat, 1, E)[:3])
         np.testing.assert_allclose(S, C @ E, rtol=0, atol=1e-12 * abs(C).max() * abs(E).max())
-    C0 = theory.voigt(theory.moduli_tensor(FAB, np.zeros(36)))
+    C0 = theory.voigt(theory.moduli_tensor(fab, np.zeros(36)))
     np.testing.assert_allclose(mat.voigt_max, C0, rtol=0, atol=1e-12 * abs(C0).max())
-
-
-def test_griffith_bound_is_conservative():
-    """The cheap bound is never below the largest per-bin Eq. 2 ratio."""
-    mat = law.GranularLaw(FAB, 1, damage.case2(0.05, 0.3, 40.0), n_theta=36, griffith=GP)
-    d, R = FAB.centre_distance, FAB.R
-    rng = np.random.default_rng(7)
-    for _ in range(200):
-        E11, E22, G12 = rng.normal(scale=1e-4, size=3)
-        fmax = 0.0
-        for k in range(36):
-            c, s = mat.cos[k], mat.sin[k]
-            en = c * c * E11 + s * s * E22 + c * s * G12
-            gam = -c * s * E11 + c * s * E22 + 0.5 * (c * c - s * s) * G12
-            kn, ks, _ = bond.pair_stiffnesses(0.5, mat.beta[0, k], R, R, d, FAB.E_b, FAB.nu_b)
-            fmax = max(fmax, griffith.bond_griffith_ratio(d * en, d * gam, kn, ks, 0.5, mat.beta[0, k], R,
-                                                          FAB.E_b, FAB.nu_b, GP.T))
-        bound = law.griffith_bound(mat.voigt, 0, E11, E22, G12)
-        assert bound >= fmax * (1 - 1e-12)
-    # tight where it can be: central bonds, isotropic damage, uniaxial strain along a bin direction
-    fab = theory.BondFabric(alpha=0.5, delta=0.2, R=1e-3, E_b=10e9, nu_b=0.2, bond_density=2.0e5, stiffness="exact")
-    m2 = law.GranularLaw(fab, 1, damage.isotropic(0.1), n_theta=36, griffith=GP)
-    kn = bond.bond_normal_stiffness(0.5, 0.1, 0.2, fab.E_b)
-    eps = 1e-4
-    c, s = m2.cos[0], m2.sin[0]
-    E11, E22, G12 = c * c * eps, s * s * eps, 2 * c * s * eps
-    f = griffith.bond_griffith_ratio(d * eps, 0.0, kn, 0.0, 0.5, 0.1, R, fab.E_b, fab.nu_b, GP.T)
-    assert law.griffith_bound(m2.voigt, 0, E11, E22, G12) == pytest.approx(f, rel=1e-10)
 
 
 def test_tension_grows_cracks_normal_to_load_and_dissipates():

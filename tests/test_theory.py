@@ -1,6 +1,9 @@
-"""The paper's angular integrals, Tables 1-2, and the Eq. 8 moduli tensor."""
+"""The paper's angular integrals, Tables 1-2, the Eq. 8 moduli tensor and the bond density."""
+import math
+
 import numpy as np
 import pytest
+from scipy import integrate
 
 from constitutive import damage, tables, theory
 
@@ -82,7 +85,7 @@ def test_undamaged_isotropic_and_cauchy():
     assert lam / (2 * (lam + mu)) == pytest.approx(0.25, rel=1e-12)         # plane-strain nu = 1/4
     cp, cs = theory.wave_speeds(M, 2000.0)
     assert cp / cs == pytest.approx(np.sqrt(3.0), rel=1e-12)
-    # bond shear breaks the Cauchy relation and lowers c_p/c_s (PHYSICS.md 4)
+    # bond shear breaks the Cauchy relation and lowers c_p/c_s (docs/theory.md 2)
     Ms = theory.moduli_tensor(theory.BondFabric(**FAB, shear=True), np.zeros(36))
     assert Ms[0, 1, 0, 1] > Ms[0, 0, 1, 1]
     cp, cs = theory.wave_speeds(Ms, 2000.0)
@@ -108,10 +111,20 @@ def test_rotating_pattern_rotates_tensor():
 
 
 def test_p_speed_goes_with_sin4_integral():
-    """Vertical p-speed^2 is proportional to the (a1) integral for the linear central law, s to (a2)."""
+    """Vertical p-speed^2 is proportional to the (a1) integral for the linear central law, s to (a2),
+    with the form factor K = sqrt(2 n_b d^2 k_n(0) / (alpha pi rho)) of docs/theory.md (k_n(0) of
+    Eq. 1 by quadrature here), and the undamaged p modulus n_b d^2 k_n(0) <sin^4> = 3/8 n_b d^2 k_n(0)."""
     fab = theory.BondFabric(**FAB)
     rho = 2000.0
+    a = 1 + fab.delta
+    kn0 = fab.E_b * integrate.quad(lambda p: math.cos(p) / (a - math.cos(p)), 0.0, math.asin(fab.alpha),
+                                   epsabs=0, epsrel=1e-13)[0]
+    nd2k = fab.bond_density * (2 * fab.R * a) ** 2 * kn0
     K = theory.predicted_form_factor(fab, rho)
+    assert K == pytest.approx(math.sqrt(2 * nd2k / (fab.alpha * math.pi * rho)), rel=1e-12)
+    assert theory.eq8_effective_length(fab) == pytest.approx(fab.R * a ** 2 * kn0 / (fab.alpha * fab.E_b), rel=1e-12)
+    cp0, _ = theory.wave_speeds(theory.moduli_tensor(fab, np.zeros(720)), rho, 90.0)
+    assert cp0 == pytest.approx(math.sqrt(3 / 8 * nd2k / rho), rel=1e-9)
     for pat in (damage.case1(0.05, 0.4, 0.0), damage.case2(0.4, 0.05, 30.0), damage.isotropic(0.25)):
         M = theory.moduli_tensor(fab, pat.bins(720)[1])
         cp, cs = theory.wave_speeds(M, rho, 90.0)
@@ -133,3 +146,29 @@ def test_pattern_api():
     with pytest.raises(ValueError, match="unknown kind"):
         damage.from_spec({"kind": "spiral"})
     assert theory.angular_integral(p1, "s") == pytest.approx(theory.angular_integral(damage.case1(0.05, 0.4, 90.0), "s"))
+
+
+def _triangular_lattice_bond_count(R, nx=8, ny=6):
+    """Disks of radius R touching on a periodic triangular lattice (spacing 2R): count the pairs
+    at centre distance 2R (minimum image) and the cell area."""
+    a = 2.0 * R
+    W, H = nx * a, ny * a * math.sqrt(3) / 2          # ny even: the lattice closes periodically
+    pos = np.array([(a * (q + 0.5 * (r % 2)), a * math.sqrt(3) / 2 * r) for r in range(ny) for q in range(nx)])
+    d = pos[None, :, :] - pos[:, None, :]
+    d[..., 0] -= W * np.round(d[..., 0] / W)
+    d[..., 1] -= H * np.round(d[..., 1] / H)
+    touching = np.abs(np.hypot(d[..., 0], d[..., 1]) - a) < 1e-9 * a
+    return int(np.triu(touching, 1).sum()), W * H, len(pos)
+
+
+def test_bond_density_on_a_triangular_lattice():
+    """n_b = coordination phi / (2 pi R^2) against a count: coordination 6, phi = pi / (2 sqrt 3)."""
+    R = 0.7e-3
+    n_bonds, area, n = _triangular_lattice_bond_count(R)
+    assert n_bonds == 3 * n                            # 6 neighbours, each bond shared by two disks
+    phi = n * math.pi * R ** 2 / area
+    assert phi == pytest.approx(math.pi / (2 * math.sqrt(3)), rel=1e-12)
+    assert theory.bond_density(R, 6.0, math.pi / (2 * math.sqrt(3))) == pytest.approx(n_bonds / area, rel=1e-12)
+    assert theory.bond_density(R, 6.0, phi, given=123.0) == 123.0
+    with pytest.raises(ValueError, match="coordination and solid_fraction"):
+        theory.bond_density(R, 6.0)
