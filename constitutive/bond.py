@@ -48,29 +48,35 @@ def stiffness_code(name):
 
 
 @njit(cache=True)
-def fibre_integral_normal(w, a):
-    """Eq. 1's antiderivative S(w) = int_0^w cos p / (a - cos p) dp, a = 1 + delta.
+def fibre_integrals(x, a):
+    """(S(w), S_b(w)) at w = asin x (0 <= x < 1, x = alpha or beta), a = 1 + delta:
+        S(w)   = int_0^w cos p / (a - cos p) dp            Eq. 1's antiderivative (normal, shear)
+        S_b(w) = int_0^w sin^2 p cos p / (a - cos p) dp    its bending analogue.
 
-    The paper prints S(w) = -w + a/sqrt(a^2-1) * arccos((a cos w - 1)/(a - cos w)).
-    The arccos loses digits near w = 0 (its argument is close to 1), so we evaluate the
-    identical expression a/sqrt(a^2-1) * 2 atan(sqrt((a+1)/(a-1)) tan(w/2)) instead
-    (the test suite checks it against the arccos form and against quadrature).
+    The paper prints S(w) = -w + a/sqrt(a^2-1) * arccos((a cos w - 1)/(a - cos w)).  The arccos
+    loses digits near w = 0 (its argument is close to 1), so we evaluate the identical
+    a/sqrt(a^2-1) * 2 atan(sqrt((a+1)/(a-1)) tan(w/2)), with tan(w/2) = x / (1 + sqrt(1 - x^2)).
+    For S_b, with c = cos p: c (1 - c^2) = (a - c)(c^2 + a c + a^2 - 1) - a (a^2 - 1), so the
+    integrand is c^2 + a c + (a^2 - 1) - a (a^2 - 1) / (a - c) and S_b shares S's arctangent.
+    (The test suite checks both against the arccos form and against quadrature.)
     """
-    r = math.sqrt(a * a - 1.0)
-    return -w + (2.0 * a / r) * math.atan(math.sqrt((a + 1.0) / (a - 1.0)) * math.tan(0.5 * w))
+    c = math.sqrt(1.0 - x * x)
+    w = math.asin(x)
+    a2 = a * a - 1.0
+    inv = (2.0 / math.sqrt(a2)) * math.atan(math.sqrt((a + 1.0) / (a - 1.0)) * x / (1.0 + c))
+    return -w + a * inv, 0.5 * w + 0.5 * x * c + a * x + a2 * w - a * a2 * inv
+
+
+@njit(cache=True)
+def fibre_integral_normal(w, a):
+    """S(w) of `fibre_integrals` at an angle 0 <= w <= pi/2."""
+    return fibre_integrals(math.sin(w), a)[0]
 
 
 @njit(cache=True)
 def fibre_integral_bending(w, a):
-    """S_b(w) = int_0^w sin^2 p cos p / (a - cos p) dp, the bending analogue of Eq. 1.
-
-    With c = cos p: c (1 - c^2) = (a - c)(c^2 + a c + a^2 - 1) - a (a^2 - 1), so the
-    integrand is c^2 + a c + (a^2 - 1) - a (a^2 - 1) / (a - c).
-    """
-    r = math.sqrt(a * a - 1.0)
-    inv = (2.0 / r) * math.atan(math.sqrt((a + 1.0) / (a - 1.0)) * math.tan(0.5 * w))
-    return (0.5 * w + 0.25 * math.sin(2.0 * w) + a * math.sin(w)
-            + (a * a - 1.0) * w - a * (a * a - 1.0) * inv)
+    """S_b(w) of `fibre_integrals` at an angle 0 <= w <= pi/2."""
+    return fibre_integrals(math.sin(w), a)[1]
 
 
 @njit(cache=True)
@@ -79,7 +85,7 @@ def bond_normal_stiffness(alpha, beta, delta, E_b):
     if beta >= alpha:
         return 0.0
     a = 1.0 + delta
-    return E_b * (fibre_integral_normal(math.asin(alpha), a) - fibre_integral_normal(math.asin(beta), a))
+    return E_b * (fibre_integrals(alpha, a)[0] - fibre_integrals(beta, a)[0])
 
 
 @njit(cache=True)
@@ -96,8 +102,7 @@ def bond_bending_stiffness(alpha, beta, delta, R, E_b):
     if beta >= alpha:
         return 0.0
     a = 1.0 + delta
-    return E_b * R * R * (fibre_integral_bending(math.asin(alpha), a)
-                          - fibre_integral_bending(math.asin(beta), a))
+    return E_b * R * R * (fibre_integrals(alpha, a)[1] - fibre_integrals(beta, a)[1])
 
 
 @njit(cache=True)
@@ -127,10 +132,13 @@ def pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b):
         return 0.0, 0.0, 0.0
     R = min(R_i, R_j)
     if abs(R_i - R_j) <= 1e-12 * R:
-        delta = 0.5 * d / R - 1.0
-        return (bond_normal_stiffness(alpha, beta, delta, E_b),
-                bond_shear_stiffness(alpha, beta, delta, E_b, nu_b),
-                bond_bending_stiffness(alpha, beta, delta, R, E_b))
+        # Eq. 1 and its analogues (bond_*_stiffness) from one evaluation of the fibre integrals:
+        # the shear stiffness is the normal one's integral times G_b
+        a = 0.5 * d / R
+        s_a, sb_a = fibre_integrals(alpha, a)
+        s_b, sb_b = fibre_integrals(beta, a)
+        kn = E_b * (s_a - s_b)
+        return kn, kn / (2.0 * (1.0 + nu_b)), E_b * R * R * (sb_a - sb_b)
     i0, i2 = _fibre_quadrature_unequal(R_i, R_j, d, beta * R, alpha * R)
     G_b = E_b / (2.0 * (1.0 + nu_b))
     return 2.0 * E_b * i0, 2.0 * G_b * i0, 2.0 * E_b * i2

@@ -109,7 +109,7 @@ def refresh_element(e, beta, voigt, kbins, params, cs, sn, w):
             bmax = max(bmax, bk)
     voigt[e, 0], voigt[e, 1], voigt[e, 2] = c11, c22, c33
     voigt[e, 3], voigt[e, 4], voigt[e, 5] = c12, c13, c23
-    voigt[e, 6] = amax
+    voigt[e, 6] = max(amax, bmax)   # griffith_bound needs A >= B
     voigt[e, 7] = bmax
 
 
@@ -129,21 +129,21 @@ def griffith_bound(voigt, e, E11, E22, G12):
     Bin k sees f_k = A_k max(eps_n, 0)^2 + B_k gamma^2 (`refresh_element`) with, on Mohr's circle
     (centre m, radius r, principal strains e1 = m + r, e2 = m - r), eps_n = m + r c and
     gamma^2 = r^2 (1 - c^2), c = cos 2(theta - theta_1).  With A, B the largest A_k, B_k and
-    B <= A (k_s <= k_n), h(c) = A max(m + r c, 0)^2 + B r^2 (1 - c^2) is convex where
-    m + r c >= 0 and concave where it is negative, so its maximum over all directions is
+    B <= A, h(c) = A max(m + r c, 0)^2 + B r^2 (1 - c^2) is convex where m + r c >= 0 and
+    concave where it is negative, so its maximum over all directions is
         max(A max(e1, 0)^2, B (r^2 - max(m, 0)^2)),
     reached at the most tensile direction or where the normal strain changes sign.  It equals
-    the worst bin's ratio under uniaxial tension along that bin.  If B > A (a negative nu_b),
-    the looser A max(e1, 0)^2 + B r^2 is returned."""
+    the worst bin's ratio under uniaxial tension along that bin.  B <= A holds for both
+    stiffness models when nu_b > -1/2 (B_k / A_k = (2 (1 + nu_b))^-3); otherwise
+    `refresh_element` stores A = B, which keeps the bound valid (looser)."""
     m = 0.5 * (E11 + E22)
     r = math.sqrt(0.25 * (E11 - E22) ** 2 + 0.25 * G12 * G12)
     e1 = m + r
     en = e1 if e1 > 0.0 else 0.0
     mp = m if m > 0.0 else 0.0
-    a, b = voigt[e, 6], voigt[e, 7]
-    if b <= a:
-        return max(a * en * en, b * (r * r - mp * mp))
-    return a * en * en + b * r * r
+    t1 = voigt[e, 6] * en * en
+    t2 = voigt[e, 7] * (r * r - mp * mp)
+    return t1 if t1 > t2 else t2
 
 
 @njit(cache=True, fastmath=True)  # reassociating the bin sums lets them vectorise

@@ -66,9 +66,9 @@ def along(mat, k, eps):
     return c * c * eps, s * s * eps, 2.0 * c * s * eps
 
 
-def check_bound(mat, n_samples=200, seed=11):
-    """The law's bound is >= the hand per-bin ratio for random strains and equals the worst bin's
-    ratio under uniaxial tension along that bin."""
+def check_bound(mat, n_samples=200, seed=11, tight=True):
+    """The law's bound is >= the hand per-bin ratio for random strains and (tight) equals the
+    worst bin's ratio under uniaxial tension along that bin."""
     fab = mat.fabric
     ks_on = fab.shear
     kk = [hand_stiffness(fab.stiffness, fab.alpha, b, fab.delta, fab.E_b, fab.nu_b) for b in mat.beta[0]]
@@ -79,6 +79,8 @@ def check_bound(mat, n_samples=200, seed=11):
         E11, E22, G12 = rng.normal(scale=1e-4, size=3)
         fmax = hand_bin_ratios(mat, E11, E22, G12, kn, ks).max()
         assert law.griffith_bound(mat.voigt, 0, E11, E22, G12) >= fmax * (1 - 1e-12)
+    if not tight:
+        return None
     # the worst bin: the largest ratio under the same stretch along each bin's own direction
     own = [hand_bin_ratios(mat, *along(mat, k, 1e-4), kn, ks)[k] for k in range(mat.n_theta)]
     worst = int(np.argmax(own))
@@ -91,8 +93,8 @@ def check_bound(mat, n_samples=200, seed=11):
 GP = law.GriffithParams(T=T, v_max=VMAX, dbeta_max=0.005)
 
 
-def fabric(stiffness, shear=False, delta=0.2):
-    return theory.BondFabric(alpha=ALPHA, delta=delta, R=R, E_b=E_B, nu_b=NU_B, bond_density=2.0e5,
+def fabric(stiffness, shear=False, delta=0.2, nu_b=NU_B):
+    return theory.BondFabric(alpha=ALPHA, delta=delta, R=R, E_b=E_B, nu_b=nu_b, bond_density=2.0e5,
                              stiffness=stiffness, shear=shear)
 
 
@@ -120,6 +122,14 @@ def test_linear_criterion_sees_the_linear_stiffness(shear):
 def test_law_bound_is_an_upper_bound_and_tight(stiffness, shear):
     mat = law.GranularLaw(fabric(stiffness, shear), 1, damage.case2(0.05, 0.3, 40.0), n_theta=36, griffith=GP)
     check_bound(mat)
+
+
+def test_law_bound_holds_when_shear_dominates():
+    """nu_b = -0.7: the shear coefficients exceed the normal ones (B_k / A_k = (2 (1 + nu))^-3 > 1);
+    the bound stays an upper bound (no longer tight)."""
+    mat = law.GranularLaw(fabric("exact", True, nu_b=-0.7), 1, damage.case2(0.05, 0.3, 40.0), n_theta=36,
+                          griffith=GP)
+    check_bound(mat, tight=False)
 
 
 def test_bound_for_the_case_file_defaults():
