@@ -39,7 +39,8 @@ from .theory import BondFabric
 
 # layout of the packed parameter vector
 # P_STIFFNESS holds the stiffness model's code (bond.STIFFNESS_EXACT / STIFFNESS_LINEAR)
-P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_STIFFNESS, P_DELTA, P_KN0 = range(15)
+(P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_STIFFNESS, P_DELTA,
+ P_KN0) = range(15)
 N_PARAMS = 15
 
 

@@ -96,7 +96,7 @@ def granular_from_spec(spec, n_el, beta_init):
 
 
 def bond_density(spec):
-    return theory.bond_density(spec["R"], spec.get("coordination"), spec.get("solid_fraction"), spec.get("bond_density"))
+    return theory.bond_density(spec["R"], *map(spec.get, ("coordination", "solid_fraction", "bond_density")))
 
 
 def damage_pattern(spec):

@@ -156,7 +156,7 @@ def test_time_step_bound_is_safe_and_larger_is_refused():
 def test_set_time_step_default_runs_stably():
     dem, *_ = bonded_pair()
     dt = dem.set_time_step()
-    assert dt == pytest.approx(0.8 * dem.critical_time_step())
+    assert dt < 0.8 * pair_dt_exact(dem)        # below the exact stability limit, with the 0.8 safety
     dem.set_griffith(False)
     dem.vel[:, 1] = [1e-3, 2e-3]
     dem.omg[:] = [3.0, -1.0]

@@ -53,7 +53,8 @@ def _stretch_for_ratio(f_target, beta, delta):
 def test_no_growth_below_threshold():
     delta, beta0 = 0.2, 0.1
     u = _stretch_for_ratio(0.999, beta0, delta)
-    b, n = griffith.grow_crack_subcycled(beta0, ALPHA, u, 0.0, 1e-3, R, R, 2 * R * (1 + delta), E, NU, T, VMAX, 0.01, EXACT)
+    b, n = griffith.grow_crack_subcycled(beta0, ALPHA, u, 0.0, 1e-3, R, R, 2 * R * (1 + delta), E, NU, T, VMAX, 0.01,
+                                         EXACT)
     assert b == beta0 and n == 0
 
 
@@ -61,7 +62,8 @@ def test_growth_runs_to_severance_under_fixed_stretch():
     """For most geometries f grows with c at fixed stretch (docs/theory.md 5): growth is unstable."""
     delta, beta0 = 0.2, 0.05
     u = _stretch_for_ratio(1.2, beta0, delta)
-    b, n = griffith.grow_crack_subcycled(beta0, ALPHA, u, 0.0, 1.0, R, R, 2 * R * (1 + delta), E, NU, T, VMAX, 0.01, EXACT)
+    b, n = griffith.grow_crack_subcycled(beta0, ALPHA, u, 0.0, 1.0, R, R, 2 * R * (1 + delta), E, NU, T, VMAX, 0.01,
+                                         EXACT)
     assert b == ALPHA and n > 10
 
 

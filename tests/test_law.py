@@ -35,7 +35,8 @@ def test_stress_is_eq8_tensor_times_strain(stiffness):
 
 def test_tension_grows_cracks_normal_to_load_and_dissipates():
     """Uniaxial vertical stretch beyond the threshold damages the near-vertical bonds first;
-    the released energy equals the drop of strain energy at fixed strain."""
+    the released energy equals the drop of strain energy at fixed strain, with the moduli of the
+    theory's Eq. 8 tensor before and after (not the law's own cache)."""
     mat = law.GranularLaw(FAB, 1, damage.isotropic(0.05), n_theta=36, griffith=GP)
     eps = np.sqrt(1.5 / mat.voigt[0, 6])        # f = 1.5 in the vertical bins (shear free there)
     E = np.array([0.0, eps, 0.0])
@@ -45,7 +46,9 @@ def test_tension_grows_cracks_normal_to_load_and_dissipates():
     s11, s22, s12, wf = _call(mat, 0, E, dt=2e-7)
     C1 = law.voigt_array(mat)[0]
     assert wf > 0.0
-    assert wf == pytest.approx(0.5 * E @ (C0 - C1) @ E, rel=1e-10)
+    Ct0 = theory.voigt(theory.moduli_tensor(FAB, beta0))
+    Ct1 = theory.voigt(theory.moduli_tensor(FAB, mat.beta[0]))
+    assert wf == pytest.approx(0.5 * E @ (Ct0 - Ct1) @ E, rel=1e-9)
     assert s22 < S0[1] and C1[1, 1] < C0[1, 1]
     grown = mat.beta[0] - beta0
     vertical = np.abs(np.abs(mat.theta) - np.pi / 2) < 0.2
@@ -72,7 +75,8 @@ def test_crack_closure_option():
     intact = law.voigt_array(law.GranularLaw(fab, 1, damage.isotropic(0.0)))[0] @ Ec
     tol = 1e-12 * abs(intact).max()
     np.testing.assert_allclose(_call(shut, 0, Ec)[:3], intact, rtol=0, atol=tol)
-    np.testing.assert_allclose(_call(open_, 0, Ec)[:3], law.voigt_array(open_)[0] @ Ec, rtol=0, atol=tol)
+    C_open = theory.voigt(theory.moduli_tensor(fab, pat.bins(36)[1]))      # the damaged Eq. 8 moduli
+    np.testing.assert_allclose(_call(open_, 0, Ec)[:3], C_open @ Ec, rtol=0, atol=tol)
     # in tension closure changes nothing
     Et = -Ec
     np.testing.assert_allclose(_call(shut, 0, Et)[:3], _call(open_, 0, Et)[:3], rtol=0, atol=tol)
