@@ -15,6 +15,7 @@ from constitutive import bond, damage, griffith, law, theory
 from continuum import case, materials
 from dem_validation import kernels as K
 from dem_validation.dem import DEM
+from dem_validation.errors import DEMInputError
 from dem_validation.materials import Material
 
 R, E_B, NU_B, T, VMAX, ALPHA = 1e-3, 10e9, 0.2, 10.0, 500.0, 0.5
@@ -226,7 +227,6 @@ def test_dem_and_law_grow_the_same_crack(stiffness):
 
 
 def test_dem_refuses_an_unknown_stiffness_model():
-    from dem_validation.errors import DEMInputError
     with pytest.raises(DEMInputError, match="stiffness must be one of"):
         DEM(np.zeros((2, 1)), np.ones(1), Material(stiffness="quadratic"))
     with pytest.raises(DEMInputError, match="material key 'stiffness'"):
