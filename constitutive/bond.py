@@ -1,6 +1,6 @@
 """Fibre model of one cement bond between two disks (paper Fig. 1, Eq. 1).
 
-Geometry (PHYSICS.md section 1), per unit out-of-plane thickness, SI units:
+Geometry (docs/theory.md section 1), per unit out-of-plane thickness, SI units:
     alpha  half-width of the cement, over the (smaller) radius
     beta   half-width of the crack in the cement's mid-plane, over the (smaller) radius
     delta  half the surface-to-surface gap, over the (smaller) radius; a = 1 + delta
@@ -13,6 +13,13 @@ Two evaluations of the same integrals:
   * unequal radii R_i != R_j: Gauss-Legendre quadrature of h(y) = d - sqrt(R_i^2 - y^2)
     - sqrt(R_j^2 - y^2), with alpha, beta relative to the smaller radius (parallel-bond
     convention).  `pair_stiffnesses` picks the right one; both are tested against each other.
+
+Two stiffness models (`model_stiffnesses`, the one function the DEM, the continuum law, the
+theory and the Griffith growth all take their stiffnesses from):
+  * "exact" (STIFFNESS_EXACT): the fibre integrals above at the current crack, Eq. 1 family;
+  * "linear" (STIFFNESS_LINEAR): Eq. 8's linearisation, every stiffness of the intact bond scaled
+    by the intact ligament fraction, k(beta) = k(0) (alpha - beta) / alpha.
+A model travels into compiled code as a float code (a slot of a solver's parameter array).
 
 Every function here is a numba njit function over float64 scalars, callable from numba
 kernels (DEM, continuum law) and from Python; `*_array` wrappers take numpy arrays.
@@ -27,31 +34,49 @@ from numba import njit
 # interval, so 32 points reach round-off for delta >= 0.02 (tested).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(32)
 
+# stiffness models: float codes (solvers carry them in their float parameter arrays)
+STIFFNESS_EXACT = 0.0
+STIFFNESS_LINEAR = 1.0
+STIFFNESS_MODELS = {"exact": STIFFNESS_EXACT, "linear": STIFFNESS_LINEAR}
+
+
+def stiffness_code(name):
+    """The float code of a stiffness model name ("exact" or "linear"); ValueError otherwise."""
+    if not isinstance(name, str) or name not in STIFFNESS_MODELS:
+        raise ValueError(f"stiffness must be one of {sorted(STIFFNESS_MODELS)}, got {name!r}")
+    return STIFFNESS_MODELS[name]
+
+
+@njit(cache=True)
+def fibre_integrals(x, a):
+    """(S(w), S_b(w)) at w = asin x (0 <= x < 1, x = alpha or beta), a = 1 + delta:
+        S(w)   = int_0^w cos p / (a - cos p) dp            Eq. 1's antiderivative (normal, shear)
+        S_b(w) = int_0^w sin^2 p cos p / (a - cos p) dp    its bending analogue.
+
+    The paper prints S(w) = -w + a/sqrt(a^2-1) * arccos((a cos w - 1)/(a - cos w)).  The arccos
+    loses digits near w = 0 (its argument is close to 1), so we evaluate the identical
+    a/sqrt(a^2-1) * 2 atan(sqrt((a+1)/(a-1)) tan(w/2)), with tan(w/2) = x / (1 + sqrt(1 - x^2)).
+    For S_b, with c = cos p: c (1 - c^2) = (a - c)(c^2 + a c + a^2 - 1) - a (a^2 - 1), so the
+    integrand is c^2 + a c + (a^2 - 1) - a (a^2 - 1) / (a - c) and S_b shares S's arctangent.
+    (The test suite checks both against the arccos form and against quadrature.)
+    """
+    c = math.sqrt(1.0 - x * x)
+    w = math.asin(x)
+    a2 = a * a - 1.0
+    inv = (2.0 / math.sqrt(a2)) * math.atan(math.sqrt((a + 1.0) / (a - 1.0)) * x / (1.0 + c))
+    return -w + a * inv, 0.5 * w + 0.5 * x * c + a * x + a2 * w - a * a2 * inv
+
 
 @njit(cache=True)
 def fibre_integral_normal(w, a):
-    """Eq. 1's antiderivative S(w) = int_0^w cos p / (a - cos p) dp, a = 1 + delta.
-
-    The paper prints S(w) = -w + a/sqrt(a^2-1) * arccos((a cos w - 1)/(a - cos w)).
-    The arccos loses digits near w = 0 (its argument is close to 1), so we evaluate the
-    identical expression a/sqrt(a^2-1) * 2 atan(sqrt((a+1)/(a-1)) tan(w/2)) instead
-    (the test suite checks it against the arccos form and against quadrature).
-    """
-    r = math.sqrt(a * a - 1.0)
-    return -w + (2.0 * a / r) * math.atan(math.sqrt((a + 1.0) / (a - 1.0)) * math.tan(0.5 * w))
+    """S(w) of `fibre_integrals` at an angle 0 <= w <= pi/2."""
+    return fibre_integrals(math.sin(w), a)[0]
 
 
 @njit(cache=True)
 def fibre_integral_bending(w, a):
-    """S_b(w) = int_0^w sin^2 p cos p / (a - cos p) dp, the bending analogue of Eq. 1.
-
-    With c = cos p: c (1 - c^2) = (a - c)(c^2 + a c + a^2 - 1) - a (a^2 - 1), so the
-    integrand is c^2 + a c + (a^2 - 1) - a (a^2 - 1) / (a - c).
-    """
-    r = math.sqrt(a * a - 1.0)
-    inv = (2.0 / r) * math.atan(math.sqrt((a + 1.0) / (a - 1.0)) * math.tan(0.5 * w))
-    return (0.5 * w + 0.25 * math.sin(2.0 * w) + a * math.sin(w)
-            + (a * a - 1.0) * w - a * (a * a - 1.0) * inv)
+    """S_b(w) of `fibre_integrals` at an angle 0 <= w <= pi/2."""
+    return fibre_integrals(math.sin(w), a)[1]
 
 
 @njit(cache=True)
@@ -60,12 +85,12 @@ def bond_normal_stiffness(alpha, beta, delta, E_b):
     if beta >= alpha:
         return 0.0
     a = 1.0 + delta
-    return E_b * (fibre_integral_normal(math.asin(alpha), a) - fibre_integral_normal(math.asin(beta), a))
+    return E_b * (fibre_integrals(alpha, a)[0] - fibre_integrals(beta, a)[0])
 
 
 @njit(cache=True)
 def bond_shear_stiffness(alpha, beta, delta, E_b, nu_b):
-    """Shear analogue of Eq. 1 (PHYSICS.md section 2): k_s = G_b [S(asin alpha) - S(asin beta)]."""
+    """Shear analogue of Eq. 1 (docs/theory.md section 2): k_s = G_b [S(asin alpha) - S(asin beta)]."""
     G_b = E_b / (2.0 * (1.0 + nu_b))
     return bond_normal_stiffness(alpha, beta, delta, G_b)
 
@@ -77,8 +102,7 @@ def bond_bending_stiffness(alpha, beta, delta, R, E_b):
     if beta >= alpha:
         return 0.0
     a = 1.0 + delta
-    return E_b * R * R * (fibre_integral_bending(math.asin(alpha), a)
-                          - fibre_integral_bending(math.asin(beta), a))
+    return E_b * R * R * (fibre_integrals(alpha, a)[1] - fibre_integrals(beta, a)[1])
 
 
 @njit(cache=True)
@@ -108,38 +132,59 @@ def pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b):
         return 0.0, 0.0, 0.0
     R = min(R_i, R_j)
     if abs(R_i - R_j) <= 1e-12 * R:
-        delta = 0.5 * d / R - 1.0
-        return (bond_normal_stiffness(alpha, beta, delta, E_b),
-                bond_shear_stiffness(alpha, beta, delta, E_b, nu_b),
-                bond_bending_stiffness(alpha, beta, delta, R, E_b))
+        # Eq. 1 and its analogues (bond_*_stiffness) from one evaluation of the fibre integrals:
+        # the shear stiffness is the normal one's integral times G_b
+        a = 0.5 * d / R
+        s_a, sb_a = fibre_integrals(alpha, a)
+        s_b, sb_b = fibre_integrals(beta, a)
+        kn = E_b * (s_a - s_b)
+        return kn, kn / (2.0 * (1.0 + nu_b)), E_b * R * R * (sb_a - sb_b)
     i0, i2 = _fibre_quadrature_unequal(R_i, R_j, d, beta * R, alpha * R)
     G_b = E_b / (2.0 * (1.0 + nu_b))
     return 2.0 * E_b * i0, 2.0 * G_b * i0, 2.0 * E_b * i2
 
 
 @njit(cache=True)
+def model_stiffnesses(model, alpha, beta, R_i, R_j, d, E_b, nu_b):
+    """(k_n, k_s, k_b) of a bond under stiffness model `model` (STIFFNESS_EXACT or
+    STIFFNESS_LINEAR, see the module docstring); arguments as `pair_stiffnesses`.
+
+    "exact" is `pair_stiffnesses` at the current crack beta; "linear" is Eq. 8's
+    k(beta) = k(0) (alpha - beta) / alpha applied to all three stiffnesses of the intact bond.
+    """
+    if beta >= alpha:
+        return 0.0, 0.0, 0.0
+    if model == STIFFNESS_LINEAR:
+        kn, ks, kb = pair_stiffnesses(alpha, 0.0, R_i, R_j, d, E_b, nu_b)
+        lin = (alpha - beta) / alpha
+        return kn * lin, ks * lin, kb * lin
+    return pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b)
+
+
+@njit(cache=True)
 def pair_delta(R_i, R_j, d):
-    """delta of a pair: half the surface gap over the smaller radius (PHYSICS.md section 1)."""
+    """delta of a pair: half the surface gap over the smaller radius (docs/theory.md section 1)."""
     return 0.5 * (d - R_i - R_j) / min(R_i, R_j)
 
 
 @njit(cache=True)
-def _stiffness_arrays(alpha, beta, R_i, R_j, d, E_b, nu_b, kn, ks, kb):
+def _stiffness_arrays(model, alpha, beta, R_i, R_j, d, E_b, nu_b, kn, ks, kb):
     for b in range(beta.shape[0]):
-        kn[b], ks[b], kb[b] = pair_stiffnesses(alpha[b], beta[b], R_i[b], R_j[b], d[b], E_b, nu_b)
+        kn[b], ks[b], kb[b] = model_stiffnesses(model, alpha[b], beta[b], R_i[b], R_j[b], d[b], E_b, nu_b)
 
 
-def pair_stiffnesses_array(alpha, beta, R_i, R_j, d, E_b, nu_b):
-    """Vectorised `pair_stiffnesses` over arrays of bonds; returns (k_n, k_s, k_b) arrays."""
+def pair_stiffnesses_array(alpha, beta, R_i, R_j, d, E_b, nu_b, stiffness="exact"):
+    """Vectorised `model_stiffnesses` over arrays of bonds; returns (k_n, k_s, k_b) arrays."""
+    model = stiffness_code(stiffness)
     arrs = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (alpha, beta, R_i, R_j, d)))
     flat = [np.ascontiguousarray(x.ravel()) for x in arrs]
     out = [np.empty_like(flat[0]) for _ in range(3)]
-    _stiffness_arrays(*flat, float(E_b), float(nu_b), *out)
+    _stiffness_arrays(model, *flat, float(E_b), float(nu_b), *out)
     return tuple(o.reshape(arrs[0].shape) for o in out)
 
 
-def bond_stiffnesses_array(alpha, beta, delta, R, E_b, nu_b):
-    """(k_n, k_s, k_b) for equal-radius bonds given (alpha, beta, delta, R) arrays (Eq. 1 family)."""
+def bond_stiffnesses_array(alpha, beta, delta, R, E_b, nu_b, stiffness="exact"):
+    """(k_n, k_s, k_b) for equal-radius bonds given (alpha, beta, delta, R) arrays."""
     alpha, beta, delta, R = np.broadcast_arrays(*(np.asarray(x, dtype=np.float64) for x in (alpha, beta, delta, R)))
     d = 2.0 * R * (1.0 + delta)
-    return pair_stiffnesses_array(alpha, beta, R, R, d, E_b, nu_b)
+    return pair_stiffnesses_array(alpha, beta, R, R, d, E_b, nu_b, stiffness)
