@@ -63,11 +63,25 @@ def grow_crack_subcycled(beta, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max
 
     Returns (beta_new, n_substeps).
     """
+    k_n, k_s, k_b = model_stiffnesses(stiffness, alpha, beta, R_i, R_j, d, E, nu)
+    beta, n_sub, k_n, k_s, k_b = grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d,
+                                                           E, nu, T, v_max, dbeta_max, stiffness)
+    return beta, n_sub
+
+
+@njit(cache=True)
+def grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
+                              stiffness):
+    """`grow_crack_subcycled` for a caller that already holds the bond's stiffnesses (k_n, k_s, k_b)
+    at beta (a solver's cache): a bond below the threshold costs one Eq.-2 ratio and no stiffness
+    evaluation, and a growing one is evaluated once per sub-step, at the sub-step's new crack.
+
+    Returns (beta_new, n_substeps, k_n, k_s, k_b), the stiffnesses at beta_new (zero once severed),
+    so the caller's cache needs no second evaluation."""
     R = min(R_i, R_j)
     t = 0.0
     n_sub = 0
     while t < dt:
-        k_n, k_s, k_b = model_stiffnesses(stiffness, alpha, beta, R_i, R_j, d, E, nu)
         f = bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)
         rate = crack_growth_rate(f, v_max) / R  # d(beta)/dt
         if rate <= 0.0:
@@ -77,5 +91,6 @@ def grow_crack_subcycled(beta, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max
         t += h
         n_sub += 1
         if beta >= alpha:
-            return alpha, n_sub
-    return beta, n_sub
+            return alpha, n_sub, 0.0, 0.0, 0.0
+        k_n, k_s, k_b = model_stiffnesses(stiffness, alpha, beta, R_i, R_j, d, E, nu)
+    return beta, n_sub, k_n, k_s, k_b

@@ -34,7 +34,7 @@ from numba import njit, prange
 
 from .bond import model_stiffnesses, stiffness_code
 from .damage import DamagePattern, bin_centres
-from .griffith import grow_crack_subcycled
+from .griffith import grow_crack_from_stiffness
 from .theory import BondFabric
 
 # layout of the packed parameter vector
@@ -76,7 +76,17 @@ def bin_stiffness(beta, params):
 
 @njit(cache=True)
 def refresh_element(e, beta, voigt, kbins, params, cs, sn, w):
-    """Recompute element e's cached moduli (Eq. 8 bin sum) and Griffith bound from its beta."""
+    """Recompute element e's bin stiffnesses from its beta, then its moduli and Griffith bound."""
+    n = cs.shape[0]
+    for k in range(n):
+        kbins[e, k], kbins[e, n + k] = bin_stiffness(beta[e, k], params)
+    refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w)
+
+
+@njit(cache=True)
+def refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w):
+    """Element e's cached moduli (Eq. 8 bin sum) and Griffith bound from its cached bin
+    stiffnesses kbins (k_n, k_s per bin at the current beta)."""
     n = cs.shape[0]
     scale = params[P_NB] * params[P_D] * params[P_D]
     alpha, R, d = params[P_ALPHA], params[P_R], params[P_D]
@@ -85,9 +95,7 @@ def refresh_element(e, beta, voigt, kbins, params, cs, sn, w):
     amax = 0.0
     bmax = 0.0
     for k in range(n):
-        kn, ks = bin_stiffness(beta[e, k], params)
-        kbins[e, k] = kn
-        kbins[e, n + k] = ks
+        kn, ks = kbins[e, k], kbins[e, n + k]
         c, s = cs[k], sn[k]
         a1, a2, a3 = c * c, s * s, c * s                  # tau tau in Voigt
         b1, b2, b3 = -c * s, c * s, 0.5 * (c * c - s * s)  # sym(n tau)
@@ -177,11 +185,13 @@ def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
 
 
 @njit(cache=True)
-def grow_element_cracks(e, E11, E22, G12, dt, beta, params, cs, sn):
-    """Step 3 of the constitutive cycle: Griffith growth (Eq. 2, subcycled) in every bin of e.
-    Returns True if any beta changed."""
+def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn):
+    """Step 3 of the constitutive cycle: Griffith growth (Eq. 2, subcycled) in every bin of e,
+    from the cached bin stiffnesses; a bin that grows gets its new stiffnesses in kbins (so only
+    the moduli sum is left to refresh: `refresh_moduli`).  Returns True if any beta changed."""
     n = cs.shape[0]
     alpha, R, d = params[P_ALPHA], params[P_R], params[P_D]
+    shear = params[P_SHEAR] > 0.5
     changed = False
     for k in range(n):
         b = beta[e, k]
@@ -190,12 +200,15 @@ def grow_element_cracks(e, E11, E22, G12, dt, beta, params, cs, sn):
         c, s = cs[k], sn[k]
         en = c * c * E11 + s * s * E22 + c * s * G12
         gam = -c * s * E11 + c * s * E22 + 0.5 * (c * c - s * s) * G12
-        if params[P_SHEAR] < 0.5:
+        if not shear:
             gam = 0.0
-        nb, nsub = grow_crack_subcycled(b, alpha, d * en, d * gam, dt, R, R, d, params[P_EB], params[P_NUB],
-                                        params[P_T], params[P_VMAX], params[P_DBETA], params[P_STIFFNESS])
+        nb, nsub, kn, ks, _ = grow_crack_from_stiffness(b, kbins[e, k], kbins[e, n + k], 0.0, alpha, d * en, d * gam,
+                                                        dt, R, R, d, params[P_EB], params[P_NUB], params[P_T],
+                                                        params[P_VMAX], params[P_DBETA], params[P_STIFFNESS])
         if nsub > 0:
             beta[e, k] = nb
+            kbins[e, k] = kn
+            kbins[e, n + k] = ks if shear else 0.0
             changed = True
     return changed
 
@@ -218,8 +231,8 @@ def granular_stress_bins(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, s
     w_frac = 0.0
     if params[P_GRIFFITH] > 0.5 and griffith_bound(voigt, e, E11, E22, G12) > 1.0:
         before = strain_energy(voigt, e, E11, E22, G12)
-        if grow_element_cracks(e, E11, E22, G12, dt, beta, params, cs, sn):
-            refresh_element(e, beta, voigt, kbins, params, cs, sn, w)
+        if grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn):
+            refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w)
             w_frac = before - strain_energy(voigt, e, E11, E22, G12)
     if params[P_CLOSURE] > 0.5:
         S11, S22, S12 = closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
