@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from constitutive.bond import model_stiffnesses
-from constitutive.griffith import bond_griffith_ratio, grow_crack_subcycled
+from constitutive.griffith import bond_griffith_ratio, grow_crack_from_stiffness
 
 # --- per-bond rows of bflt ----------------------------------------------------------------
 B_KN, B_KS, B_KB = 0, 1, 2          # stiffnesses of the model P_STIFFNESS (recomputed when beta changes)
@@ -257,14 +257,11 @@ def griffith_coefficients(alpha, beta, R, E, nu, T):
 
 
 @njit(cache=True)
-def update_bond_stiffness(bflt, b, E, nu, T, stiffness):
-    """Recompute k_n, k_s, k_b (constitutive.bond.model_stiffnesses of model `stiffness`) and
-    the Griffith coefficients of bond b after its beta changed."""
-    alpha, beta = bflt[B_ALPHA, b], bflt[B_BETA, b]
-    ri, rj = bflt[B_RI, b], bflt[B_RJ, b]
-    kn, ks, kb = model_stiffnesses(stiffness, alpha, beta, ri, rj, bflt[B_DEFF, b], E, nu)
+def store_bond_stiffness(bflt, b, kn, ks, kb, E, nu, T):
+    """Keep bond b's stiffnesses at its current beta and its Griffith coefficients."""
     bflt[B_KN, b], bflt[B_KS, b], bflt[B_KB, b] = kn, ks, kb
-    bflt[B_GN, b], bflt[B_GS, b] = griffith_coefficients(alpha, beta, min(ri, rj), E, nu, T)
+    bflt[B_GN, b], bflt[B_GS, b] = griffith_coefficients(bflt[B_ALPHA, b], bflt[B_BETA, b],
+                                                         min(bflt[B_RI, b], bflt[B_RJ, b]), E, nu, T)
 
 
 @njit(cache=True)
@@ -302,12 +299,13 @@ def bond_forces(pos, vel, rot, omg, frc, trq, bidx, bflt, prm, ctr):
                 ri, rj = bflt[B_RI, b], bflt[B_RJ, b]
                 if bond_griffith_ratio(un, us, kn, ks, alpha, beta, min(ri, rj),
                                        prm[P_EB], prm[P_NUB], prm[P_T]) > 1.0:
-                    beta_new, nsub = grow_crack_subcycled(beta, alpha, un, us, dt, ri, rj, bflt[B_DEFF, b],
-                                                          prm[P_EB], prm[P_NUB], prm[P_T], prm[P_VMAX],
-                                                          prm[P_DBMAX], prm[P_STIFFNESS])
+                    # from the cached stiffnesses, which come back at the new crack
+                    beta_new, nsub, kn2, ks2, kb2 = grow_crack_from_stiffness(
+                        beta, kn, ks, bflt[B_KB, b], alpha, un, us, dt, ri, rj, bflt[B_DEFF, b], prm[P_EB],
+                        prm[P_NUB], prm[P_T], prm[P_VMAX], prm[P_DBMAX], prm[P_STIFFNESS])
                     if beta_new != beta:
                         bflt[B_BETA, b] = beta_new
-                        update_bond_stiffness(bflt, b, prm[P_EB], prm[P_NUB], prm[P_T], prm[P_STIFFNESS])
+                        store_bond_stiffness(bflt, b, kn2, ks2, kb2, prm[P_EB], prm[P_NUB], prm[P_T])
                         ctr[C_GROWTH] += 1
                         kn, ks = bflt[B_KN, b], bflt[B_KS, b]
                         fn = kn * un
