@@ -14,6 +14,18 @@ from . import damage, theory
 
 ALPHA = 0.5  # "alpha = 0.50 for all cases"
 
+# The bin-sum column averages beta over every bin of every row with 8-point Gauss sums in
+# Python (damage.DamagePattern.bins): about 0.15 ms per bin and row on a 2-core machine of
+# 2026, so 42 rows x 7200 bins take under a minute.  7200 bins are ten times the README's 720;
+# the N^-2 error is 100 times smaller there (largest relative error 6e-6 at 720 bins, 6e-8
+# at 7200): more bins only wait.
+MAX_N_THETA = 7200
+
+
+def bin_average_count(n_theta):
+    """How many bin averages the bin-sum column of `recompute(n_theta)` evaluates."""
+    return len(paper_rows()) * int(n_theta)
+
 
 def paper_rows():
     """Tables 1-2 as published (constitutive/paper_tables.csv), numbers as floats."""

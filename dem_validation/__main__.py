@@ -1,26 +1,89 @@
 """Command line: build/export a sample, or regenerate the paper's Tables 1-2 and Figures 3-8.
 
     python -m dem_validation sample [--preset 1042|270] [--out DIR] [--seed N]
-    python -m dem_validation tables [--sample 1042|270] [--out DIR] [--seed N] [--workers 2]
-    python -m dem_validation study [--sample 1042|270] [--seeds 1,2,3] [--out DIR]   (spread over samples)
+    python -m dem_validation tables [--sample 1042|270] [--out DIR] [--seed N] [--workers N]
+    python -m dem_validation study [--sample 1042|270] [--seeds 1,2,3] [--out DIR] [--workers N]
 
 `tables` loads DIR/sample.npz if present (its preset and seed must match the options given),
 otherwise builds the sample and saves it there; then runs the 42 rows and writes tables.csv,
-rows.json, summary.json and the PNG figures into DIR.  Bad input prints one line and exits 2.
+rows.json, summary.json and Figures 3-8 (PNG) into DIR.  Figs. 3-7 are the chosen sample's;
+Fig. 8 is the paper's 270-disk experiment, so a 1042 run also builds (or loads)
+DIR/sample_270.npz with the same seed and runs its 42 rows (tables_270.csv).
+
+Exit status: 0 done; 2 a bad option or sample file (one line naming the option or file and
+what was expected, nothing written); 3 a run went unstable (everything else is written; the
+unstable run's particle/bond state is kept in DIR/unstable_row_K.npz, named in the message).
 """
 import argparse
 import json
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
+from constitutive.cli import OneLineParser, bounded_int, shown
+
 from . import code_version
 from .errors import DEMInputError, UnstableRunError
 from .materials import Material
 from .sample import PRESETS, Sample, SampleSettings, build_sample
+
+MAX_SEED = 2 ** 63 - 1
+MAX_SEEDS = 100        # a 1042 sample settles in ~10 s: 100 seeds are already ~20 minutes
+MAX_WORKERS = os.cpu_count() or 1   # the runs are CPU-bound: more processes than cores only wait
+
+
+def seed_list(text):
+    """argparse type of --seeds: comma-separated distinct integers 0..MAX_SEED, at most MAX_SEEDS."""
+    expected = (f"expected comma-separated distinct integers from 0 to {MAX_SEED}, "
+                f"at most {MAX_SEEDS} of them, got {shown(text)}")
+    items = text.split(",")
+    if len(items) > MAX_SEEDS:
+        raise argparse.ArgumentTypeError(f"{expected}: {len(items)} items")
+    try:
+        seeds = [int(x) for x in items]
+    except ValueError:
+        raise argparse.ArgumentTypeError(expected) from None
+    if min(seeds) < 0 or max(seeds) > MAX_SEED or len(set(seeds)) != len(seeds):
+        raise argparse.ArgumentTypeError(expected)
+    return seeds
+
+
+def prepare_out(text):
+    """The --out directory: created if needed and checked writable, else DEMInputError (and
+    any directory created here is removed again)."""
+    if not text.strip():
+        raise DEMInputError(f"--out: expected a directory path, got {text!r}")
+    out = Path(text)
+    if out.exists() and not out.is_dir():
+        raise DEMInputError(f"--out {out}: expected a directory, but it is a file")
+    created = [p for p in (out, *out.parents) if not p.exists()]
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        for p in created:
+            try:
+                p.rmdir()
+            except OSError:
+                pass
+        raise DEMInputError(f"--out {out}: expected a writable directory ({exc.strerror or exc})") from None
+    return out
+
+
+def _atomic(path, write):
+    """write(tmp) to a hidden name with the same suffix, then rename: never half-written."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.stem}.part{path.suffix}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
 
 
 def _settle_progress():
@@ -34,9 +97,8 @@ def _settle_progress():
     return bar, cb
 
 
-def get_sample(out: Path, preset, seed, explicit):
-    """Load out/sample.npz (checking it matches the options given) or build and save it."""
-    path = out / "sample.npz"
+def get_sample(path: Path, preset, seed, explicit):
+    """Load the sample file `path` (checking it matches the options given) or build and save it."""
     if path.exists():
         smp = Sample.load(path)
         for key, want in (("n", PRESETS[preset]["n"] if explicit.get("preset") else None),
@@ -51,7 +113,7 @@ def get_sample(out: Path, preset, seed, explicit):
     smp = build_sample(SampleSettings.preset(preset, seed=seed), progress=cb)
     bar.close()
     smp.info["build_wall_s"] = time.perf_counter() - t
-    smp.save(path)
+    _atomic(path, smp.save)
     print(f"built {path}: {smp.n} particles, {smp.n_bonds} bonds, coordination {smp.info['coordination']:.2f}, "
           f"porosity {100 * smp.info['porosity']:.1f} %, bins {smp.info['bin_mean']:.1f} +- "
           f"{smp.info['bin_std_percent']:.1f} %  ({smp.info['build_wall_s']:.1f} s)")
@@ -66,61 +128,85 @@ def export_sample(smp, out: Path, material: Material):
     write_state(smp.to_dem(material), str(out / "sample"))
 
 
+def _write_json(path, obj):
+    _atomic(path, lambda p: p.write_text(json.dumps(obj, indent=1, default=_jsonable)))
+
+
 def cmd_sample(args, explicit):
-    out = Path(args.out or f"out/dem_sample_{args.preset}")
-    out.mkdir(parents=True, exist_ok=True)
+    out = args.out
     material = Material()
-    smp = get_sample(out, args.preset, args.seed, explicit)
+    smp = get_sample(out / "sample.npz", args.preset, args.seed, explicit)
     export_sample(smp, out, material)
-    info = {k: v for k, v in smp.info.items()}
-    (out / "sample.json").write_text(json.dumps({"settings": smp.settings, "info": info,
-                                                 "material": material.to_dict(),
-                                                 "code_version": code_version()}, indent=1))
+    _write_json(out / "sample.json", {"settings": smp.settings, "info": dict(smp.info),
+                                      "material": material.to_dict(), "code_version": code_version()})
     print(f"wrote {out}/sample.npz, sample.data (SI), sample_lj.data (unit mean diameter), "
           f"sample_particles.vtu, sample_bonds.vtu, sample.json")
 
 
-def cmd_tables(args, explicit):
+def _run_rows(smp, material, ws, args, prefix, desc):
     from tqdm import tqdm
 
+    from . import tables
+    with tqdm(total=len(tables.paper_rows()), desc=desc, unit="run") as bar:
+        return tables.run_tables(smp, material, ws, workers=args.workers, progress=bar.update,
+                                 state_prefix=str(args.out / prefix))
+
+
+def cmd_tables(args, explicit):
     from constitutive import damage
     from . import figures, tables
     from .waves import WaveSettings
 
-    out = Path(args.out or f"out/dem_tables_{args.sample}")
-    out.mkdir(parents=True, exist_ok=True)
+    out = args.out
     material = Material()
     ws = WaveSettings()
-    smp = get_sample(out, args.sample, args.seed, explicit)
-    rows = tables.paper_rows()
+    smp = get_sample(out / "sample.npz", args.sample, args.seed, explicit)
     t = time.perf_counter()
-    with tqdm(total=len(rows), desc="wave runs", unit="run") as bar:
-        res = tables.run_tables(smp, material, ws, workers=args.workers, progress=bar.update)
+    res = _run_rows(smp, material, ws, args, "unstable_row_", "wave runs")
     wall = time.perf_counter() - t
-    tables.write_tables_csv(res, out / "tables.csv")
-    (out / "rows.json").write_text(json.dumps(res, indent=1, default=_jsonable))
+    _atomic(out / "tables.csv", lambda p: tables.write_tables_csv(res, p))
+    _write_json(out / "rows.json", res)
+    if smp.settings.get("n") == 270:
+        smp270, res270 = smp, res
+    else:   # Fig. 8 is the paper's 270-disk sample: the same experiment on the 270 preset
+        smp270 = get_sample(out / "sample_270.npz", 270, smp.settings.get("seed", args.seed),
+                            {"preset": True, "seed": True})
+        res270 = _run_rows(smp270, material, ws, args, "unstable_270_row_", "wave runs, 270 disks")
+        _atomic(out / "tables_270.csv", lambda p: tables.write_tables_csv(res270, p))
     summary = make_summary(smp, material, ws, res, wall, args)
-    (out / "summary.json").write_text(json.dumps(summary, indent=1, default=_jsonable))
-    figures.fig3_sample(smp, out / "fig3_sample.png")
-    figures.fig4_orientation(smp, out / "fig4_orientation.png")
-    figures.fig_damage(smp, damage.case1(0.05, 0.40, 0.0), material.alpha, out / "fig5_case1_phi0.png",
-                       "Case 1, beta0 = 0.05, beta1 = 0.40, phi = 0: intact bonds near vertical")
-    figures.fig_damage(smp, damage.case1(0.05, 0.40, 90.0), material.alpha, out / "fig6_case1_phi90.png",
-                       "Case 1, beta0 = 0.05, beta1 = 0.40, phi = 90: intact bonds near horizontal")
-    ff = summary["form_factor"]["all"]
-    # Fig. 7 is the paper's 1042 sample, Fig. 8 its 270 sample: the 270 run writes both names
-    for name in ("fig7_form_factors",) + (("fig8_form_factors",) if smp.n == 270 else ()):
-        figures.fig7_form_factors(res, out / f"{name}.png",
-                                  f"Form factors, {smp.n} particles / {smp.n_bonds} bonds: mean {ff['mean']:.1f}, "
-                                  f"std {ff['percent']:.2f} %")
-    s = summary["form_factor"]
+    summary["sample_270"] = {"particles": smp270.n, "bonds": smp270.n_bonds, "seed": smp270.settings.get("seed"),
+                             "form_factor": tables.form_factor_summary(res270)}
+    _write_json(out / "summary.json", summary)
+    figs = [(figures.fig3_sample, (smp,), "fig3_sample"),
+            (figures.fig4_orientation, (smp,), "fig4_orientation"),
+            (figures.fig_damage, (smp, damage.case1(0.05, 0.40, 0.0), material.alpha), "fig5_case1_phi0",
+             "Case 1, beta0 = 0.05, beta1 = 0.40, phi = 0: intact bonds near vertical"),
+            (figures.fig_damage, (smp, damage.case1(0.05, 0.40, 90.0), material.alpha), "fig6_case1_phi90",
+             "Case 1, beta0 = 0.05, beta1 = 0.40, phi = 90: intact bonds near horizontal"),
+            (figures.fig7_form_factors, (res,), "fig7_form_factors", _ff_title(smp, res)),
+            (figures.fig8_form_factors, (res270,), "fig8_form_factors", _ff_title(smp270, res270),
+             tables.PAPER_FORM_FACTOR[270]["all"])]
+    for fn, lead, name, *rest in figs:
+        _atomic(out / f"{name}.png", lambda p: fn(*lead, p, *rest))
+    s, s270 = summary["form_factor"], summary["sample_270"]["form_factor"]["all"]
+    key = 270 if smp270 is smp else 1042
+    paper, p270 = tables.PAPER_FORM_FACTOR[key]["all"], tables.PAPER_FORM_FACTOR[270]["all"]
     print(f"42 wave runs in {wall:.1f} s; form factor mean {s['all']['mean']:.1f}, std {s['all']['percent']:.2f} % "
-          f"(p {s['p']['percent']:.2f} %, s {s['s']['percent']:.2f} %); paper "
-          + ("3477.9, 8.8 % (270 disks)" if smp.n == 270 else "3374.4, 7.24 % (1042 disks)"))
-    print(f"wrote {out}/tables.csv, rows.json, summary.json, fig3..fig7 PNG")
-    failed = [r["error"] for r in res if r.get("error")]
+          f"(p {s['p']['percent']:.2f} %, s {s['s']['percent']:.2f} %); paper {paper['mean']:.1f}, "
+          f"{paper['percent']:.2f} % ({key} disks)")
+    print(f"Fig. 8, {smp270.n} disks: form factor mean {s270['mean']:.1f}, std {s270['percent']:.2f} %; paper "
+          f"{p270['mean']:.1f}, {p270['percent']:.1f} %")
+    print(f"wrote {out}/tables.csv, rows.json, summary.json, fig3..fig8 PNG")
+    failed = [r["error"] for r in res + (res270 if res270 is not res else []) if r.get("error")]
     if failed:
-        raise UnstableRunError(f"{len(failed)} of {len(res)} rows failed (NaN in tables.csv): " + "; ".join(failed))
+        raise UnstableRunError(f"{len(failed)} rows failed (NaN in the tables): " + "; ".join(failed))
+
+
+def _ff_title(smp, res):
+    from .tables import form_factor_summary
+    ff = form_factor_summary(res)["all"]
+    return (f"Form factors, {smp.n} particles / {smp.n_bonds} bonds: mean {ff['mean']:.1f} m/s, "
+            f"std {ff['percent']:.2f} %")
 
 
 def cmd_study(args, explicit):
@@ -129,19 +215,16 @@ def cmd_study(args, explicit):
 
     from . import tables
     from .waves import WaveSettings
-    try:
-        seeds = [int(x) for x in args.seeds.split(",") if x.strip()]
-    except ValueError:
-        raise DEMInputError(f"--seeds: expected comma-separated integers, got {args.seeds!r}") from None
-    out = Path(args.out or f"out/dem_study_{args.sample}")
+    seeds, out = args.seeds, args.out
     material, ws = Material(), WaveSettings()
-    per_seed = []
+    per_seed, failed = [], []
     for seed in tqdm(seeds, desc="samples", unit="sample"):
         d = out / f"seed_{seed}"
-        d.mkdir(parents=True, exist_ok=True)
-        smp = get_sample(d, args.sample, seed, {"preset": True, "seed": True})
-        res = tables.run_tables(smp, material, ws, workers=args.workers)
-        tables.write_tables_csv(res, d / "tables.csv")
+        d.mkdir(exist_ok=True)
+        smp = get_sample(d / "sample.npz", args.sample, seed, {"preset": True, "seed": True})
+        res = tables.run_tables(smp, material, ws, workers=args.workers, state_prefix=str(d / "unstable_row_"))
+        failed += [f"seed {seed}: {r['error']}" for r in res if r.get("error")]
+        _atomic(d / "tables.csv", lambda p: tables.write_tables_csv(res, p))
         ff = tables.form_factor_summary(res)
         cmp = tables.theory_comparison(smp, material, res)
         i = smp.info
@@ -155,11 +238,10 @@ def cmd_study(args, explicit):
     keys = [k for k in per_seed[0] if k != "seed"]
     agg = {k: {"mean": float(np.mean([p[k] for p in per_seed])), "std": float(np.std([p[k] for p in per_seed]))}
            for k in keys}
-    (out / "study.json").write_text(json.dumps({"per_seed": per_seed, "over_seeds": agg, "preset": args.sample,
-                                                "seeds": seeds, "material": material.to_dict(),
-                                                "wave_settings": ws.to_dict(),
-                                                "sample_settings": SampleSettings.preset(args.sample).__dict__,
-                                                "code_version": code_version()}, indent=1))
+    _write_json(out / "study.json", {"per_seed": per_seed, "over_seeds": agg, "preset": args.sample,
+                                     "seeds": seeds, "material": material.to_dict(), "wave_settings": ws.to_dict(),
+                                     "sample_settings": SampleSettings.preset(args.sample).__dict__,
+                                     "code_version": code_version()})
     print(f"{'seed':>5} {'bonds':>6} {'bin std %':>9} {'K mean':>8} {'K std %':>8} {'vs exact+fabric %':>17} "
           f"{'vs affine bonds %':>17} {'vs relaxed %':>12}")
     for p in per_seed:
@@ -168,6 +250,8 @@ def cmd_study(args, explicit):
               f"{p['std_percent_vs_relaxed_bonds']:>12.2f}")
     print(f"over {len(seeds)} samples: K std {agg['K_percent']['mean']:.2f} +- {agg['K_percent']['std']:.2f} %; "
           f"wrote {out}/study.json")
+    if failed:
+        raise UnstableRunError(f"{len(failed)} rows failed (NaN in the tables): " + "; ".join(failed))
 
 
 def make_summary(smp, material, ws, res, wall, args):
@@ -177,13 +261,10 @@ def make_summary(smp, material, ws, res, wall, args):
               for p, s in zip(iso[0::2], iso[1::2])}
     paper_ratios = {f"beta0={p['beta0']:.2f}": p["paper_speed_m_s"] / s["paper_speed_m_s"]
                     for p, s in zip(iso[0::2], iso[1::2])}
-    paper = {"p": {"mean": 3345.49, "std": 195.22, "percent": 5.83},
-             "s": {"mean": 3403.38, "std": 282.42, "percent": 8.30},
-             "all": {"mean": 3374.43, "std": 244.49, "percent": 7.24}}
     return {
         "form_factor": tables.form_factor_summary(res),
-        "paper_form_factor": paper,
-        "paper_form_factor_270": {"all": {"mean": 3477.9, "percent": 8.8}},
+        "paper_form_factor": tables.PAPER_FORM_FACTOR[1042],
+        "paper_form_factor_270": tables.PAPER_FORM_FACTOR[270],
         "form_factor_at_pick_fraction": {
             str(fr): tables.form_factor_summary(
                 [dict(r, ff=float(r["speed_at_fraction"][fr] / np.sqrt(r["angular_integral"]))) for r in res],
@@ -211,33 +292,49 @@ def _jsonable(x):
     raise TypeError(type(x))
 
 
-def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m dem_validation", description=__doc__.split("\n")[0])
+def build_parser():
+    ap = OneLineParser(prog="python -m dem_validation", description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
+    seed = dict(type=bounded_int(0, MAX_SEED), default=1, metavar="N", help="sample seed (default 1)")
+    workers = dict(type=bounded_int(1, MAX_WORKERS, lambda v: f"this machine has {MAX_WORKERS} cores"), default=min(2, MAX_WORKERS), metavar="N",
+                   help=f"processes for the 42 wave runs, 1..{MAX_WORKERS} (this machine's cores)")
+    out = dict(metavar="DIR", help="output directory (created; must be writable)")
     a = sub.add_parser("sample", help="build (or load) and export a sample")
     a.add_argument("--preset", type=int, choices=sorted(PRESETS), default=1042)
-    a.add_argument("--out")
-    a.add_argument("--seed", type=int, default=1)
+    a.add_argument("--out", **out)
+    a.add_argument("--seed", **seed)
     b = sub.add_parser("tables", help="regenerate Tables 1-2 and Figures 3-8")
     b.add_argument("--sample", type=int, choices=sorted(PRESETS), default=1042)
-    b.add_argument("--out")
-    b.add_argument("--seed", type=int, default=1)
-    b.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
+    b.add_argument("--out", **out)
+    b.add_argument("--seed", **seed)
+    b.add_argument("--workers", **workers)
     c = sub.add_parser("study", help="form-factor spread over several seeded samples")
     c.add_argument("--sample", type=int, choices=sorted(PRESETS), default=1042)
-    c.add_argument("--seeds", default="1,2,3,4,5")
-    c.add_argument("--out")
-    c.add_argument("--workers", type=int, default=min(2, os.cpu_count() or 1))
-    args = ap.parse_args(argv)
-    given = set(a.lstrip("-").split("=")[0] for a in (argv if argv is not None else sys.argv[1:]) if a.startswith("--"))
+    c.add_argument("--seeds", type=seed_list, default=[1, 2, 3, 4, 5], metavar="LIST",
+                   help=f"comma-separated distinct seeds, at most {MAX_SEEDS} (default 1,2,3,4,5)")
+    c.add_argument("--out", **out)
+    c.add_argument("--workers", **workers)
+    return ap
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_parser().parse_args(argv)      # a bad option: one line, exit 2
+    given = set(a.lstrip("-").split("=")[0] for a in argv if a.startswith("--"))
     explicit = {"preset": bool(given & {"preset", "sample"}), "seed": "seed" in given}
     if args.cmd != "sample":
         args.preset = args.sample
+    default_out = {"sample": f"out/dem_sample_{args.preset}", "tables": f"out/dem_tables_{args.preset}",
+                   "study": f"out/dem_study_{args.preset}"}[args.cmd]
     try:
+        args.out = prepare_out(default_out if args.out is None else args.out)
         {"sample": cmd_sample, "tables": cmd_tables, "study": cmd_study}[args.cmd](args, explicit)
-    except (DEMInputError, UnstableRunError) as exc:
+    except DEMInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except UnstableRunError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3
     return 0
 
 

@@ -9,7 +9,10 @@ arrays), validates input, picks the stable time step, and drives the kernel in c
     dem.set_time_step()                              # safety x the stability bound
     dem.run(1000)
 """
+import json
 import math
+import os
+import tempfile
 
 import numpy as np
 
@@ -78,6 +81,8 @@ class DEM:
         self.nl_ut = np.zeros(cap)
         self.invalidate_neighbours()
         self.stop_recording()
+        # where run() writes the state if it goes unstable (None: a new file in the temp directory)
+        self.state_path = None
 
     # --- bonds --------------------------------------------------------------------------
     @property
@@ -263,8 +268,38 @@ class DEM:
             if st == K.NL_OVERFLOW:
                 self._grow_neighbour_list()
             elif st == K.NOT_FINITE:
+                where = self._keep_unstable_state()
                 raise UnstableRunError(f"DEM.run: non-finite velocity at step {int(self.ctr[K.C_STEP])} "
-                                       f"(t = {self.time:.4g} s, dt = {self.dt:.4g} s); state kept")
+                                       f"(t = {self.time:.4g} s, dt = {self.dt:.4g} s); {where}")
+
+    def save_state(self, path, info=None):
+        """Write the particle and bond state as npz in the sample format (pos, rad, width, bonds,
+        settings, info: `Sample.load` reads it) plus vel, rot, omg, beta, intact and the bond
+        table bflt.  Written to a temporary name and renamed: never half-written."""
+        info = {"step": int(self.ctr[K.C_STEP]), "time": float(self.time), "dt": float(self.dt),
+                **(info or {})}
+        part = f"{path}.part"
+        with open(part, "wb") as fh:
+            np.savez(fh, pos=self.pos, rad=self.rad, width=self.width, bonds=self.bidx,
+                     settings=json.dumps({"n": self.n, "source": "DEM.save_state"}), info=json.dumps(info),
+                     vel=self.vel, rot=self.rot, omg=self.omg, beta=self.beta, intact=self.intact,
+                     bflt=self.bflt)
+        os.replace(part, path)
+        return path
+
+    def _keep_unstable_state(self):
+        """Save the state at the stop (to state_path, or a new temp file); the message part."""
+        bad = ~(np.isfinite(self.vel).all(axis=0) & np.isfinite(self.omg) & np.isfinite(self.pos).all(axis=0))
+        path = self.state_path
+        try:
+            if path is None:
+                fd, path = tempfile.mkstemp(prefix="dem_unstable_", suffix=".npz")
+                os.close(fd)
+            self.save_state(path, {"reason": "non-finite velocity", "nonfinite_particles": int(bad.sum()),
+                                   "first_nonfinite": [int(k) for k in np.flatnonzero(bad)[:20]]})
+        except OSError as exc:
+            return f"the state could not be written to {path}: {exc.strerror or exc}"
+        return f"state at the stop written to {path}"
 
     # --- diagnostics ----------------------------------------------------------------------
     def kinetic_energy(self):

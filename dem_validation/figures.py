@@ -10,6 +10,13 @@ from matplotlib.patches import Circle  # noqa: E402
 from .sample import bond_geometry, orientation_histogram  # noqa: E402
 
 
+def _save(fig, path):
+    """Write the PNG and release the figure; returned, its axes stay readable."""
+    fig.savefig(path, dpi=150, bbox_inches="tight")
+    plt.close(fig)
+    return fig
+
+
 def _bond_segments(smp):
     i, j = smp.bonds
     dx = smp.pos[0, j] - smp.pos[0, i]
@@ -37,8 +44,7 @@ def fig3_sample(smp, path):
     _disks(ax, smp)
     ax.add_collection(LineCollection(_bond_segments(smp), colors="k", linewidths=0.6))
     ax.set_title(f"DEM assembly: {smp.n} particles, {smp.n_bonds} bonds (periodic in x)")
-    fig.savefig(path, dpi=150, bbox_inches="tight")
-    plt.close(fig)
+    return _save(fig, path)
 
 
 def fig4_orientation(smp, path):
@@ -51,12 +57,11 @@ def fig4_orientation(smp, path):
     ax.axhline(m, color="k", ls="--", label=f"mean {m:.1f} bonds/bin")
     ax.axhspan(m - s, m + s, color="C0", alpha=0.2, label=f"one std {s:.1f} ({100 * s / m:.1f} %)")
     ax.set_xlabel("bond orientation from horizontal (deg)")
-    ax.set_ylabel("bonds per bin")
+    ax.set_ylabel("bonds per 10-degree bin (count)")
     ax.set_xticks(np.arange(0, 181, 30))
     ax.legend(loc="lower right")
     ax.set_title(f"Orientation of the {smp.n_bonds} bonds (paper: 161.4 per bin, ~10 %)")
-    fig.savefig(path, dpi=150, bbox_inches="tight")
-    plt.close(fig)
+    return _save(fig, path)
 
 
 def fig_damage(smp, pattern, alpha, path, title):
@@ -68,32 +73,53 @@ def fig_damage(smp, pattern, alpha, path, title):
     lc = LineCollection(_bond_segments(smp), array=intact, cmap="viridis", linewidths=0.3 + 2.5 * intact)
     lc.set_clim(0, 1)
     ax.add_collection(lc)
-    fig.colorbar(lc, ax=ax, shrink=0.6, label="intact fraction (alpha - beta) / alpha")
+    fig.colorbar(lc, ax=ax, shrink=0.6, label="intact fraction (alpha - beta) / alpha (dimensionless)")
     ax.set_title(title)
-    fig.savefig(path, dpi=150, bbox_inches="tight")
-    plt.close(fig)
+    return _save(fig, path)
 
 
-def fig7_form_factors(results, path, title):
-    """Figs. 7-8: form factor of every row, the mean (dashed) and one-sigma band; the paper's
-    values for the same rows as open symbols."""
+def _form_factor_axes(results, title):
+    """The DEM's form factor per row, its mean (dashed) and one-sigma band; returns (fig, ax)."""
     k = np.arange(1, len(results) + 1)
     K = np.array([r["form_factor"] for r in results])
-    Kp = np.array([r["paper_form_factor"] for r in results])
     isp = np.array([r["wave"] == "p" for r in results])
     m, s = K.mean(), K.std()
     fig, ax = plt.subplots(figsize=(9, 4.5))
     ax.axhspan(m - s, m + s, color="C0", alpha=0.15, label=f"one sigma ({100 * s / m:.2f} %)")
-    ax.axhline(m, color="k", ls="--", lw=2, label=f"mean {m:.1f}")
+    ax.axhline(m, color="k", ls="--", lw=2, label=f"mean {m:.1f} m/s")
     ax.plot(k[isp], K[isp], "o", color="C0", label="DEM, p")
     ax.plot(k[~isp], K[~isp], "s", color="C3", label="DEM, s")
-    ax.plot(k, Kp, "x", color="0.4", label=f"paper (mean {Kp.mean():.1f}, {100 * Kp.std() / Kp.mean():.2f} %)")
     ax.axvline(18.5, color="0.7", lw=0.8)
-    ax.text(9, ax.get_ylim()[1], "Table 1", ha="center", va="top")
-    ax.text(30, ax.get_ylim()[1], "Table 2", ha="center", va="top")
-    ax.set_xlabel("row of Tables 1-2")
-    ax.set_ylabel("form factor K = c / sqrt(angular integral)")
-    ax.legend(fontsize=8, ncol=2, loc="lower left")
+    ax.set_xlabel("row of Tables 1-2 (1-18: Table 1, 19-42: Table 2)")
+    ax.set_ylabel("form factor K = c / sqrt(angular integral) (m/s)")
     ax.set_title(title)
-    fig.savefig(path, dpi=150, bbox_inches="tight")
-    plt.close(fig)
+    return fig, ax
+
+
+def _legend_and_save(fig, ax, path):
+    """Legend below the axes (it hides no row), then save."""
+    ax.legend(fontsize=8, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.14))
+    return _save(fig, path)
+
+
+def fig7_form_factors(results, path, title):
+    """Fig. 7: the form factor of every row with the paper's values for the same rows (its
+    1042-disk sample) as crosses and the paper's mean dotted."""
+    fig, ax = _form_factor_axes(results, title)
+    Kp = np.array([r["paper_form_factor"] for r in results])
+    ax.plot(np.arange(1, Kp.size + 1), Kp, "x", color="0.4",
+            label=f"paper, 1042 disks (mean {Kp.mean():.1f} m/s, {100 * Kp.std() / Kp.mean():.2f} %)")
+    ax.axhline(Kp.mean(), color="0.4", ls=":", lw=1.5)
+    return _legend_and_save(fig, ax, path)
+
+
+def fig8_form_factors(results, path, title, paper):
+    """Fig. 8: the form factors of the 270-disk sample beside the paper's 270-disk result,
+    which the paper gives only as a mean and a spread (`paper` = {"mean", "percent"}): its
+    mean dotted and its one-sigma band hatched."""
+    fig, ax = _form_factor_axes(results, title)
+    m, pct = paper["mean"], paper["percent"]
+    ax.axhspan(m * (1 - pct / 100), m * (1 + pct / 100), facecolor="none", edgecolor="0.5", hatch="//",
+               lw=0.0, label=f"paper, 270 disks: one sigma ({pct:.1f} %)")
+    ax.axhline(m, color="0.4", ls=":", lw=2, label=f"paper, 270 disks: mean {m:.1f} m/s")
+    return _legend_and_save(fig, ax, path)

@@ -18,6 +18,17 @@ from continuum.picking import measure_wave_speed
 from .errors import DEMInputError, UnstableRunError
 from .waves import WaveSettings, wave_run
 
+# The paper's own DEM results: Table 2's "Form Factor Summary" (1042 disks, 2906 bonds; the
+# caption of Fig. 7: mean 3374.4, 7.2 %) and the caption of Fig. 8 (270 disks, 610 bonds: "the
+# mean is 3477.9 with a standard deviation of 8.8 %"; the paper gives no rows for that sample).
+PAPER_FORM_FACTOR = {
+    1042: {"p": {"mean": 3345.49, "std": 195.22, "percent": 5.83},
+           "s": {"mean": 3403.38, "std": 282.42, "percent": 8.30},
+           "all": {"mean": 3374.43, "std": 244.49, "percent": 7.24}},
+    270: {"all": {"mean": 3477.9, "std": 3477.9 * 0.088, "percent": 8.8}},
+}
+PAPER_SAMPLE = {1042: {"particles": 1042, "bonds": 2906}, 270: {"particles": 270, "bonds": 610}}
+
 COLUMNS = ["table", "wave", "beta0", "beta1", "phi_deg", "mean_beta_over_alpha", "speed_m_s",
            "angular_integral", "form_factor", "paper_speed_m_s", "paper_form_factor"]
 
@@ -58,8 +69,9 @@ ROW_KEYS = ("speed", "residual", "dt", "steps", "t0", "affine_c_p", "affine_c_s"
 def _run_row(k):
     smp, material, ws, rows = _JOB["smp"], _JOB["material"], _JOB["ws"], _JOB["rows"]
     row = rows[k]
+    state = None if _JOB["state_prefix"] is None else f"{_JOB['state_prefix']}{k + 1}.npz"
     try:
-        r = wave_run(smp, material, row_pattern(row), row["wave"], ws)
+        r = wave_run(smp, material, row_pattern(row), row["wave"], ws, state_path=state)
     except (UnstableRunError, ValueError) as exc:
         # a failed row is kept (NaN) and reported; the other rows still run and are written
         nan = float("nan")
@@ -95,10 +107,15 @@ def relaxed_ratio(smp, material, pattern, wave, ws):
     return relaxed_modulus_ratio(dem, wave, held, win)
 
 
-def run_tables(smp, material, ws: WaveSettings = WaveSettings(), workers=2, progress=None, rows=None):
-    """Run every row (default all 42) on `smp`; returns the list of result dicts."""
+def run_tables(smp, material, ws: WaveSettings = WaveSettings(), workers=2, progress=None, rows=None,
+               state_prefix=None):
+    """Run every row (default all 42) on `smp` with `workers` processes; returns the list of
+    result dicts.  Row k (from 1) that goes unstable writes its state to
+    f"{state_prefix}{k}.npz" (default: a file in the temp directory) and comes back as NaN."""
+    if int(workers) < 1:
+        raise DEMInputError(f"run_tables: workers must be >= 1, got {workers!r}")
     rows = paper_rows() if rows is None else rows
-    _JOB.update(smp=smp, material=material, ws=ws, rows=rows)
+    _JOB.update(smp=smp, material=material, ws=ws, rows=rows, state_prefix=state_prefix)
     out = [None] * len(rows)
     if workers > 1:
         # warm the compiled kernels in the parent so that the forked workers inherit them

@@ -1,4 +1,4 @@
-"""Wave experiments on a bonded sample (PHYSICS.md section 5, the paper's p- and s-waves).
+"""Wave experiments on a bonded sample (the paper's p- and s-waves, docs/dem.md section 4).
 
 Protocol: the bottom layer (disks whose centre is within `drive_layer` mean radii of the
 bottom wall's plane) moves at v0 (downward for p, sideways for s) for t0 = `pulse_transits`
@@ -44,12 +44,15 @@ def affine_speeds(dem: DEM, rho_bulk, area):
     return theory.wave_speeds(M, rho_bulk, 90.0)
 
 
-def wave_run(smp: Sample, material: Material, pattern, wave, settings: WaveSettings = WaveSettings()):
+def wave_run(smp: Sample, material: Material, pattern, wave, settings: WaveSettings = WaveSettings(),
+             state_path=None):
     """One wave experiment: bonds damaged by `pattern` (beta_b = pattern(theta_b)), a p or s
-    pulse from the bottom; returns a dict with the speed, picks and diagnostics."""
+    pulse from the bottom; returns a dict with the speed, picks and diagnostics.  A run that
+    goes unstable writes its state to `state_path` (DEM.state_path) and raises UnstableRunError."""
     if wave not in ("p", "s"):
         raise DEMInputError(f"wave_run: wave must be 'p' or 's', got {wave!r}")
     dem = smp.to_dem(material)
+    dem.state_path = state_path
     theta = dem.bond_angles()
     dem.set_beta(pattern(theta))
     beta0 = dem.beta.copy()
