@@ -60,8 +60,11 @@ def test_tables_cli_writes_outputs_and_refuses_a_mismatched_sample(tmp_path, cap
     assert ff["all"]["percent"] == pytest.approx(100 * K.std() / K.mean(), rel=1e-3)
     assert summary["max_bonds_with_changed_beta"] == 0
     assert summary["seed"] == 1 and "code_version" in summary and "theory_comparison" in summary
-    for name in ("fig3_sample", "fig4_orientation", "fig5_case1_phi0", "fig6_case1_phi90", "fig7_form_factors"):
+    for name in ("fig3_sample", "fig4_orientation", "fig5_case1_phi0", "fig6_case1_phi90", "fig7_form_factors",
+                 "fig8_form_factors"):
         assert (out / f"{name}.png").stat().st_size > 10_000
+    # a 270 run is its own Fig. 8 sample: no second sample is built
+    assert summary["sample_270"]["form_factor"] == ff and not (out / "sample_270.npz").exists()
     # the saved sample is reused; asking for another seed is a clear error (exit 2)
     assert main(["tables", "--sample", "270", "--out", str(out), "--seed", "9"]) == 2
     err = capsys.readouterr().err
