@@ -219,8 +219,7 @@ def cmd_study(args, explicit):
     material, ws = Material(), WaveSettings()
     per_seed, failed = [], []
     for seed in tqdm(seeds, desc="samples", unit="sample"):
-        d = out / f"seed_{seed}"
-        d.mkdir(exist_ok=True)
+        d = prepare_out(str(out / f"seed_{seed}"))
         smp = get_sample(d / "sample.npz", args.sample, seed, {"preset": True, "seed": True})
         res = tables.run_tables(smp, material, ws, workers=args.workers, state_prefix=str(d / "unstable_row_"))
         failed += [f"seed {seed}: {r['error']}" for r in res if r.get("error")]
@@ -296,8 +295,8 @@ def build_parser():
     ap = OneLineParser(prog="python -m dem_validation", description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     seed = dict(type=bounded_int(0, MAX_SEED), default=1, metavar="N", help="sample seed (default 1)")
-    workers = dict(type=bounded_int(1, MAX_WORKERS, lambda v: f"this machine has {MAX_WORKERS} cores"), default=min(2, MAX_WORKERS), metavar="N",
-                   help=f"processes for the 42 wave runs, 1..{MAX_WORKERS} (this machine's cores)")
+    workers = dict(type=bounded_int(1, MAX_WORKERS, lambda v: f"this machine has {MAX_WORKERS} cores"),
+                   default=min(2, MAX_WORKERS), metavar="N", help=f"processes for the 42 wave runs, 1..{MAX_WORKERS} (this machine's cores)")
     out = dict(metavar="DIR", help="output directory (created; must be writable)")
     a = sub.add_parser("sample", help="build (or load) and export a sample")
     a.add_argument("--preset", type=int, choices=sorted(PRESETS), default=1042)

@@ -116,8 +116,8 @@ def test_bond_under_growing_stretch_cracks_by_eq2_and_severs():
 
 
 def test_crack_at_fixed_stretch_severs_at_the_rate_laws_pace():
-    """At a fixed stretch just above f = 1 the crack grows unstably (f stays above 1 as beta grows): the time
-    to severance is int R dbeta / (v_max (1 - 1/f(beta))) with f from constitutive's code."""
+    """At a fixed stretch just above f = 1 the crack grows unstably (f stays above 1 as beta
+    grows): the time to severance is int R dbeta / (v_max (1 - 1/f(beta))) with f from constitutive's code."""
     beta0 = 0.1
     dem, mat, d = pulled_pair(beta0=beta0, dbeta_max=2e-4)
     R = 1.0e-3
