@@ -27,7 +27,6 @@ PAPER_FORM_FACTOR = {
            "all": {"mean": 3374.43, "std": 244.49, "percent": 7.24}},
     270: {"all": {"mean": 3477.9, "std": 3477.9 * 0.088, "percent": 8.8}},
 }
-PAPER_SAMPLE = {1042: {"particles": 1042, "bonds": 2906}, 270: {"particles": 270, "bonds": 610}}
 
 COLUMNS = ["table", "wave", "beta0", "beta1", "phi_deg", "mean_beta_over_alpha", "speed_m_s",
            "angular_integral", "form_factor", "paper_speed_m_s", "paper_form_factor"]
