@@ -22,7 +22,6 @@ import math
 import numpy as np
 from numba import njit
 
-from constitutive.bond import model_stiffnesses
 from constitutive.griffith import bond_griffith_ratio, grow_crack_from_stiffness
 
 # --- per-bond rows of bflt ----------------------------------------------------------------
