@@ -23,6 +23,10 @@ from .output import Output
 from .solver import InstabilityError, Solver
 
 
+# printed before the first compiled call: numba compiles the kernels on a first run (about a
+# minute on 2 cores) and loads them from its cache afterwards (a second or two)
+COMPILE_NOTE = "compiling the kernels (first run only, about a minute; later runs load them) ..."
+
 def build_mesh(c):
     m = c["mesh"]
     if m["kind"] == "rectangle":
@@ -286,7 +290,7 @@ def run(c, out_dir=None, progress=True):
     out_dir = prepare_out_dir(out_dir if out_dir else Path(c["_dir"]) / "results")
     t_wall0 = time.perf_counter()
     if progress:
-        print("compiling (first run only) ...", file=sys.stderr, flush=True)
+        print(COMPILE_NOTE, file=sys.stderr, flush=True)
     sim, rec = build(c)
     o, sol = c["output"], c["solver"]
     t_end = sol["t_end"]

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from continuum import runner
 from continuum.__main__ import main
 from test_continuum_case import MATERIAL_ELASTIC
 
@@ -501,7 +502,7 @@ def test_first_run_says_it_compiles_and_shows_no_eta_before_a_step_rate(tmp_path
     d = write(tmp_path, ELASTIC)
     code, out, err = run_main(["run", str(d), "--out", str(tmp_path / "out")], capsys, seconds=600)
     assert code == 0
-    assert err.startswith("compiling (first run only) ...\n")
+    assert err.startswith(runner.COMPILE_NOTE + "\n")
     bars = [b for b in err.split("\n", 1)[1].replace("\r", "\n").split("\n") if b.startswith("tiny:")]
     # the bar appears after the first compiled call, already past 0, with no ETA yet
     assert bars and not bars[0].startswith("tiny:   0%") and bars[0].endswith("<?]")
