@@ -27,6 +27,7 @@ from .solver import InstabilityError, Solver
 # minute on 2 cores) and loads them from its cache afterwards (a second or two)
 COMPILE_NOTE = "compiling the kernels (first run only, about a minute; later runs load them) ..."
 
+
 def build_mesh(c):
     m = c["mesh"]
     if m["kind"] == "rectangle":
