@@ -1,6 +1,6 @@
 """Fibre model of one cement bond between two disks (paper Fig. 1, Eq. 1).
 
-Geometry (docs/theory.md section 1), per unit out-of-plane thickness, SI units:
+Geometry (docs/model.md section 2), per unit out-of-plane thickness, SI units:
     alpha  half-width of the cement, over the (smaller) radius
     beta   half-width of the crack in the cement's mid-plane, over the (smaller) radius
     delta  half the surface-to-surface gap, over the (smaller) radius; a = 1 + delta
@@ -90,7 +90,7 @@ def bond_normal_stiffness(alpha, beta, delta, E_b):
 
 @njit(cache=True)
 def bond_shear_stiffness(alpha, beta, delta, E_b, nu_b):
-    """Shear analogue of Eq. 1 (docs/theory.md section 2): k_s = G_b [S(asin alpha) - S(asin beta)]."""
+    """Shear analogue of Eq. 1 (docs/model.md section 2): k_s = G_b [S(asin alpha) - S(asin beta)]."""
     G_b = E_b / (2.0 * (1.0 + nu_b))
     return bond_normal_stiffness(alpha, beta, delta, G_b)
 
@@ -163,7 +163,7 @@ def model_stiffnesses(model, alpha, beta, R_i, R_j, d, E_b, nu_b):
 
 @njit(cache=True)
 def pair_delta(R_i, R_j, d):
-    """delta of a pair: half the surface gap over the smaller radius (docs/theory.md section 1)."""
+    """delta of a pair: half the surface gap over the smaller radius (docs/model.md section 2)."""
     return 0.5 * (d - R_i - R_j) / min(R_i, R_j)
 
 

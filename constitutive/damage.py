@@ -1,5 +1,5 @@
 """Damage patterns beta(theta): the crack half-width (over R) of a bond as a function of its
-orientation theta, measured from the horizontal x axis (docs/theory.md section 1).
+orientation theta, measured from the horizontal x axis (docs/model.md section 1).
 
 theta and theta + pi are the same bond, so every pattern is pi-periodic; angles are wrapped
 into (-pi/2, pi/2].  A pattern is a small immutable object that both solvers use:

@@ -1,7 +1,7 @@
 """Generalized Griffith criterion (paper Eq. 2) and finite-rate, subcycled crack growth.
 
 One implementation serves the DEM's bonds and the continuum law's orientation bins, so that
-"identical damage" means identical code (docs/theory.md section 5).  The stiffness that turns a
+"identical damage" means identical code (docs/model.md section 3).  The stiffness that turns a
 displacement into the ligament stress is the bond's stiffness model (`bond.model_stiffnesses`),
 the same one the solver's stress uses: the force that cracks a bond is the force it carries.
 
@@ -44,7 +44,7 @@ def bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T):
 
 @njit(cache=True)
 def crack_growth_rate(f, v_max):
-    """Finite-rate growth law dc/dt = v_max (1 - 1/f) for f > 1, else 0 (docs/theory.md section 5)."""
+    """Finite-rate growth law dc/dt = v_max (1 - 1/f) for f > 1, else 0 (docs/model.md section 3)."""
     if f <= 1.0:
         return 0.0
     return v_max * (1.0 - 1.0 / f)

@@ -3,7 +3,7 @@
     2) the moduli and the strain give the stress;
     3) the bond stresses update the damage by Griffith's law (Eq. 2, subcycled growth).
 
-Kinematic constraint (docs/theory.md section 6, like a microplane model): the bonds of bin k,
+Kinematic constraint (docs/model.md section 6, like a microplane model): the bonds of bin k,
 direction tau_k = (cos, sin), normal n_k, follow the element's Green-Lagrange strain E in the
 reference configuration: bond stretch u_n = d tau.E.tau, shear displacement u_s = d n.E.tau.
 Bond forces k_n u_n, k_s u_s summed with the Love-Weber average give the second Piola-Kirchhoff

@@ -1,5 +1,5 @@
 """Wave arrival picking and speed measurement, shared by the DEM and the continuum code
-(docs/continuum.md section 4).  One function, one protocol, so that DEM and FE speeds compare.
+(docs/model.md section 5).  One function, one protocol, so that DEM and FE speeds compare.
 
 Protocol: a slab signal is the mean velocity component (vertical for p, horizontal for s) of
 the particles or nodes in a horizontal slab, sampled in time.  Its arrival is the first time

@@ -1,4 +1,4 @@
-"""Recorders of a run: slab-mean velocities (the wave-speed protocol of docs/continuum.md section 4,
+"""Recorders of a run: slab-mean velocities (the wave-speed protocol of docs/model.md section 5,
 picked by continuum.picking) and point probes (nearest node / containing element)."""
 import numpy as np
 

@@ -6,7 +6,7 @@ the default 1042-particle sample (docs/dem.md gives the run), nu_b = 0.25.  delt
 the floor reproduces the paper's isotropic-row ratio K(beta0=0.25)/K(beta0=0.05) (0.917 p,
 0.902 s; ours 0.92, 0.92), the only trace of its bond geometry the paper leaves.  Griffith: surface
 energy T and a growth speed v_max = 0.3 x the cement's shear speed (a fraction of the
-Rayleigh speed, docs/theory.md section 5).  Bond stiffness model: "exact" (the Eq.-1 fibre
+Rayleigh speed, docs/model.md section 3).  Bond stiffness model: "exact" (the Eq.-1 fibre
 integrals, the default) or "linear" (Eq. 8's (alpha - beta) scaling), the options of
 constitutive.bond.model_stiffnesses that the continuum law offers too.  All values per unit
 out-of-plane thickness, SI.

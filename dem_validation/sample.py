@@ -1,4 +1,4 @@
-"""Sample preparation (PHYSICS.md section 7): seeded random placement, gravity deposition
+"""Sample preparation (docs/model.md section 7): seeded random placement, gravity deposition
 on a bottom wall with periodic sides, bonding of every pair with delta <= delta_max, sample
 statistics, npz save/load.
 
@@ -27,7 +27,7 @@ from .materials import Material
 PRESETS = {
     # paper's Fig. 3 sample: 1042 disks, 2906 bonds (coordination 5.58)
     1042: dict(n=1042, width_diameters=32.0, delta_max=0.5),
-    # paper's smaller sample: 270 disks, 610 bonds (coordination 4.5); delta_max from PHYSICS.md 7
+    # paper's smaller sample: 270 disks, 610 bonds (coordination 4.5); delta_max from docs/model.md section 7
     270: dict(n=270, width_diameters=16.0, delta_max=0.25),
 }
 
