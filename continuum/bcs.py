@@ -16,16 +16,29 @@ class TimeFunctionError(ValueError):
 
 
 def constant(value):
+    """g(t) = value for all t >= 0.
+
+    value: the amplitude (m/s for a velocity condition; a dimensionless factor that multiplies
+    the traction vector or the pressure of a traction/pressure condition).
+    Returns the table (t_k, g_k) = ([0], [value])."""
     return np.array([0.0]), np.array([float(value)])
 
 
 def ramp(value, t_rise):
+    """g rises linearly from 0 at t = 0 to `value` at t = t_rise (s), then stays at `value`.
+
+    Raises TimeFunctionError unless t_rise > 0.  Returns ([0, t_rise], [0, value])."""
     if not t_rise > 0:
         raise TimeFunctionError(f"ramp: t_rise must be > 0, got {t_rise!r}")
     return np.array([0.0, t_rise]), np.array([0.0, float(value)])
 
 
 def pulse(value, duration, rise=0.0):
+    """A trapezoid: g rises from 0 to `value` over `rise` (s), holds, and falls back to 0 over
+    the last `rise` before t = `duration` (s); 0 afterwards.  rise = 0 gives a rectangular
+    pulse (value from t = 0, a jump to 0 at t = duration), the paper's wave source.
+
+    Raises TimeFunctionError unless duration > 0 and 0 <= rise <= duration / 2."""
     if not duration > 0:
         raise TimeFunctionError(f"pulse: duration must be > 0, got {duration!r}")
     if not 0 <= rise <= 0.5 * duration:
@@ -37,6 +50,12 @@ def pulse(value, duration, rise=0.0):
 
 
 def table(t, value):
+    """A user table: g(t) is linear between the points (t_k, value_k), value_0 before t_0 and
+    the last value after the last time; a repeated time is a jump (the later value applies
+    from that time on).
+
+    t (s) and value: 1D sequences of equal, non-zero length, t non-decreasing; otherwise
+    TimeFunctionError.  Returns the two float64 arrays."""
     t = np.asarray(t, dtype=np.float64)
     v = np.asarray(value, dtype=np.float64)
     if t.ndim != 1 or t.shape != v.shape or t.size < 1:
@@ -62,7 +81,9 @@ def from_spec(spec, where="function"):
 
 
 def evaluate(tab, t):
-    """Value of a table at time t, same rule as the kernel (kernels.table_value)."""
+    """Value of a table (t_k, g_k) at time t (s), by the rule the compiled loop uses
+    (kernels.table_value): g_0 up to t_0, linear interpolation between points, a jump at a
+    repeated time, the last value after the end."""
     tt, vv = tab
     if t <= tt[0]:
         return float(vv[0])

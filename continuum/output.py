@@ -1,12 +1,28 @@
-"""Run output: VTK .vtu per output time (meshio) and a .pvd collection (written here, rewritten
-after every file so a crashed run keeps a readable series), history.csv, summary.json, and
-optional PNG snapshots rendered with pyvista off screen."""
+"""Run output: a VTK .vtu per output time and a .pvd collection (rewritten after every file so
+an interrupted run keeps a readable series), history.csv, summary.json, and optional PNG
+snapshots rendered with pyvista off screen.
+
+Fields and units (SI, per unit out-of-plane thickness; docs/continuum.md section 3):
+    point data   velocity (m/s), displacement (m): 3 components, z = 0
+    cell data    stress_xx, stress_yy, stress_xy (Cauchy, Pa), pressure (Pa), von_mises (Pa),
+                 damage (1: fabric-weighted mean beta/alpha), damage_direction_deg (degrees),
+                 moduli (Pa): 6 components named C11, C22, C33, C12, C13, C23 of the Voigt
+                 matrix [S11, S22, S12] = C [E11, E22, 2 E12]
+
+The output folder keeps a manifest (`manifest.json`) of the files this writer produced; a new
+run in the same folder deletes exactly the files the manifest lists (and only plain files at
+the places this writer puts them), never files found by a pattern built from the case name.
+"""
 import csv
 import json
 import os
-from pathlib import Path
+from pathlib import Path, PurePosixPath
 
 import numpy as np
+
+MODULI_COMPONENTS = ("C11", "C22", "C33", "C12", "C13", "C23")
+MANIFEST = "manifest.json"
+_SUBDIRS = {"vtu": ".vtu", "png": ".png"}
 
 
 def cell_fields(sim):
@@ -43,18 +59,82 @@ def write_pvd(path, entries):
     os.replace(tmp, path)
 
 
+def check_name(name):
+    """The run name becomes part of file names: one plain path component, nothing else."""
+    if (not isinstance(name, str) or not name or name in (".", "..") or name.startswith(".")
+            or any(ch in name for ch in "/\\\0")):
+        raise ValueError(f"output name {name!r}: expected a plain file name (no path separators, "
+                         "not starting with '.')")
+    return name
+
+
+def _own_file(out_dir, rel):
+    """The path of a manifest entry if it is a place this writer writes to (NAME.pvd at the top,
+    vtu/X.vtu, png/X.png), else None; a hand-edited manifest cannot point anywhere else."""
+    if not isinstance(rel, str):
+        return None
+    p = PurePosixPath(rel)
+    parts = p.parts
+    if any(q in ("", ".", "..") for q in parts) or p.is_absolute():
+        return None
+    ok = (len(parts) == 1 and p.suffix == ".pvd") or (len(parts) == 2 and _SUBDIRS.get(parts[0]) == p.suffix)
+    if not ok:
+        return None
+    path = Path(out_dir, *parts)
+    return path if path.is_file() and not path.is_symlink() else None
+
+
+def remove_previous(out_dir):
+    """Delete the files an earlier run of this writer listed in out_dir's manifest."""
+    man = Path(out_dir) / MANIFEST
+    if not man.is_file():
+        return []
+    try:
+        listed = json.loads(man.read_text()).get("files", [])
+    except (ValueError, AttributeError, UnicodeDecodeError):
+        listed = []
+    removed = []
+    for rel in listed if isinstance(listed, list) else []:
+        path = _own_file(out_dir, rel)
+        if path is not None:
+            path.unlink()
+            removed.append(rel)
+    return removed
+
+
+def triangle_grid(X, tri):
+    """A pyvista UnstructuredGrid of the reference mesh (z = 0)."""
+    import pyvista as pv
+    pts = np.hstack([X, np.zeros((X.shape[0], 1))])
+    cells = np.hstack([np.full((tri.shape[0], 1), 3, dtype=np.int64), tri.astype(np.int64)]).ravel()
+    return pv.UnstructuredGrid(cells, np.full(tri.shape[0], pv.CellType.TRIANGLE, dtype=np.uint8), pts)
+
+
+def fill_grid(grid, cells, points):
+    """Put the fields on the grid; the moduli components get their names (ParaView shows them)."""
+    for k, v in points.items():
+        grid.point_data[k] = v
+    for k, v in cells.items():
+        grid.cell_data[k] = v
+    arr = grid.GetCellData().GetArray("moduli")
+    for i, n in enumerate(MODULI_COMPONENTS):
+        arr.SetComponentName(i, n)
+    return grid
+
+
 class Output:
     def __init__(self, out_dir, sim, name="run", vtu=True, png=False, png_field="von_mises", probe_cols=()):
         self.dir = Path(out_dir)
         self.dir.mkdir(parents=True, exist_ok=True)
-        self.sim, self.name, self.vtu, self.png, self.png_field = sim, name, vtu, png, png_field
+        self.sim, self.name, self.vtu, self.png, self.png_field = sim, check_name(name), vtu, png, png_field
         self.entries = []
         self.png_error = None
         self.pngs = []
-        # files of an earlier run of this case in the same folder would mix into the series
-        for sub, ext in (("vtu", "vtu"), ("png", "png")):
-            for f in (self.dir / sub).glob(f"{name}_*.{ext}") if (self.dir / sub).is_dir() else ():
-                f.unlink()
+        self._grid = None
+        # files of an earlier run in the same folder would mix into the series: remove exactly those
+        remove_previous(self.dir)
+        self.written = []
+        self._manifest()
         if vtu:
             (self.dir / "vtu").mkdir(exist_ok=True)
         self._hist = open(self.dir / "history.csv", "w", newline="")
@@ -63,41 +143,50 @@ class Output:
                         "external", "balance", "contact_stress", "dt"] + list(probe_cols)
         self._csv.writerow(self.columns)
 
+    def _manifest(self, rel=None):
+        if rel is not None and rel not in self.written:
+            self.written.append(rel)
+        tmp = self.dir / (MANIFEST + ".tmp")
+        tmp.write_text(json.dumps({"writer": "continuum.output", "files": self.written}, indent=1))
+        os.replace(tmp, self.dir / MANIFEST)
+
     def history(self, row):
         self._csv.writerow([f"{x:.10e}" if isinstance(x, float) else x for x in row])
         self._hist.flush()
 
     def snapshot(self):
         """One .vtu (and PNG if asked) at the current time; the .pvd is rewritten."""
-        import meshio
         sim = self.sim
         k = len(self.entries)
         rel = f"vtu/{self.name}_{k:05d}.vtu"
-        pts = np.hstack([sim.mesh.X, np.zeros((sim.n_nodes, 1))])
+        if self._grid is None:
+            self._grid = triangle_grid(sim.mesh.X, sim.mesh.tri)
         cells = cell_fields(sim)
-        mesh = meshio.Mesh(pts, [("triangle", sim.mesh.tri.astype(np.int64))], point_data=point_fields(sim),
-                           cell_data={k_: [v] for k_, v in cells.items()})
+        grid = fill_grid(self._grid, cells, point_fields(sim))
         if self.vtu:
-            meshio.write(self.dir / rel, mesh, binary=True)
+            self._manifest(rel)                      # listed before it exists: an interrupted write is cleaned too
+            grid.save(str(self.dir / rel), binary=True)
             self.entries.append((sim.t, rel))
+            self._manifest(f"{self.name}.pvd")
             write_pvd(self.dir / f"{self.name}.pvd", self.entries)
         if self.png and self.png_error is None:
-            self._render(mesh, cells, k)
+            self._render(grid, k)
 
-    def _render(self, mesh, cells, k):
+    def _render(self, grid, k):
         os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
         try:
             import pyvista as pv
-            grid = pv.from_meshio(mesh)
             field = self.png_field
             if field not in grid.cell_data and field not in grid.point_data:
                 raise ValueError(f"png_field {field!r} is not an output field")
             p = pv.Plotter(off_screen=True, window_size=(900, 700))
-            p.add_mesh(grid, scalars=field, cmap="viridis", show_edges=False)
+            p.add_mesh(grid.copy(), scalars=field, cmap="viridis", show_edges=False)
             p.add_text(f"{field}  t = {self.sim.t:.4g} s", font_size=10)
             p.view_xy()
-            f = self.dir / "png" / f"{self.name}_{k:05d}.png"
+            rel = f"png/{self.name}_{k:05d}.png"
+            f = self.dir / rel
             f.parent.mkdir(exist_ok=True)
+            self._manifest(rel)
             p.screenshot(str(f))
             p.close()
             self.pngs.append(str(f))

@@ -1,0 +1,59 @@
+"""Number formatting shared by the renderers (one place, so the same figure reads the same
+everywhere)."""
+
+
+def f(x, nd=1):
+    """Fixed point with nd decimals."""
+    return f"{x:.{nd}f}"
+
+
+def pct(x, nd=2):
+    """A percentage already in percent units: 6.3857 -> '6.39 %'."""
+    return f"{x:.{nd}f} %"
+
+
+def signed_pct(ratio, nd=2):
+    """A ratio as a signed percent deviation: 0.9974 -> '-0.26 %'."""
+    return f"{100.0 * (ratio - 1.0):+.{nd}f} %"
+
+
+def sci(x, nd=2):
+    """Scientific notation as the bench scripts print it: 5.273e+07."""
+    return f"{x:.{nd}e}"
+
+
+def thousands(n):
+    """An integer with thousands separators: 1001368 -> '1,001,368'."""
+    return f"{int(n):,}"
+
+
+def pm(mean, std, nd=2, unit=""):
+    """'mean +- std' with a shared unit."""
+    u = f" {unit}" if unit else ""
+    return f"{mean:.{nd}f} +- {std:.{nd}f}{u}"
+
+
+def provenance(*entries):
+    """'(`command`, date)' for the entries a block shows, one per distinct command."""
+    seen = []
+    for e in entries:
+        item = f"`{e['command']}`, {e['date']}"
+        if item not in seen:
+            seen.append(item)
+    return "; ".join(seen)
+
+
+def compare(ours, theirs, below="below", above="above", same="equal to"):
+    """The word that relates two figures, computed rather than typed."""
+    if ours < theirs:
+        return below
+    if ours > theirs:
+        return above
+    return same
+
+
+def table(header, rows):
+    """A Markdown table."""
+    out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return "\n".join(out)

@@ -1,0 +1,104 @@
+"""Producers for the benchmarks: `bench` parses the newest raw output file
+docs/benchmarks-DATE.txt (what bench/*.py printed, each command after a `$ ` line);
+`bench_run` runs the three scripts and writes a new raw file (expensive: many minutes, and the
+peers must be installed)."""
+import datetime
+import re
+import subprocess
+import sys
+
+from .registry import producer
+
+BENCH_COMMANDS = (("python bench/bench_law.py", {}),
+                  ("python bench/bench_fe.py --repeats 3 --peer", {}),
+                  ("NUMBA_NUM_THREADS=1 python bench/bench_dem.py --repeats 3 --peer", {"NUMBA_NUM_THREADS": "1"}))
+
+LAW_RE = re.compile(r"^law regime=(\w+)\s+threads=(\d+) elements=(\d+) median_s=\S+ "
+                    r"element_updates_per_s=(\S+) ns_per_update=(\S+)", re.M)
+FE_RE = re.compile(r"^(elastic|granular-36|granular-bins)\s+(\d+)\s+(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s", re.M)
+AKANTU_RE = re.compile(r"^akantu_explicit (\d+)x\d+ \((\d+) triangles, (\d+) steps\), 1 core: ([\d.]+) ns", re.M)
+DEM_RE = re.compile(r"^\s+(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s+(\S+)\s+(\S+)\s+(\d+)\s*$", re.M)
+TABLES_RE = re.compile(r"^tables: 42 wave runs, (\d+) workers, wall ([\d.]+) s", re.M)
+LAMMPS_RE = re.compile(r"^LAMMPS BPM on our assembly: (\S+) bond-updates/s \(median\); ours (\S+); ratio ([\d.]+)x", re.M)
+NUMBA_RE = re.compile(r"^numba (\S+), NUMBA_NUM_THREADS=(\d+), medians of (\d+), load average ([\d.]+)", re.M)
+LOAD_END_RE = re.compile(r"^load average at the end ([\d.]+)", re.M)
+
+
+def latest_raw_file(root):
+    files = sorted((root / "docs").glob("benchmarks-*.txt"))
+    if not files:
+        raise FileNotFoundError("no docs/benchmarks-*.txt: run python docs/regenerate.py --only bench_run")
+    return files[-1]
+
+
+def sections(text):
+    """{command: output} of a raw file, split at its `$ command` lines."""
+    out, cur = {}, None
+    for line in text.splitlines():
+        if line.startswith("$ "):
+            cur = line[2:].strip()
+            out[cur] = []
+        elif cur is not None:
+            out[cur].append(line)
+    return {k: "\n".join(v) for k, v in out.items()}
+
+
+def parse(text):
+    """The figures of one raw benchmark file."""
+    sec = sections(text)
+    law = [{"regime": m[0], "threads": int(m[1]), "elements": int(m[2]), "updates_per_s": float(m[3]),
+            "ns_per_update": float(m[4])} for m in LAW_RE.findall(sec.get("python bench/bench_law.py", ""))]
+    fe_text = next((v for k, v in sec.items() if k.startswith("python bench/bench_fe.py")), "")
+    fe = [{"law": m[0], "nx": int(m[1]), "elements": int(m[2]), "threads": int(m[3]), "steps": int(m[4]),
+           "ns": float(m[5])} for m in FE_RE.findall(fe_text)]
+    akantu = [{"nx": int(m[0]), "elements": int(m[1]), "steps": int(m[2]), "ns": float(m[3])}
+              for m in AKANTU_RE.findall(fe_text)]
+    dem_text = next((v for k, v in sec.items() if "bench/bench_dem.py" in k), "")
+    dem = [{"particles": int(m[0]), "bonds": int(m[1]), "steps": int(m[2]), "wall_s": float(m[3]),
+            "particle_steps_per_s": float(m[4]), "bond_updates_per_s": float(m[5])} for m in DEM_RE.findall(dem_text)]
+    v = {"commands": list(sec), "law": law, "fe": fe, "akantu": akantu, "dem": dem}
+    nm = NUMBA_RE.search(fe_text)
+    if nm:
+        v["fe_setup"] = {"numba": nm[1], "threads_max": int(nm[2]), "repeats": int(nm[3]), "load_start": float(nm[4])}
+    le = LOAD_END_RE.search(fe_text)
+    if le:
+        v["fe_setup"]["load_end"] = float(le[1])
+    t = TABLES_RE.search(dem_text)
+    if t:
+        v["tables"] = {"workers": int(t[1]), "wall_s": float(t[2])}
+    lm = LAMMPS_RE.search(dem_text)
+    if lm:
+        v["lammps"] = {"bond_updates_per_s": float(lm[1]), "ours": float(lm[2]), "ratio": float(lm[3])}
+    if not (law and fe and dem):
+        raise ValueError(f"benchmark file: expected law, FE and DEM output, found {len(law)}, {len(fe)}, {len(dem)} rows")
+    return v
+
+
+@producer("bench", "parse docs/benchmarks-DATE.txt (raw output of bench/bench_law.py, bench_fe.py, bench_dem.py)",
+          reproducible=True, volatile=())
+def bench(ctx):
+    path = latest_raw_file(ctx.root)
+    v = parse(path.read_text())
+    v["file"] = str(path.relative_to(ctx.root))
+    print(f"  {v['file']}: {len(v['law'])} law, {len(v['fe'])} FE, {len(v['dem'])} DEM rows")
+    return v
+
+
+@producer("bench_run", " && ".join(c for c, _ in BENCH_COMMANDS) + " > docs/benchmarks-DATE.txt",
+          expensive=True, after=("bench",))
+def bench_run(ctx):
+    """Run the benchmarks one after another and keep their raw output."""
+    import os
+    date = datetime.date.today().isoformat()
+    lines = [f"# Raw benchmark output, {date}, {os.cpu_count()} cores, one run after another", ""]
+    for cmd, env_extra in BENCH_COMMANDS:
+        args = cmd.split("python ", 1)[1].split()
+        env = ctx.env(threads=int(env_extra.get("NUMBA_NUM_THREADS", ctx.threads)))
+        print(f"  $ {cmd}", flush=True)
+        r = subprocess.run([sys.executable] + args, cwd=ctx.root, env=env, capture_output=True, text=True)
+        if r.returncode != 0:
+            raise RuntimeError(f"`{cmd}` exited {r.returncode}: {r.stderr[-2000:]}")
+        lines += [f"$ {cmd}", r.stdout.rstrip(), ""]
+    path = ctx.root / "docs" / f"benchmarks-{date}.txt"
+    path.write_text("\n".join(lines))
+    return {"file": str(path.relative_to(ctx.root))}

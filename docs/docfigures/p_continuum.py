@@ -1,0 +1,139 @@
+"""Producers for continuum/: every shipped case run by `python -m continuum run`, figures read
+from its summary.json (and, for the damage figures, from its last .vtu)."""
+import re
+import shutil
+
+import numpy as np
+
+from .registry import producer
+
+FIG = "docs/figures"
+PVD_RE = re.compile(r'timestep="([^"]+)"[^>]*file="([^"]+)"')
+
+
+def run_case(ctx, case, overrides=(), threads=1, tag=None):
+    """`python -m continuum run cases/CASE --out W --quiet [--set ...]`; (summary, out folder)."""
+    out = ctx.out(f"case_{tag or case}")
+    args = ["-m", "continuum", "run", f"cases/{case}", "--out", out, "--quiet"]
+    for o in overrides:
+        args += ["--set", o]
+    ctx.run(args, threads=threads)
+    s = ctx.read_json(out / "summary.json")
+    if s["status"] != "ok":
+        raise ValueError(f"cases/{case}: status {s['status']}: {s['message']}")
+    return s, out
+
+
+def basics(s):
+    """What every case reports, and its timing apart (timing is not reproducible)."""
+    return {"n_elements": s["n_elements"], "steps": s["steps"], "t_final_s": s["t_final_s"],
+            "energy_balance_error": s["energy_balance_error"], "max_damage": s["max_damage"],
+            "damaged_elements": s["damaged_elements"],
+            "timing": {"threads": s["threads"], "wall_s": s["wall_s"], "loop_s": s["loop_s"],
+                       "ns_per_element_cycle": s["ns_per_element_cycle"]}}
+
+
+def wave(s):
+    return {"measured_speed_m_s": s["measured_speed_m_s"], "theory_speed_m_s": s["theory_speed_m_s"],
+            "measured_over_theory": s["measured_over_theory"]}
+
+
+def series(out, name):
+    """[(time, path)] of a run's .vtu files, from its .pvd."""
+    return [(float(t), out / f) for t, f in PVD_RE.findall((out / f"{name}.pvd").read_text())]
+
+
+def cell_damage(path):
+    """(centroids (n, 2), damage (n,)) of one .vtu."""
+    import meshio
+    m = meshio.read(path)
+    xy = m.points[m.cells[0].data].mean(axis=1)[:, :2]
+    return xy, np.asarray(m.cell_data["damage"][0])
+
+
+def copy_png(s, dest):
+    """Copy the run's last PNG snapshot to docs/figures/dest (if the run rendered any)."""
+    if s.get("png"):
+        shutil.copyfile(s["png"][-1], f"{FIG}/{dest}")
+        return f"{FIG}/{dest}"
+    return None
+
+
+def wave_case(case):
+    @producer(f"case_{case}", f"python -m continuum run cases/{case}", reproducible=True)
+    def produce(ctx):
+        s, _ = run_case(ctx, case)
+        v = {**basics(s), **wave(s)}
+        print(f"  measured {v['measured_speed_m_s']:.2f} m/s, theory {v['theory_speed_m_s']:.2f} m/s")
+        return v
+    return produce
+
+
+case_plane_wave_p = wave_case("plane_wave_p")
+case_plane_wave_s = wave_case("plane_wave_s")
+
+DENSITIES = (1035.0, 4140.0, 8280.0)
+
+
+@producer("density_sweep", "python -m continuum run cases/plane_wave_p --set material.density=RHO "
+                           f"(RHO = {', '.join(f'{d:g}' for d in DENSITIES)})")
+def density_sweep(ctx):
+    """The measured speed follows the theory's when only the density changes."""
+    rows = []
+    for rho in DENSITIES:
+        s, _ = run_case(ctx, "plane_wave_p", [f"material.density={rho}"], tag=f"plane_wave_p_rho{rho:g}")
+        rows.append({"density": rho, **wave(s)})
+        print(f"  rho {rho:g}: measured {rows[-1]['measured_speed_m_s']:.2f}, theory {rows[-1]['theory_speed_m_s']:.2f}")
+    return {"rows": rows}
+
+
+@producer("case_plate_impact", "python -m continuum run cases/plate_impact", reproducible=True)
+def case_plate_impact(ctx):
+    """Contact stress against rho c v / 2; where the spall band lies (cells whose damage rose
+    by more than 0.05 in the last .vtu) against where the release waves meet."""
+    s, out = run_case(ctx, "plate_impact")
+    xy, d = cell_damage(series(out, "plate_impact")[-1][1])
+    y = xy[:, 1]
+    cracked = d > d.min() + 0.05
+    rc = s["resolved_case"]
+    flyer = rc["mesh"]["y_max"] - rc["sets"]["flyer"]["y_min"]          # the release waves meet one
+    back = rc["mesh"].get("y_min", 0.0)                                 # flyer thickness from the back
+    v = {**basics(s), "contact_stress_median_Pa": s["contact_stress_median_Pa"],
+         "contact_stress_theory_Pa": s["contact_stress_theory_Pa"],
+         "contact_over_theory": s["contact_stress_median_Pa"] / s["contact_stress_theory_Pa"],
+         "spall_from_back_m": [float(y[cracked].min() - back), float(y[cracked].max() - back)],
+         "spall_predicted_m": flyer, "cracked_cells": int(cracked.sum())}
+    print(f"  contact {v['contact_over_theory']:.4f} of theory; spall {v['spall_from_back_m']} m, predicted {flyer} m")
+    return v
+
+
+@producer("case_brazilian_disk", "python -m continuum run cases/brazilian_disk")
+def case_brazilian_disk(ctx):
+    """When the damage appears (first output with a cell whose damage rose by more than 0.1),
+    and the band's extent across and along the loaded (vertical) diameter."""
+    s, out = run_case(ctx, "brazilian_disk")
+    R = s["resolved_case"]["mesh"]["radius"]
+    first = None
+    for t, path in series(out, "brazilian_disk"):
+        xy, d = cell_damage(path)
+        cracked = d > d.min() + 0.1
+        if first is None and cracked.any():
+            first = t
+    v = {**basics(s), "radius_m": R, "first_damage_output_s": first,
+         "band_half_width_over_R": float(np.abs(xy[cracked, 0]).max() / R),
+         "band_length_over_R": float(np.ptp(xy[cracked, 1]) / R), "cracked_cells": int(cracked.sum()),
+         "output_every_s": s["resolved_case"]["output"]["every"], "png": copy_png(s, "brazilian_disk_damage.png")}
+    print(f"  damage from t = {first} s; band |x| < {v['band_half_width_over_R']:.3f} R, "
+          f"length {v['band_length_over_R']:.2f} R")
+    return v
+
+
+@producer("case_buried_source", "python -m continuum run cases/buried_source", expensive=True)
+def case_buried_source(ctx):
+    """The 1e6-element case: size, steps, wall time on ctx.threads threads, cracked share."""
+    s, _ = run_case(ctx, "buried_source", threads=ctx.threads)
+    v = {**basics(s), "damaged_fraction": s["damaged_elements"] / s["n_elements"],
+         "png": copy_png(s, "buried_source_damage.png")}
+    t = v["timing"]
+    print(f"  {v['n_elements']} elements, {v['steps']} steps, {t['wall_s']:.1f} s wall on {t['threads']} threads")
+    return v
