@@ -78,7 +78,9 @@ def list_producers(producers, blocks, figures):
         e = figures.get(n)
         when = f"last run {e['date']}" if e else "never run"
         flag = " [expensive: --only or --all]" if p.expensive else ""
-        print(f"{n}{flag}: {when}\n    {p.command}\n    blocks: {', '.join(users.get(n, [])) or '-'}")
+        doc = (p.func.__doc__ or "").strip().split("\n\n")[0]
+        doc = " ".join(doc.split())
+        print(f"{n}{flag}: {when}\n    {p.command}\n    {doc}\n    blocks: {', '.join(users.get(n, [])) or '-'}")
 
 
 def main(argv=None):

@@ -34,7 +34,16 @@ def pm(mean, std, nd=2, unit=""):
 
 
 def provenance(*entries):
-    """'(`command`, date)' for the entries a block shows, one per distinct command."""
+    """'`command`, date' for the entries a block shows (each command once; one date at the end
+    when they were all run the same day)."""
+    cmds, dates = [], []
+    for e in entries:
+        if e["command"] not in cmds:
+            cmds.append(e["command"])
+        if e["date"] not in dates:
+            dates.append(e["date"])
+    if len(dates) == 1:
+        return "; ".join(f"`{c}`" for c in cmds) + f", {dates[0]}"
     seen = []
     for e in entries:
         item = f"`{e['command']}`, {e['date']}"

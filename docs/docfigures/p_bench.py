@@ -75,7 +75,7 @@ def parse(text):
 
 
 @producer("bench", "parse docs/benchmarks-DATE.txt (raw output of bench/bench_law.py, bench_fe.py, bench_dem.py)",
-          reproducible=True, volatile=())
+          retest=True, volatile=())
 def bench(ctx):
     path = latest_raw_file(ctx.root)
     v = parse(path.read_text())

@@ -59,8 +59,8 @@ def copy_png(s, dest):
     return None
 
 
-def wave_case(case):
-    @producer(f"case_{case}", f"python -m continuum run cases/{case}", reproducible=True)
+def wave_case(case, retest=False):
+    @producer(f"case_{case}", f"python -m continuum run cases/{case}", retest=retest)
     def produce(ctx):
         s, _ = run_case(ctx, case)
         v = {**basics(s), **wave(s)}
@@ -69,7 +69,7 @@ def wave_case(case):
     return produce
 
 
-case_plane_wave_p = wave_case("plane_wave_p")
+case_plane_wave_p = wave_case("plane_wave_p", retest=True)     # a few seconds: the one case the tests rerun
 case_plane_wave_s = wave_case("plane_wave_s")
 
 DENSITIES = (1035.0, 4140.0, 8280.0)
@@ -87,7 +87,7 @@ def density_sweep(ctx):
     return {"rows": rows}
 
 
-@producer("case_plate_impact", "python -m continuum run cases/plate_impact", reproducible=True)
+@producer("case_plate_impact", "python -m continuum run cases/plate_impact")
 def case_plate_impact(ctx):
     """Contact stress against rho c v / 2; where the spall band lies (cells whose damage rose
     by more than 0.05 in the last .vtu) against where the release waves meet."""

@@ -142,11 +142,11 @@ def dem_study(ctx):
 DELTA_MIN = (0.02, 0.05, 0.1, 0.2)
 
 
-@producer("dem_delta_min", "dem_validation.tables.run_tables on the seed-1 1042 sample with "
-                           f"Material(delta_min = {', '.join(map(str, DELTA_MIN))}) (docs/docfigures/p_dem.py)")
+@producer("dem_delta_min", "python docs/regenerate.py --only dem_delta_min")
 def dem_delta_min(ctx):
-    """The 42 rows at each delta_min: the form-factor spread and the isotropic rows' K ratio,
-    the figure delta_min was chosen by."""
+    """dem_validation.tables.run_tables on the seed-1 1042 sample with Material(delta_min = each of
+    DELTA_MIN): the form-factor spread and the isotropic rows' K ratio, the figure delta_min was
+    chosen by."""
     from dem_validation import tables
     from dem_validation.materials import Material
     smp = ctx.dem_sample(1042, 1)
@@ -167,12 +167,11 @@ TRANSITS = (5.0, 10.0, 20.0, 30.0)
 PULSE_ROWS = (("isotropic", "p"), ("isotropic", "s"), ("case2", "p"), ("case2", "s"))
 
 
-@producer("dem_sweeps", "dem_validation.waves.wave_run on the seed-1 1042 sample: nu_b = "
-                        f"{', '.join(map(str, NU_B))}; pulse_transits = {', '.join(f'{t:g}' for t in TRANSITS)}; "
-                        "safety 0.8 and 0.4 (docs/docfigures/p_dem.py)")
+@producer("dem_sweeps", "python docs/regenerate.py --only dem_sweeps")
 def dem_sweeps(ctx):
-    """c_p/c_s against the cement's Poisson ratio (isotropic beta0 = 0.05); speed over the
-    affine speed against the pulse length; the speed change when the time step halves."""
+    """dem_validation.waves.wave_run on the seed-1 1042 sample: c_p/c_s against the cement's
+    Poisson ratio (NU_B; isotropic beta0 = 0.05); speed over the affine speed against the pulse
+    length (TRANSITS); the speed change when the time step halves."""
     from constitutive import damage
     from dem_validation.materials import Material
     from dem_validation.waves import WaveSettings, wave_run
@@ -195,19 +194,20 @@ def dem_sweeps(ctx):
         pulse.append({"pattern": pat.name, "wave": w, "speed_over_affine": ratios})
         print(f"  {pat.name} {w}: speed/affine at t0 = {TRANSITS}: {np.round(ratios, 3).tolist()}")
     dt = []
+    s0 = WaveSettings().safety
     for w in ("p", "s"):
         a = wave_run(smp, Material(), c2, w)["speed"]
-        b = wave_run(smp, Material(), c2, w, WaveSettings(safety=0.4))["speed"]
-        dt.append({"pattern": c2.name, "wave": w, "relative_change": abs(b / a - 1)})
+        b = wave_run(smp, Material(), c2, w, WaveSettings(safety=0.5 * s0))["speed"]
+        dt.append({"pattern": c2.name, "wave": w, "safety": [s0, 0.5 * s0], "relative_change": abs(b / a - 1)})
     print(f"  halving dt: {dt}")
     return {"nu_b": nu, "pulse_transits": list(TRANSITS), "pulse": pulse, "half_dt": dt,
             "default_transits": WaveSettings().pulse_transits}
 
 
-@producer("dem_material", "dem_validation.materials.Material(), sample.PRESETS, waves.WaveSettings()",
-          reproducible=True)
+@producer("dem_material", "python docs/regenerate.py --only dem_material", retest=True)
 def dem_material(ctx):
-    """The DEM's constants as the code holds them."""
+    """The DEM's constants as the code holds them: materials.Material(), sample.PRESETS and
+    SampleSettings(), waves.WaveSettings()."""
     from dem_validation.materials import Material
     from dem_validation.sample import PRESETS, SampleSettings
     from dem_validation.waves import WaveSettings

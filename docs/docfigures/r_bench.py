@@ -1,1 +1,107 @@
-"""Renderers (being written)."""
+"""Blocks from the benchmark raw file (README, docs/continuum.md, docs/dem.md).
+
+The aims quoted here are the project's targets, not measurements: elastic FE cycle at most
+0.2 x Akantu's, the 36-bin law faster than Akantu's elastic cycle, the DEM at least 4 x LAMMPS
+BPM per core, the 42 DEM wave runs under a minute."""
+from .fmt import sci, table, thousands
+from .registry import block
+
+LAW_LABELS = {"fast": "Griffith on, no bond can crack (cached moduli + exact Griffith bound)",
+              "bins": "crack closure on: the 36-bin sum in every update",
+              "growing": "every element cracking: bins + subcycled growth + moduli refresh"}
+FE_LABELS = {"elastic": "elastic", "granular-36": "granular, 36 bins, Griffith on (fast path)",
+             "granular-bins": "granular, 36-bin loop in every element (crack closure on)"}
+AIM_ELASTIC = 0.2       # elastic cycle / Akantu's, at most
+AIM_DEM = 4.0           # DEM bond-updates/s / LAMMPS BPM's, at least
+AIM_TABLES_S = 60.0     # the 42 wave runs, wall time at most
+
+
+def src(e):
+    return f"raw output: `{e['values']['file']}`"
+
+
+def _fe(v, law, nx, th):
+    return next((r["ns"] for r in v["fe"] if r["law"] == law and r["nx"] == nx and r["threads"] == th), None)
+
+
+def _akantu(v, nx):
+    return next((r["ns"] for r in v["akantu"] if r["nx"] == nx), None)
+
+
+def met(ok):
+    return "met" if ok else "NOT met"
+
+
+@block("bench_law_table", "bench")
+def bench_law_table(e):
+    v = e["values"]
+    rows = []
+    for regime in ("fast", "bins", "growing"):
+        cells = []
+        for th in (1, 2):
+            r = next(x for x in v["law"] if x["regime"] == regime and x["threads"] == th)
+            cells.append(f"{sci(r['updates_per_s'])} ({r['ns_per_update']:.1f} ns)")
+        rows.append([LAW_LABELS[regime]] + cells)
+    sizes = sorted({r["elements"] for r in v["law"]}, reverse=True)
+    return ("\n**Law kernel** (`python bench/bench_law.py`, " + " / ".join(thousands(n) for n in sizes)
+            + f" elements, the smaller for the cracking case; {src(e)}):\n\n"
+            + table(("regime (N_theta = 36)", "1 thread: updates/s", "2 threads"), rows) + "\n")
+
+
+@block("bench_fe_table", "bench")
+def bench_fe_table(e):
+    v = e["values"]
+    sizes = sorted({r["nx"] for r in v["fe"]})
+    n_el = {r["nx"]: r["elements"] for r in v["fe"]}
+    head = ["law"]
+    for nx in sizes:
+        head += [f"{thousands(n_el[nx])} el., 1 thread", "2 threads"]
+    rows = []
+    for law in ("elastic", "granular-36", "granular-bins"):
+        row = [FE_LABELS[law]]
+        for nx in sizes:
+            one, two, ak = _fe(v, law, nx, 1), _fe(v, law, nx, 2), _akantu(v, nx)
+            row += [f"{one:.1f}" + (f" ({one / ak:.2f}x)" if ak else ""), f"{two:.1f}" if two else ""]
+        rows.append(row)
+    if v["akantu"]:
+        row = ["Akantu elastic, 1 core, same session"]
+        for nx in sizes:
+            ak = _akantu(v, nx)
+            row += [f"{ak:.1f}" if ak else "", ""]
+        rows.append(row)
+    el_ok = all(_fe(v, "elastic", nx, 1) <= AIM_ELASTIC * _akantu(v, nx) for nx in sizes if _akantu(v, nx))
+    g36_ok = all(_fe(v, "granular-36", nx, 1) < _akantu(v, nx) for nx in sizes if _akantu(v, nx))
+    bins_ok = all(_fe(v, "granular-bins", nx, 1) < _akantu(v, nx) for nx in sizes if _akantu(v, nx))
+    s = v.get("fe_setup", {})
+    load = f"; load average {s['load_start']:.2f} at the start, {s['load_end']:.2f} at the end" if "load_end" in s else ""
+    e1, e3 = _fe(v, "elastic", sizes[0], 1), _fe(v, "elastic", sizes[-1], 1)
+    return ("\n**Explicit FE cycle** (`python bench/bench_fe.py --repeats 3 --peer`; ns per element-cycle, the "
+            f"ratio to Akantu's elastic cycle on the same mesh in brackets; {src(e)}{load}). Aims: elastic <= "
+            f"{AIM_ELASTIC}x Akantu, {met(el_ok)} at every size; the 36-bin law faster than Akantu's elastic cycle, "
+            f"{met(g36_ok)}" + (" (also when every element runs its bin loop)" if bins_ok else
+                                 "; with every element in its bin loop, not at every size") + ":\n\n"
+            + table(head, rows)
+            + f"\n\nThe elastic cost per element-cycle on one thread goes from {e1:.1f} ns at "
+            f"{thousands(n_el[sizes[0]])} elements to {e3:.1f} ns at {thousands(n_el[sizes[-1]])} "
+            f"({e3 / e1:.2f}x): the largest mesh no longer fits in the caches (docs/continuum.md section 7).\n")
+
+
+@block("bench_dem_table", "bench")
+def bench_dem_table(e):
+    v = e["values"]
+    rows = [(thousands(r["particles"]), thousands(r["bonds"]), r["steps"], sci(r["particle_steps_per_s"]),
+             sci(r["bond_updates_per_s"])) for r in v["dem"]]
+    out = ("\n**DEM** (`NUMBA_NUM_THREADS=1 python bench/bench_dem.py --repeats 3 --peer`, one core, contacts, "
+           "bonds, Griffith checks and neighbour search on; the larger assemblies are the settled 1042 sample "
+           f"tiled along its periodic x; {src(e)}):\n\n"
+           + table(("particles", "bonds", "steps", "particle-steps/s", "bond-updates/s"), rows) + "\n")
+    if "lammps" in v:
+        L = v["lammps"]
+        out += (f"\nLAMMPS BPM on our exported {thousands(v['dem'][0]['particles'])}-disk assembly, same session: "
+                f"{sci(L['bond_updates_per_s'])} bond-updates/s, so ours is **{L['ratio']:.1f}x** per core "
+                f"(aim: {AIM_DEM:g}x, {met(L['ratio'] >= AIM_DEM)}).")
+    if "tables" in v:
+        T = v["tables"]
+        out += (f" The 42 wave runs of `python -m dem_validation tables` take **{T['wall_s']:.2f} s** on "
+                f"{T['workers']} workers (aim: under {AIM_TABLES_S:g} s, {met(T['wall_s'] < AIM_TABLES_S)}).")
+    return out + "\n"

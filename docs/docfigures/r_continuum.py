@@ -1,1 +1,81 @@
-"""Renderers (being written)."""
+"""Blocks from the continuum case runs (README, docs/continuum.md)."""
+from .fmt import f, provenance, signed_pct, table, thousands
+from .registry import block
+
+
+def _threads(n):
+    return f"{n} thread" + ("" if n == 1 else "s")
+
+
+def speeds(e):
+    v = e["values"]
+    return (f"{f(v['measured_speed_m_s'])} m/s against the theory's {f(v['theory_speed_m_s'])} m/s "
+            f"({signed_pct(v['measured_over_theory'])})")
+
+
+def density_text(e):
+    rows = e["values"]["rows"]
+    return (" / ".join(f"{r['density']:g}" for r in rows) + " kg/m^3 give "
+            + " / ".join(f(r["measured_speed_m_s"]) for r in rows) + " m/s against "
+            + " / ".join(f(r["theory_speed_m_s"]) for r in rows))
+
+
+def spall_text(e):
+    v = e["values"]
+    lo, hi = (1e3 * x for x in v["spall_from_back_m"])
+    return (f"a contact stress {signed_pct(v['contact_over_theory'])} from rho c v / 2 "
+            f"({v['contact_stress_median_Pa'] / 1e6:.2f} against {v['contact_stress_theory_Pa'] / 1e6:.2f} MPa) and a "
+            f"spall band {lo:.1f}-{hi:.1f} mm from the target's back where {1e3 * v['spall_predicted_m']:.1f} mm is "
+            "predicted")
+
+
+def brazilian_text(e):
+    v = e["values"]
+    return (f"damage along the loaded diameter from the output at t = {1e6 * v['first_damage_output_s']:.0f} us "
+            f"(outputs every {1e6 * v['output_every_s']:.0f} us); at the end {v['cracked_cells']} cells, all within "
+            f"abs(x) < {v['band_half_width_over_R']:.2f} R of the diameter, over {v['band_length_over_R']:.2f} R of it; "
+            f"energy balance error {v['energy_balance_error']:.1e}")
+
+
+def buried_text(e):
+    v = e["values"]
+    t = v["timing"]
+    return (f"{v['steps']} steps, {t['wall_s']:.0f} s wall on {_threads(t['threads'])} "
+            f"({t['ns_per_element_cycle']:.0f} ns per element-cycle with output), "
+            f"{100 * v['damaged_fraction']:.1f} % of the elements cracked, energy balance error "
+            f"{100 * abs(v['energy_balance_error']):.2f} %")
+
+
+@block("readme_buried_source", "case_buried_source")
+def readme_buried_source(e):
+    v = e["values"]
+    t = v["timing"]
+    return (f"{thousands(v['n_elements'])} triangles: a pressurised borehole under a free surface, radial cracking "
+            f"and surface spall: {v['steps']} steps in {t['wall_s']:.0f} s wall on {_threads(t['threads'])} "
+            f"({provenance(e)})")
+
+
+@block("readme_continuum_cases", "case_plane_wave_p", "case_plane_wave_s", "density_sweep", "case_plate_impact")
+def readme_continuum_cases(p, s, d, pi):
+    return (f"\n`python -m continuum run cases/plane_wave_p` measures {speeds(p)}; `plane_wave_s` "
+            f"{speeds(s)}; `--set material.density=` {density_text(d)} (the speed follows the theory, nothing is "
+            f"hard-coded). `plate_impact` gives {spall_text(pi)}. ({provenance(p, s, d, pi)}.)\n")
+
+
+@block("continuum_cases_table", "case_plane_wave_p", "density_sweep", "case_plane_wave_s", "case_plate_impact",
+       "case_brazilian_disk", "case_buried_source")
+def continuum_cases_table(p, d, s, pi, bd, bs):
+    rows = [
+        ("`plane_wave_p`", "p-pulse up a periodic column of damaged granular rock (case 1 damage), absorbing top",
+         f"{speeds(p)}; with `--set material.density=` {density_text(d)} m/s"),
+        ("`plane_wave_s`", "the same, s-pulse", speeds(s)),
+        ("`plate_impact`", "flyer on a target of the same granular rock, Griffith on, periodic sides",
+         spall_text(pi) + "; the flyer separates when its release wave returns"),
+        ("`brazilian_disk`", "disk squeezed by pressure on two arcs, Griffith and crack closure on",
+         brazilian_text(bd)),
+        ("`buried_source`", f"{thousands(bs['values']['n_elements'])} triangles: a borehole under a free surface, "
+                            "pressure pulse, dashpots on sides and bottom",
+         "radial cracks around the hole and a spall layer under the surface; " + buried_text(bs)),
+    ]
+    return ("\n" + table(("case", "what", "measured"), rows) + "\n\nMeasured by "
+            + provenance(p, d, s, pi, bd, bs) + " (`--quiet`, `NUMBA_NUM_THREADS=1` except where stated).\n")

@@ -19,7 +19,7 @@ class Producer:
     func: Callable
     command: str
     expensive: bool = False          # run only when named (--only) or with --all
-    reproducible: bool = False       # deterministic: tests/test_docs.py re-runs it and compares
+    retest: bool = False             # cheap and deterministic: tests/test_docs.py re-runs it and compares
     after: tuple = ()                # producers to run right after this one (they read its output)
     volatile: tuple = field(default=("timing",))   # value keys that are not compared on a re-run
 
