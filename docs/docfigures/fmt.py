@@ -66,3 +66,9 @@ def table(header, rows):
     out = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
     return "\n".join(out)
+
+
+def span(values, nd=2):
+    """'lo-hi' of a set of figures: [1.557, 1.554] -> '1.55-1.56'."""
+    values = list(values)
+    return f"{min(values):.{nd}f}-{max(values):.{nd}f}"

@@ -1,7 +1,7 @@
 """Blocks from the DEM producers (README, docs/dem.md, docs/model.md)."""
 import math
 
-from .fmt import compare, f, pm, provenance, table, thousands
+from .fmt import compare, f, pm, provenance, span, table, thousands
 from .registry import block
 
 # The paper's stated sample figures (Trent & Margolin 1994: the text and Figs. 3, 4 and 7), shown
@@ -67,8 +67,7 @@ def readme_dem(t, st, t270):
             f"{lin - exact:.1f} %, and the affine assumption of Eq. 8 for most of the rest: speeds predicted from the "
             f"relaxed (non-affine) modulus of the same bonds leave {relaxed:.1f} %. Not reproduced: the paper's "
             f"porosities (ours {por:.1f} %, `docs/dem.md` section 3) and its c_p/c_s of "
-            f"{min(paper_ratio.values()):.2f}-{max(paper_ratio.values()):.2f} (ours "
-            f"{min(ratio.values()):.2f}-{max(ratio.values()):.2f}: the fibre bond's shear stiffness G_b cannot be "
+            f"{span(paper_ratio.values())} (ours {span(ratio.values())}: the fibre bond's shear stiffness G_b cannot be "
             "made soft enough, section 2 there).\n")
 
 
@@ -235,7 +234,7 @@ def dem_protocol_checks(t, sw):
     ch = v["max_bonds_with_changed_beta"]
     dt = sw["values"]["half_dt"]
     worst = max(x["relative_change"] for x in dt)
-    return (f"{st['min']}-{st['max']} steps per run. "
+    return (f"{span([st['min'], st['max']], 0)} steps per run. "
             + ("No bond changed beta in any of the 42 rows" if ch == 0 else
                f"Up to {ch} bonds changed beta in a row (the runs are meant to stay linear)")
             + " (`summary.json`: `max_bonds_with_changed_beta`). Halving the time step (safety "
@@ -365,7 +364,7 @@ def dem_shear_term(t):
     tc = v["theory_comparison"]
     ec, es = tc["eq8_exact_central_iso"], tc["eq8_exact_shear_iso"]
     r = v["isotropic_cp_over_cs"]
-    return (f"c_p/c_s = {min(r.values()):.2f}-{max(r.values()):.2f} instead of sqrt 3; in the theory it takes the p "
+    return (f"c_p/c_s = {span(r.values())} instead of sqrt 3; in the theory it takes the p "
             f"spread from {ec['p_std_percent']:.2f} to {es['p_std_percent']:.2f} % and the s spread from "
             f"{ec['s_std_percent']:.2f} to {es['s_std_percent']:.2f} %")
 
@@ -382,7 +381,7 @@ def dem_relaxed_term(t, st):
     verdict = ("mostly a property of the theory (the affine assumption and the linearisation of Eq. 1), not of the "
                "sample's fabric" if rel["std_percent"] < 0.5 * lin else
                "only partly explained by the affine assumption")
-    return (f"The relaxed modulus is {100 * rr['min']:.0f}-{100 * rr['max']:.0f} % of the affine one and depends on "
+    return (f"The relaxed modulus is {span([100 * rr['min'], 100 * rr['max']], 0)} % of the affine one and depends on "
             f"the damage pattern: sqrt(relaxed/affine) is {rr['sqrt_iso_p']:.2f} for the isotropic p rows and "
             f"{rr['sqrt_iso_s']:.2f} for the isotropic s rows, down to {rr['sqrt_min']:.2f} for the most damaged "
             f"pattern; the DEM/affine speed ratio follows it ({da['iso']:.2f} on the isotropic rows, "
@@ -411,7 +410,7 @@ def dem_limits(t):
     rel = v["theory_comparison"]["relaxed_bonds"]["mean_ratio"]
     return (f"- The paper's porosity ({PAPER['1042']['porosity']} / {PAPER['270']['porosity']}) is not reproduced (ours {100 * v['sample']['porosity']:.1f} % for "
             "the 1042 sample); its 270-sample coordination needed a smaller delta_max (section 3).\n"
-            f"- c_p/c_s = {min(r.values()):.2f}-{max(r.values()):.2f} against the paper's larger ratios (section 2).\n"
+            f"- c_p/c_s = {span(r.values())} against the paper's larger ratios (section 2).\n"
             "- Waves are measured with a free top and a driven bottom layer; the relaxed-modulus analysis holds "
             f"both boundary layers. Speeds from the picking are {100 * (rel - 1):.0f} % "
             f"{compare(rel, 1.0)} the static relaxed value (section 5).\n"
