@@ -45,11 +45,12 @@ def save_figures(figures, path=FIGURES):
 def measure(prod, ctx):
     """Run one producer; its figures.json entry."""
     t0 = time.perf_counter()
+    load0 = os.getloadavg()[0]
     values = prod.func(ctx)
     return {"command": prod.command, "date": datetime.date.today().isoformat(),
             "expensive": prod.expensive,
             "environment": {"NUMBA_NUM_THREADS_timed": ctx.threads, "cpus": os.cpu_count(),
-                            "load_average": round(os.getloadavg()[0], 2),
+                            "load_average": [round(load0, 2), round(os.getloadavg()[0], 2)],
                             "producer_wall_s": round(time.perf_counter() - t0, 1)},
             "values": values}
 
@@ -58,7 +59,7 @@ def selected(producers, only, run_all):
     if only:
         unknown = [n for n in only if n not in producers]
         if unknown:
-            raise SystemExit(f"error: --only: unknown producer(s) {unknown}; see --list")
+            raise ValueError(f"--only: unknown producer(s) {unknown}; expected names from --list")
         names = list(only)
     else:
         names = [n for n, p in producers.items() if run_all or not p.expensive]
@@ -91,6 +92,7 @@ def main(argv=None):
     ap.add_argument("--render-only", action="store_true", help="only re-render the blocks from figures.json")
     ap.add_argument("--threads", type=int, default=2, help="NUMBA_NUM_THREADS of the timed runs (default 2)")
     ap.add_argument("--work", help="folder for the commands' outputs (default: a temporary folder)")
+    ap.add_argument("--traceback", action="store_true", help="show the full traceback when a producer fails")
     a = ap.parse_args(argv)
     if a.threads < 1:
         ap.error(f"--threads must be >= 1, got {a.threads}")
@@ -100,15 +102,23 @@ def main(argv=None):
         list_producers(producers, blocks, figures)
         return 0
     if not a.render_only:
-        names = selected(producers, a.only, a.all)
+        try:
+            names = selected(producers, a.only, a.all)
+        except ValueError as exc:
+            print(f"error: {exc}", file=sys.stderr)
+            return 2
         with tempfile.TemporaryDirectory(prefix="regenerate_") as tmp:
             ctx = Context(a.work or tmp, threads=a.threads)
             for n in names:
                 print(f"[{n}] {producers[n].command}", flush=True)
                 try:
                     figures[n] = measure(producers[n], ctx)
-                except ProducerError as exc:
-                    print(f"error: producer {n}: {exc}", file=sys.stderr)
+                except Exception as exc:             # a command failed, or its output changed shape
+                    if a.traceback:
+                        raise
+                    kind = "" if isinstance(exc, ProducerError) else f"{type(exc).__name__}: "
+                    print(f"error: producer {n}: {kind}{exc} (figures.json keeps its earlier entries; "
+                          "--traceback shows where)", file=sys.stderr)
                     return 1
                 save_figures(figures)
     try:

@@ -77,6 +77,7 @@ def parse(text):
 @producer("bench", "parse docs/benchmarks-DATE.txt (raw output of bench/bench_law.py, bench_fe.py, bench_dem.py)",
           retest=True, volatile=())
 def bench(ctx):
+    """The law, FE and DEM tables, the peers' figures and the load, from the newest raw file."""
     path = latest_raw_file(ctx.root)
     v = parse(path.read_text())
     v["file"] = str(path.relative_to(ctx.root))

@@ -62,6 +62,7 @@ def copy_png(s, dest):
 def wave_case(case, retest=False):
     @producer(f"case_{case}", f"python -m continuum run cases/{case}", retest=retest)
     def produce(ctx):
+        """The measured wave speed beside the theory's (summary.json), steps, energy balance."""
         s, _ = run_case(ctx, case)
         v = {**basics(s), **wave(s)}
         print(f"  measured {v['measured_speed_m_s']:.2f} m/s, theory {v['theory_speed_m_s']:.2f} m/s")

@@ -37,10 +37,17 @@ def brazilian_text(e):
             f"energy balance error {v['energy_balance_error']:.1e}")
 
 
+def load(e):
+    """The load average around a timed run, as figures.json recorded it."""
+    la = e["environment"]["load_average"]
+    la = la if isinstance(la, list) else [la]
+    return "load average " + " -> ".join(f"{x:.1f}" for x in la) + f" on {e['environment']['cpus']} cores"
+
+
 def buried_text(e):
     v = e["values"]
     t = v["timing"]
-    return (f"{v['steps']} steps, {t['wall_s']:.0f} s wall on {_threads(t['threads'])} "
+    return (f"{v['steps']} steps, {t['wall_s']:.0f} s wall on {_threads(t['threads'])} at {load(e)} "
             f"({t['ns_per_element_cycle']:.0f} ns per element-cycle with output), "
             f"{100 * v['damaged_fraction']:.1f} % of the elements cracked, energy balance error "
             f"{100 * abs(v['energy_balance_error']):.2f} %")
@@ -51,8 +58,8 @@ def readme_buried_source(e):
     v = e["values"]
     t = v["timing"]
     return (f"{thousands(v['n_elements'])} triangles: a pressurised borehole under a free surface, radial cracking "
-            f"and surface spall: {v['steps']} steps in {t['wall_s']:.0f} s wall on {_threads(t['threads'])} "
-            f"({provenance(e)})")
+            f"and surface spall: {v['steps']} steps in {t['wall_s']:.0f} s wall on {_threads(t['threads'])}, "
+            f"{load(e)} ({provenance(e)})")
 
 
 @block("readme_continuum_cases", "case_plane_wave_p", "case_plane_wave_s", "density_sweep", "case_plate_impact")
