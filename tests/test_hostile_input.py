@@ -481,8 +481,6 @@ def test_rerun_leaves_no_stale_results_and_touches_no_other_files(tmp_path, caps
     assert json.loads((out / "summary.json").read_text())["outputs"] == 0
 
 
-@pytest.mark.xfail(strict=True, reason="continuum/output.py clears old files with the glob f'{name}_*.vtu', which "
-                                       "also matches another case's 'tiny_b_00000.vtu'")
 def test_rerun_keeps_the_files_of_a_case_whose_name_extends_this_one(tmp_path, capsys):
     out = _run_twice(tmp_path, capsys, ["vtu/tiny_b_00000.vtu"])
     assert (out / "vtu" / "tiny_b_00000.vtu").read_text() == "keep"

@@ -11,7 +11,8 @@ from .registry import producer
 
 BENCH_COMMANDS = (("python bench/bench_law.py", {}),
                   ("python bench/bench_fe.py --repeats 3 --peer", {}),
-                  ("NUMBA_NUM_THREADS=1 python bench/bench_dem.py --repeats 3 --peer", {"NUMBA_NUM_THREADS": "1"}))
+                  ("NUMBA_NUM_THREADS=1 python bench/bench_dem.py --repeats 3 --peer", {"NUMBA_NUM_THREADS": "1"}),
+                  ("NUMBA_NUM_THREADS=1 python bench/bench_output.py --repeats 3", {"NUMBA_NUM_THREADS": "1"}))
 
 LAW_RE = re.compile(r"^law regime=(\w+)\s+threads=(\d+) elements=(\d+) median_s=\S+ "
                     r"element_updates_per_s=(\S+) ns_per_update=(\S+)", re.M)
@@ -22,6 +23,9 @@ TABLES_RE = re.compile(r"^tables: 42 wave runs, (\d+) workers, wall ([\d.]+) s",
 LAMMPS_RE = re.compile(r"^LAMMPS BPM on our assembly: (\S+) bond-updates/s \(median\); ours (\S+); ratio ([\d.]+)x", re.M)
 NUMBA_RE = re.compile(r"^numba (\S+), NUMBA_NUM_THREADS=(\d+), medians of (\d+), load average ([\d.]+)", re.M)
 LOAD_END_RE = re.compile(r"^load average at the end ([\d.]+)", re.M)
+OUTPUT_RE = re.compile(r"^elements (\d+), t_end (\S+) s, (\d+) runs each\n"
+                       r"no history rows\s+: ([\d.]+) s.*\n4 probes every 2 us\s+: ([\d.]+) s.*\n"
+                       r"history overhead\s+: (-?[\d.]+) %", re.M)
 
 
 def latest_raw_file(root):
@@ -69,6 +73,11 @@ def parse(text):
     lm = LAMMPS_RE.search(dem_text)
     if lm:
         v["lammps"] = {"bond_updates_per_s": float(lm[1]), "ours": float(lm[2]), "ratio": float(lm[3])}
+    out_text = next((v for k, v in sec.items() if "bench/bench_output.py" in k), "")
+    om = OUTPUT_RE.search(out_text)
+    if om:
+        v["output"] = {"elements": int(om[1]), "t_end": float(om[2]), "repeats": int(om[3]),
+                       "quiet_s": float(om[4]), "probes_s": float(om[5]), "overhead_pct": float(om[6])}
     if not (law and fe and dem):
         raise ValueError(f"benchmark file: expected law, FE and DEM output, found {len(law)}, {len(fe)}, {len(dem)} rows")
     return v

@@ -14,6 +14,7 @@ FE_LABELS = {"elastic": "elastic", "granular-36": "granular, 36 bins, Griffith o
 AIM_ELASTIC = 0.2       # elastic cycle / Akantu's, at most
 AIM_DEM = 4.0           # DEM bond-updates/s / LAMMPS BPM's, at least
 AIM_TABLES_S = 60.0     # the 42 wave runs, wall time at most
+AIM_OUTPUT_PCT = 5.0    # history rows every 2 us, extra wall time at most
 
 
 def src(e):
@@ -105,3 +106,16 @@ def bench_dem_table(e):
         out += (f" The 42 wave runs of `python -m dem_validation tables` take **{T['wall_s']:.2f} s** on "
                 f"{T['workers']} workers (aim: under {AIM_TABLES_S:g} s, {met(T['wall_s'] < AIM_TABLES_S)}).")
     return out + "\n"
+
+
+@block("bench_output_line", "bench")
+def bench_output_line(e):
+    v = e["values"]
+    if "output" not in v:
+        return ""
+    o = v["output"]
+    return (f"\n**History output** (`NUMBA_NUM_THREADS=1 python bench/bench_output.py --repeats 3`, {thousands(o['elements'])} "
+            f"elements, one thread; {src(e)}): four probes with a history row every 2 us take {o['probes_s']:.2f} s "
+            f"against {o['quiet_s']:.2f} s with one row at the end, an overhead of {o['overhead_pct']:.1f} % "
+            f"(aim: at most {AIM_OUTPUT_PCT:g} %, {met(o['overhead_pct'] <= AIM_OUTPUT_PCT)}; medians of "
+            f"{o['repeats']} runs on a shared machine, so a negative figure is noise).\n")
