@@ -175,6 +175,9 @@ SCHEMA = {
     "output": {
         "every": K(NUM, None, "time between .vtu outputs (s); default t_end / 10", positive=True),
         "history_every": K(NUM, None, "time between history rows (s); default every / 10", positive=True),
+        "energy_every": K(NUM, None, "time between the history rows that carry the energies (s; the other rows "
+                          "leave those columns empty); default the larger of history_every and every / 10",
+                          positive=True),
         "vtu": K(bool, True, "write .vtu + .pvd"),
         "png": K(bool, False, "render PNG snapshots (pyvista, needs EGL/OSMesa)"),
         "png_field": K(str, "von_mises", "cell or point field to render"),

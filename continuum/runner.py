@@ -23,6 +23,9 @@ from .output import Output
 from .solver import InstabilityError, Solver
 
 
+# the energy columns of history.csv, in order (keys of Solver.energies)
+HISTORY_ENERGIES = ("kinetic", "internal", "fracture", "viscous", "absorbed", "contact", "external", "balance")
+
 # printed before the first compiled call: numba compiles the kernels on a first run (about a
 # minute on 2 cores) and loads them from its cache afterwards (a second or two)
 COMPILE_NOTE = "compiling the kernels (first run only, about a minute; later runs load them) ..."
@@ -297,6 +300,9 @@ def run(c, out_dir=None, progress=True):
     t_end = sol["t_end"]
     every = o.get("every") or t_end / 10
     h_every = o.get("history_every") or every / 10
+    # energies cost a pass over every node and element: at their own interval, so probes can be dense
+    e_every = o.get("energy_every") or max(h_every, every / 10)
+    sim.dt_check_every = sol["chunk"]
     probe_cols = []
     for k in range(len(rec["probe_nodes"])):
         probe_cols += [f"p{k}_vx", f"p{k}_vy", f"p{k}_sxx", f"p{k}_syy", f"p{k}_sxy", f"p{k}_damage"]
@@ -317,13 +323,12 @@ def run(c, out_dir=None, progress=True):
         summary["contact_stress_theory_Pa"] = impact_stress_theory(c, sim)
     damage0 = np.array(sim.material.fields(sim.n_el)[0], dtype=np.float64)
 
-    def history_row():
-        e = sim.energies()
+    def history_row(energies=True):
+        e = sim.energies() if energies else None
         cs = sim.contact_force() / width if width > 0 else 0.0
         max_contact[0] = max(max_contact[0], cs)
         contact_hist.append(cs)
-        row = [sim.t, e["kinetic"], e["internal"], e["fracture"], e["viscous"], e["absorbed"], e["contact"],
-               e["external"], e["balance"], cs, sim.dt]
+        row = [sim.t] + ([e[k] for k in HISTORY_ENERGIES] if e else [""] * len(HISTORY_ENERGIES)) + [cs, sim.dt]
         if len(rec["probe_nodes"]):
             # the probes' own nodes and elements only: a row's cost does not grow with the mesh
             vn = sim.velocity_now(rec["probe_nodes"])
@@ -331,7 +336,7 @@ def run(c, out_dir=None, progress=True):
             dmg = sim.material.damage(rec["probe_elems"])
             for k in range(len(rec["probe_nodes"])):
                 row += [vn[k, 0], vn[k, 1], sig[k, 0], sig[k, 1], sig[k, 2], float(dmg[k])]
-        out.history([float(x) for x in row])
+        out.history([x if x == "" else float(x) for x in row])
         if "wave" in rec:
             rec["wave"](sim)
         return e
@@ -347,7 +352,7 @@ def run(c, out_dir=None, progress=True):
             sim._prepare()
             e0 = history_row()
             out.snapshot()
-            next_h, next_o = h_every, every
+            next_h, next_o, next_e = h_every, every, e_every
             while sim.t < t_end * (1 - 1e-12) and stop.signum is None:
                 if sim.step > sol["max_steps"]:
                     raise InstabilityError(f"stopped: more than max_steps = {sol['max_steps']} steps", sim.step, sim.t)
@@ -371,8 +376,11 @@ def run(c, out_dir=None, progress=True):
                     if progress:
                         bar = _progress(bar, name, sim.t, t_end)
                 if sim.t >= next_h * (1 - 1e-9) or sim.t >= t_end * (1 - 1e-12):
-                    history_row()
+                    with_e = sim.t >= next_e * (1 - 1e-9) or sim.t >= t_end * (1 - 1e-12)
+                    history_row(with_e)
                     next_h = (math.floor(sim.t / h_every + 1e-9) + 1) * h_every
+                    if with_e:
+                        next_e = (math.floor(sim.t / e_every + 1e-9) + 1) * e_every
                 if sim.t >= next_o * (1 - 1e-9) or sim.t >= t_end * (1 - 1e-12):
                     out.snapshot()
                     next_o = (math.floor(sim.t / every + 1e-9) + 1) * every

@@ -145,6 +145,10 @@ class Solver:
         self._tr, self._dp, self._vb = [], [], []
         self._ct = None
         self._prepared = False
+        # steps between re-evaluations of the critical step of the deformed mesh (kernels.critical_length);
+        # between them every element still checks its own critical step every step
+        self.dt_check_every = 200
+        self._since_dt_check = 0
 
     # --- set-up ---------------------------------------------------------------------------------
     @_on_solver_threads
@@ -331,8 +335,12 @@ class Solver:
         if not np.isfinite(self.v).all():
             raise InstabilityError(f"unstable at step {self.step}, t = {self.t:.6g} s: non-finite velocity",
                                    self.step, self.t)
-        # deformation may have shortened the critical step: keep the safety margin
-        if np.any(self.u):
+        # deformation may have shortened the critical step: keep the safety margin, re-evaluated
+        # every dt_check_every steps whatever the callback cadence, so that the sequence of steps
+        # (and so the results) does not depend on how often a caller looks at the state
+        self._since_dt_check += done
+        if self._since_dt_check >= self.dt_check_every and np.any(self.u):
+            self._since_dt_check = 0
             crit = self.critical_step()
             if self.dt > self.safety * crit:
                 self.dt = self.safety * crit

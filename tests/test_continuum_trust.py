@@ -162,3 +162,30 @@ def test_non_reflecting_top_in_damaged_rock(name, overrides):
     pattern turned (the intact-moduli dashpots reflected 6.6 %, 17.4 % and, turned by 90 degrees,
     34.6 % for the p case)."""
     assert reflection(name, overrides) < 0.015
+
+
+def test_callback_kernels_run_on_the_solvers_threads(monkeypatch):
+    """A small mesh runs on one thread (the small-problem rule), and so do the parallel kernels of
+    its callbacks (energies, time step), whatever numba's global thread count."""
+    import numba
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.skip("needs numba with at least 2 threads")
+    seen = []
+
+    def spy(name):
+        original = getattr(kernels, name)
+
+        def wrapper(*args):
+            seen.append((name, numba.get_num_threads()))
+            return original(*args)
+        monkeypatch.setattr(kernels, name, wrapper)
+
+    for name in ("strain_energy_total", "critical_length", "kinetic_energy_interior"):
+        spy(name)
+    sim = block({"kind": "isotropic", "beta0": 0.05}, n=4)
+    assert sim.threads == 1
+    numba.set_num_threads(2)
+    sim.run(5 * sim.dt, every=2, callback=lambda s: s.energies())
+    assert numba.get_num_threads() == 2           # the caller's setting is restored
+    assert {n for n, _ in seen} >= {"strain_energy_total", "critical_length"}
+    assert all(t == 1 for _, t in seen), seen
