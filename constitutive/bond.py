@@ -162,6 +162,28 @@ def model_stiffnesses(model, alpha, beta, R_i, R_j, d, E_b, nu_b):
 
 
 @njit(cache=True)
+def model_stiffnesses_from_intact(model, alpha, beta, R_i, R_j, d, E_b, nu_b, k0n, k0s, k0b):
+    """`model_stiffnesses` for a caller that keeps the intact bond's stiffnesses
+    (k0n, k0s, k0b) = model_stiffnesses(model, alpha, 0, ...), as a crack-growth loop does:
+    "linear" then needs no fibre integral, and "exact" with equal radii one instead of two, since
+    S(0) = 0 makes E_b S(asin alpha) = k0n (Eq. 1 is k_n = E_b [S(asin alpha) - S(asin beta)]).
+    Unequal radii, or k0n = NaN (the caller keeps no intact stiffness), use model_stiffnesses."""
+    if beta >= alpha:
+        return 0.0, 0.0, 0.0
+    if not (k0n == k0n):
+        return model_stiffnesses(model, alpha, beta, R_i, R_j, d, E_b, nu_b)
+    if model == STIFFNESS_LINEAR:
+        lin = (alpha - beta) / alpha
+        return k0n * lin, k0s * lin, k0b * lin
+    R = min(R_i, R_j)
+    if abs(R_i - R_j) <= 1e-12 * R:
+        s_b, sb_b = fibre_integrals(beta, 0.5 * d / R)
+        kn = k0n - E_b * s_b
+        return kn, kn / (2.0 * (1.0 + nu_b)), k0b - E_b * R * R * sb_b
+    return pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b)
+
+
+@njit(cache=True)
 def pair_delta(R_i, R_j, d):
     """delta of a pair: half the surface gap over the smaller radius (docs/model.md section 2)."""
     return 0.5 * (d - R_i - R_j) / min(R_i, R_j)

@@ -15,7 +15,7 @@ import math
 
 from numba import njit
 
-from .bond import model_stiffnesses
+from .bond import model_stiffnesses, model_stiffnesses_from_intact
 
 
 @njit(cache=True)
@@ -64,17 +64,20 @@ def grow_crack_subcycled(beta, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max
     Returns (beta_new, n_substeps).
     """
     k_n, k_s, k_b = model_stiffnesses(stiffness, alpha, beta, R_i, R_j, d, E, nu)
+    nan = math.nan
     beta, n_sub, k_n, k_s, k_b = grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d,
-                                                           E, nu, T, v_max, dbeta_max, stiffness)
+                                                           E, nu, T, v_max, dbeta_max, stiffness, nan, nan, nan)
     return beta, n_sub
 
 
 @njit(cache=True)
 def grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
-                              stiffness):
+                              stiffness, k0n, k0s, k0b):
     """`grow_crack_subcycled` for a caller that already holds the bond's stiffnesses (k_n, k_s, k_b)
     at beta (a solver's cache): a bond below the threshold costs one Eq.-2 ratio and no stiffness
-    evaluation, and a growing one is evaluated once per sub-step, at the sub-step's new crack.
+    evaluation, and a growing one is evaluated once per sub-step, at the sub-step's new crack, by
+    `bond.model_stiffnesses_from_intact` with the intact stiffnesses (k0n, k0s, k0b) when the
+    caller keeps them (NaN otherwise).
 
     Returns (beta_new, n_substeps, k_n, k_s, k_b), the stiffnesses at beta_new (zero once severed),
     so the caller's cache needs no second evaluation."""
@@ -92,5 +95,5 @@ def grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j
         n_sub += 1
         if beta >= alpha:
             return alpha, n_sub, 0.0, 0.0, 0.0
-        k_n, k_s, k_b = model_stiffnesses(stiffness, alpha, beta, R_i, R_j, d, E, nu)
+        k_n, k_s, k_b = model_stiffnesses_from_intact(stiffness, alpha, beta, R_i, R_j, d, E, nu, k0n, k0s, k0b)
     return beta, n_sub, k_n, k_s, k_b

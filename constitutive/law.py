@@ -39,9 +39,10 @@ from .theory import BondFabric
 
 # layout of the packed parameter vector
 # P_STIFFNESS holds the stiffness model's code (bond.STIFFNESS_EXACT / STIFFNESS_LINEAR)
+# P_KN0, P_KS0, P_KB0: the intact bond's stiffnesses (a closed crack carries k_n0; the growth starts from them)
 (P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_STIFFNESS, P_DELTA,
- P_KN0) = range(15)
-N_PARAMS = 15
+ P_KN0, P_KS0, P_KB0) = range(17)
+N_PARAMS = 17
 
 
 @dataclass(frozen=True)
@@ -204,7 +205,8 @@ def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn):
             gam = 0.0
         nb, nsub, kn, ks, _ = grow_crack_from_stiffness(b, kbins[e, k], kbins[e, n + k], 0.0, alpha, d * en, d * gam,
                                                         dt, R, R, d, params[P_EB], params[P_NUB], params[P_T],
-                                                        params[P_VMAX], params[P_DBETA], params[P_STIFFNESS])
+                                                        params[P_VMAX], params[P_DBETA], params[P_STIFFNESS],
+                                                        params[P_KN0], params[P_KS0], params[P_KB0])
         if nsub > 0:
             beta[e, k] = nb
             kbins[e, k] = kn
@@ -310,7 +312,8 @@ class GranularLaw:
         p[P_SHEAR] = 1.0 if fabric.shear else 0.0
         p[P_STIFFNESS] = stiffness_code(fabric.stiffness)
         p[P_CLOSURE] = 1.0 if crack_closure else 0.0
-        p[P_KN0] = bin_stiffness(0.0, p)[0]   # the intact normal stiffness a closed crack carries
+        p[P_KN0], p[P_KS0], p[P_KB0] = model_stiffnesses(p[P_STIFFNESS], fabric.alpha, 0.0, fabric.R, fabric.R,
+                                                         fabric.centre_distance, fabric.E_b, fabric.nu_b)
         if griffith is not None:
             p[P_GRIFFITH], p[P_T], p[P_VMAX], p[P_DBETA] = 1.0, griffith.T, griffith.v_max, griffith.dbeta_max
         else:

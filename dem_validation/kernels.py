@@ -301,7 +301,8 @@ def bond_forces(pos, vel, rot, omg, frc, trq, bidx, bflt, prm, ctr):
                     # from the cached stiffnesses, which come back at the new crack
                     beta_new, nsub, kn2, ks2, kb2 = grow_crack_from_stiffness(
                         beta, kn, ks, bflt[B_KB, b], alpha, un, us, dt, ri, rj, bflt[B_DEFF, b], prm[P_EB],
-                        prm[P_NUB], prm[P_T], prm[P_VMAX], prm[P_DBMAX], prm[P_STIFFNESS])
+                        prm[P_NUB], prm[P_T], prm[P_VMAX], prm[P_DBMAX], prm[P_STIFFNESS], math.nan, math.nan,
+                        math.nan)
                     if beta_new != beta:
                         bflt[B_BETA, b] = beta_new
                         store_bond_stiffness(bflt, b, kn2, ks2, kb2, prm[P_EB], prm[P_NUB], prm[P_T])
