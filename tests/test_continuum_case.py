@@ -229,7 +229,6 @@ def write_gmsh(path, m, lines):
 
 def test_file_mesh_case_with_physical_groups(tmp_path):
     """[mesh] kind = "file": a gmsh mesh's physical groups name the sets the case uses."""
-    import meshio
     from continuum import mesh as mesh_mod
     m = mesh_mod.rectangle(0, 0.01, 0, 0.01, 8, 8)
     bnd = m.boundary_edges()

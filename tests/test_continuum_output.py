@@ -1,6 +1,5 @@
 """History output: what a row costs follows what it records, and how often a run writes rows does
 not change the run."""
-import json
 from pathlib import Path
 
 import numpy as np

@@ -121,7 +121,7 @@ def test_crack_at_fixed_stretch_severs_at_the_rate_laws_pace():
     beta0 = 0.1
     dem, mat, d = pulled_pair(beta0=beta0, dbeta_max=2e-4)
     R = 1.0e-3
-    kn, ks = dem.bflt[K.B_KN, 0], dem.bflt[K.B_KS, 0]
+    kn = dem.bflt[K.B_KN, 0]
     u = 1.05 / (kn * math.sqrt(dem.bflt[K.B_GN, 0]))     # f(beta0) = 1.05^2
     dem.pos[1, 1] += u
     dem.set_griffith(True)

@@ -1,7 +1,7 @@
 """Blocks from the DEM producers (README, docs/dem.md, docs/model.md)."""
 import math
 
-from .fmt import compare, f, pm, provenance, span, table, thousands
+from .fmt import compare, pm, provenance, span, table, thousands
 from .registry import block
 
 # The paper's stated sample figures (Trent & Margolin 1994: the text and Figs. 3, 4 and 7), shown
