@@ -63,14 +63,27 @@ def test_markers_refuse_malformed_and_unknown_blocks():
     assert markers.render_text(hand_typed, FIGURES, BLOCKS) != hand_typed
 
 
+# what a file of the project must not cite (regular expressions, so this file does not match them):
+# design notes and folders the project does not ship, and the tracker it was built from
+NOT_SHIPPED = (r"PHYSICS\.md", r"ARCHITECTURE\.md", r"\.\./shared", r"/wor[k]/", r"\bissues?\b")
+
+
+def project_files():
+    """Every document, source and case file of the project except bench/ (whose scripts may run
+    the peer benchmarks installed beside a checkout)."""
+    out = [ROOT / "README.md", ROOT / "pyproject.toml"]
+    for folder in ("constitutive", "continuum", "dem_validation", "docs", "cases", "tests"):
+        for ext in ("*.py", "*.md", "*.toml"):
+            out += sorted(q for q in (ROOT / folder).rglob(ext) if "__pycache__" not in q.parts)
+    return out
+
+
 def test_documents_stand_alone():
-    """No reference to notes or folders the project does not ship."""
-    files = markers.doc_files(ROOT) + sorted((ROOT / "docs" / "docfigures").glob("*.py")) + [ROOT / "docs" / "regenerate.py"]
-    for p in files:
+    """No reference to notes or folders the project does not ship, in docs or code."""
+    for p in project_files():
         text = p.read_text()
-        for word in ("PHYSICS.md", "ARCHITECTURE.md", "../shared", "/work/"):
-            assert word not in text, f"{p.relative_to(ROOT)} mentions {word}"
-        assert not re.search(r"\bissues?\b", text, re.I), f"{p.relative_to(ROOT)} mentions an issue"
+        for pattern in NOT_SHIPPED:
+            assert not re.search(pattern, text, re.I), f"{p.relative_to(ROOT)} matches {pattern}"
     for p in markers.doc_files(ROOT):
         for img in re.findall(r"\]\((docs/figures/[^)]+)\)", p.read_text()):
             assert (ROOT / img).is_file(), f"{p.name} shows {img}, which does not exist"
