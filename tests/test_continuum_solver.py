@@ -327,3 +327,39 @@ def test_gmsh_physical_groups_become_sets(tmp_path):
     assert r.n_elements == m.n_elements
     assert sorted(r.elem_sets) == ["east", "west"] and len(r.elem_sets["west"]) == len(left_half)
     assert len(r.edge_sets["bottom"]) == 4 and np.allclose(r.X[r.node_sets["bottom"], 1], 0.0)
+
+
+@pytest.mark.parametrize("wave", ["p", "s"])
+def test_lumped_p1_dispersion_relation(mat, wave):
+    """A plane wave along x on the periodic right-triangle mesh: u = cos(k x) (p: along x; s: along
+    y) is an exact eigenvector of M^-1 K, with the lumped-mass linear element's dispersion relation
+    omega_h = (2 c / h) sin(k h / 2), so the phase speed is c sin(k h/2) / (k h/2): 4 elements per
+    wavelength give 0.900 c, 8 give 0.974 c, 32 give 0.998 c (the error falls as (k h)^2 / 24)."""
+    n = 32
+    m = mesh.rectangle(0, n * H, 0, 4 * H, n, 4)
+    sim = solver.Solver(m, mat, periodic=True)
+    sim._prepare()
+    c = np.sqrt((mat.C[0, 0] if wave == "p" else mat.C[2, 2]) / RHO)
+    comp, amp = (0, 1e-9) if wave == "p" else (1, 1e-13)
+    live = sim.mass > 0                       # periodic slaves carry no mass
+    for per_wavelength in (4, 8, 16, 32):
+        k = 2 * np.pi / (per_wavelength * H)
+        u = np.zeros((sim.n_nodes, 2))
+        # amplitude: the p mode's error is the round-off of E = (F^T F - I)/2 (~1e-16 / strain), the
+        # s mode's the Green-Lagrange term F21 S11 (~ strain): 1e-9 m and 1e-13 m keep both below 1e-6
+        u[:, comp] = amp * np.cos(k * m.X[:, 0])
+        sim.u[:] = u
+        sim._run(0)
+        Ku = -sim.fT[0]
+        # the mode is an eigenvector: K u = omega^2 M u at every node that carries mass
+        ratio = Ku[live, comp] / (sim.mass[live] * u[live, comp])
+        big = np.abs(u[live, comp]) > 0.3 * amp
+        omega2 = np.median(ratio[big])
+        assert np.allclose(ratio[big], omega2, rtol=2e-6)
+        # and no force across it, except the reactions a roller would take on the free top and bottom
+        inner = live & (m.X[:, 1] > 0.5 * H) & (m.X[:, 1] < 3.5 * H)
+        assert np.abs(Ku[inner, 1 - comp]).max() < 1e-8 * np.abs(Ku[live, comp]).max()
+        speed = np.sqrt(omega2) / k
+        x = k * H / 2
+        assert speed / c == pytest.approx(np.sin(x) / x, rel=2e-6)
+    sim.u[:] = 0.0
