@@ -110,7 +110,7 @@ def refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w):
         c23 += gn * a2 * a3 + gs * b2 * b3
         if params[P_GRIFFITH] > 0.5 and beta[e, k] < alpha:
             # f_k = A_k max(eps_n, 0)^2 + B_k gamma_k^2 (Eq. 2 with sigma = k u / (2 R (alpha - beta)),
-            # u = d eps): the very (k_n, k_s) of the stress above, which grow_crack_subcycled also uses
+            # u = d eps): the very (k_n, k_s) of the stress above, which the crack growth also uses
             g = 2.0 * (1.0 - nu_b * nu_b) * beta[e, k] * R / (math.pi * T * E_b)
             lig = 2.0 * R * (alpha - beta[e, k])
             ak = (kn * d / lig) ** 2 * g

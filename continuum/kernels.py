@@ -489,6 +489,16 @@ def apply_tractions(tr_node, tr_vec, tr_tab, tabval_n, minv, v, u, v_old, dt):
 
 
 @njit(cache=True)
+def acoustic_tensor(C11, C22, C33, C12, C13, C23, n1, n2):
+    """Acoustic (Christoffel) tensor A_ik = C_ijkl n_j n_l of 2D Voigt moduli [S11, S22, S12] =
+    C [E11, E22, 2 E12] for the unit direction n, as (A11, A22, A12); rho c^2 of the plane waves
+    along n are its eigenvalues."""
+    return (C11 * n1 * n1 + 2.0 * C13 * n1 * n2 + C33 * n2 * n2,
+            C22 * n2 * n2 + 2.0 * C23 * n1 * n2 + C33 * n1 * n1,
+            C13 * n1 * n1 + (C12 + C33) * n1 * n2 + C23 * n2 * n2)
+
+
+@njit(cache=True)
 def christoffel_impedance(C11, C22, C33, C12, C13, C23, n1, n2, rho):
     """Plane-wave impedance of an anisotropic medium for waves along the unit normal n: the
     2x2 matrix Z = sqrt(rho A(n)), A_ik = C_ijkl n_j n_l the acoustic (Christoffel) tensor,
@@ -497,9 +507,7 @@ def christoffel_impedance(C11, C22, C33, C12, C13, C23, n1, n2, rho):
     boundary dashpot of matrix Z absorbs it exactly at normal incidence (Lysmer-Kuhlemeyer in
     the isotropic case: rho c_p normal, rho c_s tangential).  Closed-form square root of a 2x2
     symmetric positive semi-definite matrix: sqrt(M) = (M + sqrt(det M) I) / sqrt(tr M + 2 sqrt(det M))."""
-    A11 = C11 * n1 * n1 + 2.0 * C13 * n1 * n2 + C33 * n2 * n2
-    A22 = C22 * n2 * n2 + 2.0 * C23 * n1 * n2 + C33 * n1 * n1
-    A12 = C13 * n1 * n1 + (C12 + C33) * n1 * n2 + C23 * n2 * n2
+    A11, A22, A12 = acoustic_tensor(C11, C22, C33, C12, C13, C23, n1, n2)
     M11, M22, M12 = rho * A11, rho * A22, rho * A12
     sd = math.sqrt(max(M11 * M22 - M12 * M12, 0.0))
     t = math.sqrt(max(M11 + M22 + 2.0 * sd, 0.0))

@@ -5,11 +5,14 @@ Both give the 2nd Piola-Kirchhoff stress from the Green-Lagrange strain through 
 matrix [S11, S22, S12] = C [E11, E22, 2 E12]; the granular law carries its own per-element C
 (Eq. 8 on N_theta bins) and updates it as the bonds crack (Eq. 2).
 """
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from constitutive import damage, law, theory
+
+from . import kernels
 
 
 def voigt6(C):
@@ -20,10 +23,9 @@ def voigt6(C):
 
 def christoffel(C, direction_rad):
     """Acoustic tensor A_ik = C_ijkl n_j n_l of a 2D Voigt matrix (engineering shear)."""
-    n1, n2 = np.cos(direction_rad), np.sin(direction_rad)
-    A11 = C[0, 0] * n1 * n1 + 2 * C[0, 2] * n1 * n2 + C[2, 2] * n2 * n2
-    A22 = C[1, 1] * n2 * n2 + 2 * C[1, 2] * n1 * n2 + C[2, 2] * n1 * n1
-    A12 = C[0, 2] * n1 * n1 + (C[0, 1] + C[2, 2]) * n1 * n2 + C[1, 2] * n2 * n2
+    C = np.asarray(C, dtype=np.float64)
+    A11, A22, A12 = kernels.acoustic_tensor(C[0, 0], C[1, 1], C[2, 2], C[0, 1], C[0, 2], C[1, 2],
+                                            math.cos(direction_rad), math.sin(direction_rad))
     return np.array([[A11, A12], [A12, A22]])
 
 

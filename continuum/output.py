@@ -21,6 +21,8 @@ from pathlib import Path, PurePosixPath
 import numpy as np
 
 MODULI_COMPONENTS = ("C11", "C22", "C33", "C12", "C13", "C23")
+# the energy columns of history.csv, in order (keys of Solver.energies)
+HISTORY_ENERGIES = ("kinetic", "internal", "fracture", "viscous", "absorbed", "contact", "external", "balance")
 MANIFEST = "manifest.json"
 _SUBDIRS = {"vtu": ".vtu", "png": ".png"}
 
@@ -139,8 +141,7 @@ class Output:
             (self.dir / "vtu").mkdir(exist_ok=True)
         self._hist = open(self.dir / "history.csv", "w", newline="")
         self._csv = csv.writer(self._hist)
-        self.columns = ["time", "kinetic", "internal", "fracture", "viscous", "absorbed", "contact",
-                        "external", "balance", "contact_stress", "dt"] + list(probe_cols)
+        self.columns = ["time", *HISTORY_ENERGIES, "contact_stress", "dt"] + list(probe_cols)
         self._csv.writerow(self.columns)
 
     def _manifest(self, rel=None):

@@ -19,12 +19,9 @@ import numpy as np
 from . import case as case_mod
 from . import materials, mesh as mesh_mod, picking, probes
 from .case import CaseError
-from .output import Output
+from .output import HISTORY_ENERGIES, Output
 from .solver import InstabilityError, Solver
 
-
-# the energy columns of history.csv, in order (keys of Solver.energies)
-HISTORY_ENERGIES = ("kinetic", "internal", "fracture", "viscous", "absorbed", "contact", "external", "balance")
 
 # printed before the first compiled call: numba compiles the kernels on a first run (about a
 # minute on 2 cores) and loads them from its cache afterwards (a second or two)

@@ -99,13 +99,13 @@ class Solver:
         # periodic sides: the right side's nodes are the left side's (u is periodic, so the
         # element kinematics with the merged node and the original reference gradients is exact)
         self.slaves = np.empty((0, 2), dtype=np.int64)
+        self._to_master = np.arange(self.n_nodes)     # node -> the node it acts through
         if periodic:
             from .mesh import periodic_pairs
             pairs = periodic_pairs(mesh)
-            remap = np.arange(self.n_nodes)
-            remap[pairs[:, 1]] = pairs[:, 0]
+            self._to_master[pairs[:, 1]] = pairs[:, 0]
             # corner nodes: bottom-right -> bottom-left etc. (already covered by the pairs)
-            tri = remap[tri].astype(np.int32)
+            tri = self._to_master[tri].astype(np.int32)
             self.slaves = pairs
         self.tri, self.G, self.gx, self.gy, self.area, self.h = tri, G, gx, gy, area, h
         rho = material.density
@@ -185,9 +185,7 @@ class Solver:
         nodes = np.asarray(nodes, dtype=np.int64)
         if self.slaves.size == 0:
             return nodes
-        remap = np.arange(self.n_nodes)
-        remap[self.slaves[:, 1]] = self.slaves[:, 0]
-        return np.unique(remap[nodes])
+        return np.unique(self._to_master[nodes])
 
     def velocity_bc(self, nodes, component, table):
         """Prescribed velocity component ('x' or 'y', 0 or 1) of nodes with a time table (t, v)."""
@@ -236,12 +234,8 @@ class Solver:
         row = np.zeros(len(edges), dtype=np.int64)
         if self.material.kind == kernels.GRANULAR:
             row = _edge_elements(self.mesh.tri, edges)
-        ends = edges.ravel()
-        if self.slaves.size:                      # periodic slaves act through their masters
-            remap = np.arange(self.n_nodes)
-            remap[self.slaves[:, 1]] = self.slaves[:, 0]
-            ends = remap[ends]
-        nodes, loc = np.unique(ends, return_inverse=True)
+        # periodic slaves act through their masters
+        nodes, loc = np.unique(self._to_master[edges.ravel()], return_inverse=True)
         loc = loc.reshape(-1, 2).astype(np.int64)
         return (nodes.astype(np.int64), (loc, np.ascontiguousarray(normal), length, row),
                 np.zeros((nodes.size, 3)))
@@ -250,11 +244,7 @@ class Solver:
         """Unilateral, frictionless node-to-node contact of coincident pairs (a, b), n from a to b."""
         pairs = np.asarray(pairs, dtype=np.int64)
         keep = ~np.isin(pairs[:, 0], self.slaves[:, 1]) if self.slaves.size else np.ones(len(pairs), bool)
-        a, b = pairs[keep, 0], pairs[keep, 1]
-        if self.slaves.size:
-            remap = np.arange(self.n_nodes)
-            remap[self.slaves[:, 1]] = self.slaves[:, 0]
-            a, b = remap[a], remap[b]
+        a, b = self._to_master[pairs[keep, 0]], self._to_master[pairs[keep, 1]]
         self._ct = (np.ascontiguousarray(a), np.ascontiguousarray(b),
                     np.ascontiguousarray(np.asarray(normals, dtype=np.float64)[keep]))
 

@@ -114,6 +114,19 @@ def test_wave_modulus_ratio_refreshes_when_cracks_grow():
     assert np.any(sim.stab < before - 1e-6)
 
 
+def acoustic_tensor_from_definition(C, n):
+    """A_ik = C_ijkl n_j n_l with the fourth-order tensor built from the Voigt matrix (engineering
+    shear: index pair 12 is Voigt 2, and S12 = C[2, :] [E11, E22, 2 E12])."""
+    voigt = {(0, 0): 0, (1, 1): 1, (0, 1): 2, (1, 0): 2}
+    A = np.zeros((2, 2))
+    for i in range(2):
+        for j in range(2):
+            for k in range(2):
+                for m in range(2):
+                    A[i, k] += C[voigt[i, j], voigt[k, m]] * n[j] * n[m]
+    return A
+
+
 def test_christoffel_impedance_is_the_square_root_of_rho_A():
     """Z^2 = rho A(n) for anisotropic moduli and any normal; isotropic: diag(rho c_p, rho c_s)."""
     rng = np.random.default_rng(3)
@@ -126,7 +139,8 @@ def test_christoffel_impedance_is_the_square_root_of_rho_A():
         z11, z22, z12 = kernels.christoffel_impedance(C[0, 0], C[1, 1], C[2, 2], C[0, 1], C[0, 2], C[1, 2],
                                                       n[0], n[1], rho)
         Z = np.array([[z11, z12], [z12, z22]])
-        assert np.allclose(Z @ Z, rho * materials.christoffel(C, a), rtol=1e-9, atol=1e-6 * rho * 1e10)
+        assert np.allclose(Z @ Z, rho * acoustic_tensor_from_definition(C, n), rtol=1e-9, atol=1e-6 * rho * 1e10)
+        assert np.allclose(materials.christoffel(C, a), acoustic_tensor_from_definition(C, n), rtol=1e-12)
         assert np.all(np.linalg.eigvalsh(Z) >= -1e-9 * np.abs(Z).max())
     C = law.elastic_voigt(20e9, 0.25)
     z11, z22, z12 = kernels.christoffel_impedance(C[0, 0], C[1, 1], C[2, 2], C[0, 1], C[0, 2], C[1, 2], 0.0, 1.0, rho)
