@@ -47,7 +47,7 @@ def stiffness_code(name):
     return STIFFNESS_MODELS[name]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def fibre_integrals(x, a):
     """(S(w), S_b(w)) at w = asin x (0 <= x < 1, x = alpha or beta), a = 1 + delta:
         S(w)   = int_0^w cos p / (a - cos p) dp            Eq. 1's antiderivative (normal, shear)
@@ -77,6 +77,47 @@ def fibre_integral_normal(w, a):
 def fibre_integral_bending(w, a):
     """S_b(w) of `fibre_integrals` at an angle 0 <= w <= pi/2."""
     return fibre_integrals(math.sin(w), a)[1]
+
+
+# Eq. 1's fibre integrals of ONE bond geometry, tabulated for a solver that evaluates them at
+# many cracks of that geometry (the continuum law's representative bond): cubic Hermite on
+# FIBRE_TABLE_INTERVALS intervals of x in [0, alpha] with the exact derivatives.  Measured
+# largest error of k_n, k_b relative to the intact bond's: 1.3e-12 (alpha 0.5, delta 0.01) to
+# 1.2e-10 (alpha 0.99); tests/test_bond.py bounds it at 2e-10 and checks the fourth order.
+FIBRE_TABLE_INTERVALS = 1024
+NO_TABLE = np.zeros(0)          # "no table": the closed forms
+
+
+def fibre_table(alpha, a, n=FIBRE_TABLE_INTERVALS):
+    """Flat table [n, n / alpha, then (S, h S', S_b, h S_b') at x_i = i alpha / n, i = 0..n] of
+    `fibre_integrals` for `fibre_integrals_tabulated` (h = alpha / n), with the derivatives
+        dS/dx = 1 / (a - sqrt(1 - x^2)),   dS_b/dx = x^2 / (a - sqrt(1 - x^2))
+    (the integrands of Eq. 1 and of its bending analogue after the substitution x = sin p)."""
+    n = int(n)
+    x = np.linspace(0.0, float(alpha), n + 1)
+    h = float(alpha) / n
+    vals = np.array([fibre_integrals(v, float(a)) for v in x])
+    dS = 1.0 / (a - np.sqrt(1.0 - x * x))
+    rows = np.column_stack([vals[:, 0], h * dS, vals[:, 1], h * x * x * dS])
+    return np.concatenate([[float(n), n / float(alpha)], rows.ravel()])
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def fibre_integrals_tabulated(x, table):
+    """(S, S_b) of `fibre_integrals` at 0 <= x <= alpha from `fibre_table` (cubic Hermite)."""
+    n = int(table[0])
+    u = x * table[1]
+    i = min(int(u), n - 1)
+    t = u - i
+    t1 = 1.0 - t
+    h00 = (1.0 + 2.0 * t) * t1 * t1
+    h10 = t * t1 * t1
+    h01 = t * t * (3.0 - 2.0 * t)
+    h11 = -t * t * t1
+    b = 2 + 4 * i
+    S = h00 * table[b] + h10 * table[b + 1] + h01 * table[b + 4] + h11 * table[b + 5]
+    Sb = h00 * table[b + 2] + h10 * table[b + 3] + h01 * table[b + 6] + h11 * table[b + 7]
+    return S, Sb
 
 
 @njit(cache=True)
@@ -120,7 +161,7 @@ def _fibre_quadrature_unequal(R_i, R_j, d, y0, y1):
     return half * s0, half * s2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b):
     """Normal, shear and bending stiffness (k_n, k_s, k_b) of the bond between disks of radii
     R_i, R_j at centre distance d; alpha, beta relative to the smaller radius.
@@ -138,13 +179,13 @@ def pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b):
         s_a, sb_a = fibre_integrals(alpha, a)
         s_b, sb_b = fibre_integrals(beta, a)
         kn = E_b * (s_a - s_b)
-        return kn, kn / (2.0 * (1.0 + nu_b)), E_b * R * R * (sb_a - sb_b)
+        return kn, kn * (0.5 / (1.0 + nu_b)), E_b * R * R * (sb_a - sb_b)
     i0, i2 = _fibre_quadrature_unequal(R_i, R_j, d, beta * R, alpha * R)
     G_b = E_b / (2.0 * (1.0 + nu_b))
     return 2.0 * E_b * i0, 2.0 * G_b * i0, 2.0 * E_b * i2
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def model_stiffnesses(model, alpha, beta, R_i, R_j, d, E_b, nu_b):
     """(k_n, k_s, k_b) of a bond under stiffness model `model` (STIFFNESS_EXACT or
     STIFFNESS_LINEAR, see the module docstring); arguments as `pair_stiffnesses`.
@@ -156,30 +197,35 @@ def model_stiffnesses(model, alpha, beta, R_i, R_j, d, E_b, nu_b):
         return 0.0, 0.0, 0.0
     if model == STIFFNESS_LINEAR:
         kn, ks, kb = pair_stiffnesses(alpha, 0.0, R_i, R_j, d, E_b, nu_b)
-        lin = (alpha - beta) / alpha
+        lin = (alpha - beta) * (1.0 / alpha)
         return kn * lin, ks * lin, kb * lin
     return pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b)
 
 
-@njit(cache=True)
-def model_stiffnesses_from_intact(model, alpha, beta, R_i, R_j, d, E_b, nu_b, k0n, k0s, k0b):
+@njit(cache=True, error_model="numpy")
+def model_stiffnesses_from_intact(model, alpha, beta, R_i, R_j, d, E_b, nu_b, k0n, k0s, k0b, table):
     """`model_stiffnesses` for a caller that keeps the intact bond's stiffnesses
     (k0n, k0s, k0b) = model_stiffnesses(model, alpha, 0, ...), as a crack-growth loop does:
     "linear" then needs no fibre integral, and "exact" with equal radii one instead of two, since
-    S(0) = 0 makes E_b S(asin alpha) = k0n (Eq. 1 is k_n = E_b [S(asin alpha) - S(asin beta)]).
-    Unequal radii, or k0n = NaN (the caller keeps no intact stiffness), use model_stiffnesses."""
+    S(0) = 0 makes E_b S(asin alpha) = k0n (Eq. 1 is k_n = E_b [S(asin alpha) - S(asin beta)]),
+    read from `table` (`fibre_table` of this bond's alpha and a = d / 2R) when the caller holds
+    one (NO_TABLE otherwise).  Unequal radii, or k0n = NaN (the caller keeps no intact
+    stiffness), use model_stiffnesses."""
     if beta >= alpha:
         return 0.0, 0.0, 0.0
     if not (k0n == k0n):
         return model_stiffnesses(model, alpha, beta, R_i, R_j, d, E_b, nu_b)
     if model == STIFFNESS_LINEAR:
-        lin = (alpha - beta) / alpha
+        lin = (alpha - beta) * (1.0 / alpha)
         return k0n * lin, k0s * lin, k0b * lin
     R = min(R_i, R_j)
     if abs(R_i - R_j) <= 1e-12 * R:
-        s_b, sb_b = fibre_integrals(beta, 0.5 * d / R)
+        if table.shape[0] > 0:
+            s_b, sb_b = fibre_integrals_tabulated(beta, table)
+        else:
+            s_b, sb_b = fibre_integrals(beta, 0.5 * d / R)
         kn = k0n - E_b * s_b
-        return kn, kn / (2.0 * (1.0 + nu_b)), k0b - E_b * R * R * sb_b
+        return kn, kn * (0.5 / (1.0 + nu_b)), k0b - E_b * R * R * sb_b
     return pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b)
 
 

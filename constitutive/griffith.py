@@ -15,7 +15,7 @@ import math
 
 from numba import njit
 
-from .bond import model_stiffnesses, model_stiffnesses_from_intact
+from .bond import NO_TABLE, model_stiffnesses, model_stiffnesses_from_intact
 
 
 @njit(cache=True)
@@ -35,14 +35,31 @@ def griffith_ratio(sigma_n, sigma_s, c, E, nu, T):
     return (sigma_n * sigma_n + sigma_s * sigma_s / (2.0 * (1.0 + nu))) * 2.0 * (1.0 - nu * nu) * c / (math.pi * T * E)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
+def griffith_force_coefficients(alpha, beta, R, E, nu, T):
+    """Eq. 2 in the ligament's forces: (GN, GS) with f = GN max(F_n, 0)^2 + GS F_s^2.
+
+    With sigma = F / (2 R (alpha - beta)) (`ligament_stresses`) and c = beta R, Eq. 2's ratio
+    (`griffith_ratio`) is  f = (F_n^2 + F_s^2 / (2 (1 + nu))) (1 - nu^2) beta / (2 pi T E R (alpha - beta)^2),
+    so  GN = (1 - nu^2) beta / (2 pi T E R (alpha - beta)^2)  and  GS = GN / (2 (1 + nu));  (0, 0) for a
+    severed bond.  The factors that do not depend on the crack are grouped so that a loop over
+    bonds or bins of equal R evaluates them once: one division per call."""
+    w = alpha - beta
+    gn = (1.0 - nu * nu) / (2.0 * math.pi * T * E * R) * beta / (w * w) if w > 0.0 else 0.0
+    return gn, gn * (0.5 / (1.0 + nu))
+
+
+@njit(cache=True, error_model="numpy")
 def bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T):
-    """Eq. 2's ratio for a bond under normal stretch u_n and shear displacement u_s."""
-    s_n, s_s = ligament_stresses(k_n * u_n, k_s * u_s, alpha, beta, R)
-    return griffith_ratio(s_n, s_s, beta * R, E, nu, T)
+    """Eq. 2's ratio for a bond under normal stretch u_n and shear displacement u_s
+    (forces k_n u_n, tension only, and k_s u_s; `griffith_force_coefficients`)."""
+    gn, gs = griffith_force_coefficients(alpha, beta, R, E, nu, T)
+    f_n = max(k_n * u_n, 0.0)
+    f_s = k_s * u_s
+    return gn * f_n * f_n + gs * f_s * f_s
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def crack_growth_rate(f, v_max):
     """Finite-rate growth law dc/dt = v_max (1 - 1/f) for f > 1, else 0 (docs/model.md section 3)."""
     if f <= 1.0:
@@ -66,34 +83,59 @@ def grow_crack_subcycled(beta, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max
     k_n, k_s, k_b = model_stiffnesses(stiffness, alpha, beta, R_i, R_j, d, E, nu)
     nan = math.nan
     beta, n_sub, k_n, k_s, k_b = grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d,
-                                                           E, nu, T, v_max, dbeta_max, stiffness, nan, nan, nan)
+                                                           E, nu, T, v_max, dbeta_max, stiffness, nan, nan, nan,
+                                                           NO_TABLE)
     return beta, n_sub
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", inline="always")
 def grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
-                              stiffness, k0n, k0s, k0b):
+                              stiffness, k0n, k0s, k0b, table):
     """`grow_crack_subcycled` for a caller that already holds the bond's stiffnesses (k_n, k_s, k_b)
     at beta (a solver's cache): a bond below the threshold costs one Eq.-2 ratio and no stiffness
-    evaluation, and a growing one is evaluated once per sub-step, at the sub-step's new crack, by
-    `bond.model_stiffnesses_from_intact` with the intact stiffnesses (k0n, k0s, k0b) when the
-    caller keeps them (NaN otherwise).
+    evaluation (this function is small, so a caller's loop over bonds or bins inlines it; the
+    sub-steps are `subcycled_growth`), and a growing one is evaluated once per sub-step, at the
+    sub-step's new crack, by `bond.model_stiffnesses_from_intact` with the intact stiffnesses
+    (k0n, k0s, k0b) when the caller keeps them (NaN otherwise) and the bond's `bond.fibre_table`
+    when it holds one (bond.NO_TABLE otherwise).
 
     Returns (beta_new, n_substeps, k_n, k_s, k_b), the stiffnesses at beta_new (zero once severed),
     so the caller's cache needs no second evaluation."""
     R = min(R_i, R_j)
+    f = bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)
+    if f <= 1.0:
+        return beta, 0, k_n, k_s, k_b
+    return subcycled_growth(f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
+                            stiffness, k0n, k0s, k0b, table)
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def subcycled_growth(f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
+                     stiffness, k0n, k0s, k0b, table):
+    """The sub-steps of `grow_crack_from_stiffness` from a bond whose Eq.-2 ratio f > 1: each grows
+    beta at the rate law by at most dbeta_max (the rest of the step in one sub-step when that is
+    less, the common case, with no division), then re-evaluates the stiffnesses and the ratio."""
+    R = min(R_i, R_j)
+    inv_R = 1.0 / R
     t = 0.0
     n_sub = 0
-    while t < dt:
-        f = bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)
-        rate = crack_growth_rate(f, v_max) / R  # d(beta)/dt
-        if rate <= 0.0:
-            break
-        h = min(dt - t, dbeta_max / rate)
-        beta += rate * h
-        t += h
+    while True:
+        rate = crack_growth_rate(f, v_max) * inv_R  # d(beta)/dt
+        left = dt - t
+        if rate * left <= dbeta_max:
+            beta += rate * left
+            t = dt
+        else:
+            beta += dbeta_max
+            t += dbeta_max / rate
         n_sub += 1
         if beta >= alpha:
             return alpha, n_sub, 0.0, 0.0, 0.0
-        k_n, k_s, k_b = model_stiffnesses_from_intact(stiffness, alpha, beta, R_i, R_j, d, E, nu, k0n, k0s, k0b)
+        k_n, k_s, k_b = model_stiffnesses_from_intact(stiffness, alpha, beta, R_i, R_j, d, E, nu, k0n, k0s, k0b,
+                                                    table)
+        if t >= dt:
+            break
+        f = bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)
+        if f <= 1.0:
+            break
     return beta, n_sub, k_n, k_s, k_b

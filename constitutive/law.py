@@ -32,9 +32,9 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .bond import model_stiffnesses, stiffness_code
+from .bond import STIFFNESS_EXACT, fibre_table, model_stiffnesses, stiffness_code
 from .damage import DamagePattern, bin_centres
-from .griffith import grow_crack_from_stiffness
+from .griffith import griffith_force_coefficients, grow_crack_from_stiffness
 from .theory import BondFabric
 
 # layout of the packed parameter vector
@@ -43,6 +43,9 @@ from .theory import BondFabric
 (P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_STIFFNESS, P_DELTA,
  P_KN0, P_KS0, P_KB0) = range(17)
 N_PARAMS = 17
+# params[N_PARAMS:]: with the "exact" stiffness model, the representative bond's `bond.fibre_table`
+# (the crack growth reads Eq. 1 from it: one table lookup per sub-step instead of an arcsine and
+# an arctangent); empty for "linear".
 
 
 @dataclass(frozen=True)
@@ -84,17 +87,19 @@ def refresh_element(e, beta, voigt, kbins, params, cs, sn, w):
     refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy", fastmath=True)
 def refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w):
     """Element e's cached moduli (Eq. 8 bin sum) and Griffith bound from its cached bin
-    stiffnesses kbins (k_n, k_s per bin at the current beta)."""
+    stiffnesses kbins (k_n, k_s per bin at the current beta).
+
+    Two loops over the bins: the moduli sum, branch-free so that it vectorises (fastmath lets
+    the sums reassociate; error_model="numpy" drops the zero-divisor branch), and the bound's
+    maxima, which do not (a max reduction kept in the first loop made it 5x slower, measured)."""
     n = cs.shape[0]
     scale = params[P_NB] * params[P_D] * params[P_D]
     alpha, R, d = params[P_ALPHA], params[P_R], params[P_D]
     E_b, nu_b, T = params[P_EB], params[P_NUB], params[P_T]
     c11 = c22 = c33 = c12 = c13 = c23 = 0.0
-    amax = 0.0
-    bmax = 0.0
     for k in range(n):
         kn, ks = kbins[e, k], kbins[e, n + k]
         c, s = cs[k], sn[k]
@@ -108,17 +113,17 @@ def refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w):
         c12 += gn * a1 * a2 + gs * b1 * b2
         c13 += gn * a1 * a3 + gs * b1 * b3
         c23 += gn * a2 * a3 + gs * b2 * b3
-        if params[P_GRIFFITH] > 0.5 and beta[e, k] < alpha:
-            # f_k = A_k max(eps_n, 0)^2 + B_k gamma_k^2 (Eq. 2 with sigma = k u / (2 R (alpha - beta)),
-            # u = d eps): the very (k_n, k_s) of the stress above, which the crack growth also uses
-            g = 2.0 * (1.0 - nu_b * nu_b) * beta[e, k] * R / (math.pi * T * E_b)
-            lig = 2.0 * R * (alpha - beta[e, k])
-            ak = (kn * d / lig) ** 2 * g
-            bk = (ks * d / lig) ** 2 / (2.0 * (1.0 + nu_b)) * g
-            amax = max(amax, ak)
-            bmax = max(bmax, bk)
     voigt[e, 0], voigt[e, 1], voigt[e, 2] = c11, c22, c33
     voigt[e, 3], voigt[e, 4], voigt[e, 5] = c12, c13, c23
+    amax = 0.0
+    bmax = 0.0
+    if params[P_GRIFFITH] > 0.5:
+        for k in range(n):
+            # f_k = A_k max(eps_n, 0)^2 + B_k gamma_k^2: Eq. 2 for the bin's forces k u with
+            # u = d eps, the very (k_n, k_s) of the stress above, which the crack growth also uses
+            cn, cs_ = griffith_force_coefficients(alpha, beta[e, k], R, E_b, nu_b, T)
+            amax = max(amax, cn * (kbins[e, k] * d) ** 2)
+            bmax = max(bmax, cs_ * (kbins[e, n + k] * d) ** 2)
     voigt[e, 6] = max(amax, bmax)   # griffith_bound needs A >= B
     voigt[e, 7] = bmax
 
@@ -185,32 +190,32 @@ def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
     return scale * S11, scale * S22, scale * S12
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn):
     """Step 3 of the constitutive cycle: Griffith growth (Eq. 2, subcycled) in every bin of e,
     from the cached bin stiffnesses; a bin that grows gets its new stiffnesses in kbins (so only
-    the moduli sum is left to refresh: `refresh_moduli`).  Returns True if any beta changed."""
+    the moduli sum is left to refresh: `refresh_moduli`).  Returns True if any beta changed.
+
+    A bin below the threshold costs one Eq.-2 ratio (`grow_crack_from_stiffness` is inlined
+    here); a severed bin has a zero ratio."""
     n = cs.shape[0]
     alpha, R, d = params[P_ALPHA], params[P_R], params[P_D]
-    shear = params[P_SHEAR] > 0.5
+    E_b, nu_b, T, v_max, dbeta_max = params[P_EB], params[P_NUB], params[P_T], params[P_VMAX], params[P_DBETA]
+    model, k0n, k0s, k0b = params[P_STIFFNESS], params[P_KN0], params[P_KS0], params[P_KB0]
+    table = params[N_PARAMS:]
+    shear = 1.0 if params[P_SHEAR] > 0.5 else 0.0
     changed = False
     for k in range(n):
-        b = beta[e, k]
-        if b >= alpha:
-            continue
         c, s = cs[k], sn[k]
         en = c * c * E11 + s * s * E22 + c * s * G12
-        gam = -c * s * E11 + c * s * E22 + 0.5 * (c * c - s * s) * G12
-        if not shear:
-            gam = 0.0
-        nb, nsub, kn, ks, _ = grow_crack_from_stiffness(b, kbins[e, k], kbins[e, n + k], 0.0, alpha, d * en, d * gam,
-                                                        dt, R, R, d, params[P_EB], params[P_NUB], params[P_T],
-                                                        params[P_VMAX], params[P_DBETA], params[P_STIFFNESS],
-                                                        params[P_KN0], params[P_KS0], params[P_KB0])
+        gam = shear * (-c * s * E11 + c * s * E22 + 0.5 * (c * c - s * s) * G12)
+        nb, nsub, kn, ks, _ = grow_crack_from_stiffness(beta[e, k], kbins[e, k], kbins[e, n + k], 0.0, alpha, d * en,
+                                                        d * gam, dt, R, R, d, E_b, nu_b, T, v_max, dbeta_max, model,
+                                                        k0n, k0s, k0b, table)
         if nsub > 0:
             beta[e, k] = nb
             kbins[e, k] = kn
-            kbins[e, n + k] = ks if shear else 0.0
+            kbins[e, n + k] = ks * shear
             changed = True
     return changed
 
@@ -318,6 +323,8 @@ class GranularLaw:
             p[P_GRIFFITH], p[P_T], p[P_VMAX], p[P_DBETA] = 1.0, griffith.T, griffith.v_max, griffith.dbeta_max
         else:
             p[P_T] = p[P_VMAX] = p[P_DBETA] = 1.0
+        if p[P_STIFFNESS] == STIFFNESS_EXACT:
+            p = np.concatenate([p, fibre_table(fabric.alpha, 0.5 * fabric.centre_distance / fabric.R)])
         self.params = p
         self.voigt = np.zeros((beta.shape[0], 8))
         self.kbins = np.zeros((beta.shape[0], 2 * n_theta))

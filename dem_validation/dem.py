@@ -17,6 +17,7 @@ import tempfile
 import numpy as np
 
 from constitutive.bond import STIFFNESS_MODELS, pair_stiffnesses_array
+from constitutive.griffith import griffith_force_coefficients
 
 from . import kernels as K
 from .errors import DEMInputError, TimeStepError, UnstableRunError
@@ -149,7 +150,7 @@ class DEM:
         f[K.B_KN], f[K.B_KS], f[K.B_KB] = kn, ks, kb
         m = self.material
         for b in range(self.n_bonds):
-            f[K.B_GN, b], f[K.B_GS, b] = K.griffith_coefficients(
+            f[K.B_GN, b], f[K.B_GS, b] = griffith_force_coefficients(
                 f[K.B_ALPHA, b], f[K.B_BETA, b], min(f[K.B_RI, b], f[K.B_RJ, b]), m.E_b, m.nu_b, m.T)
 
     def bond_angles(self):

@@ -22,7 +22,8 @@ import math
 import numpy as np
 from numba import njit
 
-from constitutive.griffith import bond_griffith_ratio, grow_crack_from_stiffness
+from constitutive.bond import NO_TABLE
+from constitutive.griffith import bond_griffith_ratio, griffith_force_coefficients, grow_crack_from_stiffness
 
 # --- per-bond rows of bflt ----------------------------------------------------------------
 B_KN, B_KS, B_KB = 0, 1, 2          # stiffnesses of the model P_STIFFNESS (recomputed when beta changes)
@@ -245,22 +246,11 @@ def contact_forces(pos, vel, omg, rad, frc, trq, bflt, nl_ptr, nl_j, nl_b, nl_ut
 
 
 @njit(cache=True)
-def griffith_coefficients(alpha, beta, R, E, nu, T):
-    """Per-bond coefficients (GN, GS) with Eq. 2's ratio f = GN max(F_n,0)^2 + GS F_s^2:
-    sigma = F / (2 R (alpha - beta)) and c = beta R, as in constitutive.griffith."""
-    if beta >= alpha:
-        return 0.0, 0.0
-    w = 2.0 * R * (alpha - beta)
-    gn = 2.0 * (1.0 - nu * nu) * beta * R / (math.pi * T * E) / (w * w)
-    return gn, gn / (2.0 * (1.0 + nu))
-
-
-@njit(cache=True)
 def store_bond_stiffness(bflt, b, kn, ks, kb, E, nu, T):
     """Keep bond b's stiffnesses at its current beta and its Griffith coefficients."""
     bflt[B_KN, b], bflt[B_KS, b], bflt[B_KB, b] = kn, ks, kb
-    bflt[B_GN, b], bflt[B_GS, b] = griffith_coefficients(bflt[B_ALPHA, b], bflt[B_BETA, b],
-                                                         min(bflt[B_RI, b], bflt[B_RJ, b]), E, nu, T)
+    bflt[B_GN, b], bflt[B_GS, b] = griffith_force_coefficients(bflt[B_ALPHA, b], bflt[B_BETA, b],
+                                                               min(bflt[B_RI, b], bflt[B_RJ, b]), E, nu, T)
 
 
 @njit(cache=True)
@@ -302,7 +292,7 @@ def bond_forces(pos, vel, rot, omg, frc, trq, bidx, bflt, prm, ctr):
                     beta_new, nsub, kn2, ks2, kb2 = grow_crack_from_stiffness(
                         beta, kn, ks, bflt[B_KB, b], alpha, un, us, dt, ri, rj, bflt[B_DEFF, b], prm[P_EB],
                         prm[P_NUB], prm[P_T], prm[P_VMAX], prm[P_DBMAX], prm[P_STIFFNESS], math.nan, math.nan,
-                        math.nan)
+                        math.nan, NO_TABLE)
                     if beta_new != beta:
                         bflt[B_BETA, b] = beta_new
                         store_bond_stiffness(bflt, b, kn2, ks2, kb2, prm[P_EB], prm[P_NUB], prm[P_T])

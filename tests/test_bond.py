@@ -105,3 +105,29 @@ def test_stiffness_models(R_j):
         assert lin[0, b] > ex[0]          # a crack removes the shortest, stiffest fibres first
     with pytest.raises(ValueError, match=r"stiffness must be one of \['exact', 'linear'\], got 'Exact'"):
         bond.stiffness_code("Exact")
+
+
+@pytest.mark.parametrize("alpha,delta", [(0.5, 0.01), (0.5, 0.2), (0.9, 0.05), (0.99, 0.2)])
+def test_tabulated_fibre_integrals_against_quadrature(alpha, delta):
+    """The growth path's table of Eq. 1 (cubic Hermite, bond.fibre_table) against direct
+    quadrature of the fibre integrands: at random cracks, k_n and k_b within 2e-10 of the
+    intact bond's (the bound the table's comment states); and fourth-order convergence: at the
+    midpoints of the intervals (where the Hermite error is h^4 f^(4) / 384), halving the
+    interval cuts the error about 16x."""
+    a = 1 + delta
+    q = lambda x, power: integrate.quad(lambda p: math.sin(p) ** power * math.cos(p) / (a - math.cos(p)), 0.0,
+                                        math.asin(x), epsabs=0, epsrel=1e-13)[0]
+    k0 = np.array([q(alpha, 0), q(alpha, 2)])
+
+    def error(n, xs):
+        table = bond.fibre_table(alpha, a, n)
+        got = np.array([bond.fibre_integrals_tabulated(x, table) for x in xs])
+        return np.abs(got - np.array([[q(x, 0), q(x, 2)] for x in xs])).max(axis=0) / k0
+
+    xs = np.random.default_rng(3).uniform(0.0, alpha, 40)
+    err = error(bond.FIBRE_TABLE_INTERVALS, xs)
+    assert np.all(err < 2e-10), err
+    x0 = np.array([0.3, 0.6, 0.9]) * alpha
+    mid = lambda n: (np.floor(x0 * n / alpha) + 0.5) * alpha / n
+    coarse, fine = error(64, mid(64)), error(128, mid(128))
+    assert np.all((coarse / fine > 12) & (coarse / fine < 20)), coarse / fine
