@@ -1,4 +1,4 @@
-"""python -m continuum run CASE_DIR [--out DIR] [--set section.key=value ...] [--quiet]
+"""python -m continuum run CASE_DIR [--out DIR] [--set section.key=value ...] [--quiet] [--restart FILE]
 
 Exit status: 0 done, 2 bad case file or option (the message names the file, the key and what
 was expected), 3 the run went unstable or could not write its results (the output written so
@@ -47,11 +47,13 @@ def main(argv=None):
     r.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="override a case key (value read as TOML), repeatable")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.add_argument("--restart", default=None, metavar="FILE",
+                   help="continue from a checkpoint in OUT/restart/ ([output] restart_every, or an interrupted run)")
     a = ap.parse_args(argv)
     from . import case, runner
     try:
         c = case.load(a.case_dir, a.overrides)
-        s = runner.run(c, a.out, progress=not a.quiet)
+        s = runner.run(c, a.out, progress=not a.quiet, restart=a.restart)
     except CaseError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

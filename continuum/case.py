@@ -183,7 +183,12 @@ SCHEMA = {
         "png_field": K(str, "von_mises", "cell or point field to render"),
         "probes": K(list, [], "points [[x, y], ...]: velocity, stress and damage in history.csv", items="point",
                     max_items=1000),
-        "max_outputs": K(int, 10_000, "refuse more output times (t_end / every) than this", positive=True),
+        "max_outputs": K(int, 10_000, "refuse more output times (t_end / every) than this, and more checkpoints "
+                         "(t_end / restart_every)", positive=True),
+        "restart_every": K(NUM, None, "time between checkpoints (s of simulated time) in OUT/restart/NAME_STEP.npz, "
+                           "written at the end of the first compiled call past each multiple (so the steps do not "
+                           "change), and one where an interrupted run stops; `run --restart FILE` continues from one; "
+                           "default none", positive=True),
     },
     "wave": {
         "type": R(str, "p | s", choices=("p", "s")),
@@ -501,6 +506,10 @@ def validate(raw, file="case.toml", base_dir=None):
     if n_out > o["max_outputs"]:
         raise CaseError(f"{file}: [output] key 'every': t_end / every = {n_out:.4g} output times, more than "
                         f"max_outputs = {o['max_outputs']} (raise [output] max_outputs to allow it)")
+    n_ck = c["solver"]["t_end"] / o["restart_every"] if o.get("restart_every") else 0
+    if n_ck > o["max_outputs"]:
+        raise CaseError(f"{file}: [output] key 'restart_every': t_end / restart_every = {n_ck:.4g} checkpoints, more "
+                        f"than max_outputs = {o['max_outputs']} (raise [output] max_outputs to allow it)")
     if "wave" in c:
         lo, hi = c["wave"]["interior"]
         if not 0 <= lo < hi <= 1:

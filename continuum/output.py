@@ -27,6 +27,10 @@ MANIFEST = "manifest.json"
 _SUBDIRS = {"vtu": ".vtu", "png": ".png"}
 
 
+def history_columns(probe_cols=()):
+    return ["time", *HISTORY_ENERGIES, "contact_stress", "dt", *probe_cols]
+
+
 def cell_fields(sim):
     """Cell data: Cauchy stress components, pressure, in-plane von Mises, damage, damage
     direction and the effective moduli (C11, C22, C33, C12, C13, C23 of [S] = C [E, 2E12])."""
@@ -86,8 +90,8 @@ def _own_file(out_dir, rel):
     return path if path.is_file() and not path.is_symlink() else None
 
 
-def remove_previous(out_dir):
-    """Delete the files an earlier run of this writer listed in out_dir's manifest."""
+def remove_previous(out_dir, keep=()):
+    """Delete the files an earlier run of this writer listed in out_dir's manifest (except `keep`)."""
     man = Path(out_dir) / MANIFEST
     if not man.is_file():
         return []
@@ -97,7 +101,7 @@ def remove_previous(out_dir):
         listed = []
     removed = []
     for rel in listed if isinstance(listed, list) else []:
-        path = _own_file(out_dir, rel)
+        path = None if rel in keep else _own_file(out_dir, rel)
         if path is not None:
             path.unlink()
             removed.append(rel)
@@ -125,7 +129,7 @@ def fill_grid(grid, cells, points):
 
 
 class Output:
-    def __init__(self, out_dir, sim, name="run", vtu=True, png=False, png_field="von_mises", probe_cols=()):
+    def __init__(self, out_dir, sim, name="run", vtu=True, png=False, png_field="von_mises", probe_cols=(), keep=()):
         self.dir = Path(out_dir)
         self.dir.mkdir(parents=True, exist_ok=True)
         self.sim, self.name, self.vtu, self.png, self.png_field = sim, check_name(name), vtu, png, png_field
@@ -134,14 +138,14 @@ class Output:
         self.pngs = []
         self._grid = None
         # files of an earlier run in the same folder would mix into the series: remove exactly those
-        remove_previous(self.dir)
-        self.written = []
+        remove_previous(self.dir, keep)
+        self.written = list(keep)
         self._manifest()
         if vtu:
             (self.dir / "vtu").mkdir(exist_ok=True)
         self._hist = open(self.dir / "history.csv", "w", newline="")
         self._csv = csv.writer(self._hist)
-        self.columns = ["time", *HISTORY_ENERGIES, "contact_stress", "dt"] + list(probe_cols)
+        self.columns = history_columns(probe_cols)
         self._csv.writerow(self.columns)
 
     def _manifest(self, rel=None):
@@ -203,6 +207,17 @@ class Output:
         tmp = self.dir / "summary.json.tmp"
         tmp.write_text(json.dumps(data, indent=2, default=_jsonable))
         os.replace(tmp, self.dir / "summary.json")
+
+
+    def resume(self, entries, png_error, history_rows):
+        """Continue a series from a checkpoint (continuum.restart): its .pvd entries, the PNG
+        state and the history rows (CSV text after the header) written before it."""
+        self.entries, self.png_error = [tuple(e) for e in entries], png_error
+        self.pngs = [str(self.dir / rel) for rel in self.written if rel.startswith("png/")]
+        self._hist.write(history_rows)
+        self._hist.flush()
+        if self.vtu:
+            write_pvd(self.dir / f"{self.name}.pvd", self.entries)
 
 
 def _jsonable(x):

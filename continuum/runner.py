@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from . import case as case_mod
-from . import materials, mesh as mesh_mod, picking, probes
+from . import materials, mesh as mesh_mod, picking, probes, restart as restart_mod
 from .case import CaseError
-from .output import HISTORY_ENERGIES, Output
+from .output import HISTORY_ENERGIES, Output, history_columns
 from .solver import InstabilityError, Solver
 
 
@@ -229,7 +229,7 @@ def prepare_out_dir(out_dir):
     except OSError as exc:
         raise CaseError(f"{where}: cannot write the results there ({exc.strerror or exc}); expected a writable "
                         "directory") from None
-    for sub in ("vtu", "png"):
+    for sub in ("vtu", "png", restart_mod.SUBDIR):
         p = out / sub
         if p.is_symlink() or (p.exists() and not p.is_dir()):
             raise CaseError(f"{where}: {sub!r} in it is a link or a file; expected a plain directory (or none)")
@@ -244,10 +244,10 @@ def clear_previous_run(out, name):
         p = out / f
         if p.is_symlink() or p.is_file():
             p.unlink()
-    for sub in ("vtu", "png"):
+    for sub, own in (("vtu", None), ("png", None), (restart_mod.SUBDIR, restart_mod.own_file(name))):
         d = out / sub
         if d.is_dir() and not d.is_symlink():
-            own = re.compile(re.escape(name) + r"_\d{5,}\." + sub)
+            own = own or re.compile(re.escape(name) + r"_\d{5,}\." + sub)
             for e in os.scandir(d):
                 if own.fullmatch(e.name) and (e.is_symlink() or e.is_file()):
                     os.unlink(e.path)
@@ -279,8 +279,9 @@ class _Stop:
         return False
 
 
-def run(c, out_dir=None, progress=True):
-    """Run a validated case; returns the summary dict (also written to summary.json).
+def run(c, out_dir=None, progress=True, restart=None):
+    """Run a validated case; returns the summary dict (also written to summary.json).  With
+    restart (a checkpoint file in OUT/restart/, continuum.restart) the run continues from it.
 
     Before anything is written: the run name (a file name, NAME_PATTERN), the output directory
     (writable), the mesh size and memory, and the step count t_end / dt are checked (CaseError).
@@ -300,25 +301,39 @@ def run(c, out_dir=None, progress=True):
     # energies cost a pass over every node and element: at their own interval, so probes can be dense
     e_every = o.get("energy_every") or max(h_every, every / 10)
     sim.dt_check_every = sol["chunk"]
+    r_every = o.get("restart_every")
     probe_cols = []
     for k in range(len(rec["probe_nodes"])):
         probe_cols += [f"p{k}_vx", f"p{k}_vy", f"p{k}_sxx", f"p{k}_syy", f"p{k}_sxy", f"p{k}_damage"]
-    clear_previous_run(out_dir, name)
-    try:
-        out = Output(out_dir, sim, name=name, vtu=o["vtu"], png=o["png"], png_field=o["png_field"],
-                     probe_cols=probe_cols)
-    except OSError as exc:
-        raise CaseError(f"--out {str(out_dir)!r}: cannot write the results there ({exc})") from None
     summary = {"case": name, "status": "running", "n_elements": sim.n_el, "n_nodes": sim.n_nodes,
                "threads": sim.threads, "steps_estimate": math.ceil(t_end / sim.dt * (1 - 1e-12)),
                "code_version": constitutive.__version__, "resolved_case": _public(c)}
+    resumed = None
+    if restart is not None:
+        path = restart_mod.locate(out_dir, restart)
+        resumed = restart_mod.read(path, c, sim, rec, history_columns(probe_cols))
+        restart_mod.check_outputs(out_dir, resumed)
+        summary["restarted_from"] = f"{restart_mod.SUBDIR}/{path.name}"
+        if resumed["threads_saved"] != sim.threads:
+            print(f"warning: {path}: written on {resumed['threads_saved']} threads, continued on {sim.threads}: the "
+                  "first step after it is the saved run's, later steps round their nodal sums differently "
+                  "(set NUMBA_NUM_THREADS to continue bitwise)", file=sys.stderr)
+    else:
+        clear_previous_run(out_dir, name)
+    try:
+        out = Output(out_dir, sim, name=name, vtu=o["vtu"], png=o["png"], png_field=o["png_field"],
+                     probe_cols=probe_cols, keep=resumed["written"] if resumed else ())
+        if resumed:
+            out.resume(resumed["entries"], resumed["png_error"], resumed["history_rows"])
+    except OSError as exc:
+        raise CaseError(f"--out {str(out_dir)!r}: cannot write the results there ({exc})") from None
     out.summary(summary)                         # a run that dies leaves "running", never an older summary
-    max_contact = [0.0]
-    contact_hist = []
+    max_contact = [resumed["max_contact"] if resumed else 0.0]
+    contact_hist = resumed["contact_hist"] if resumed else []
     width = _contact_length(sim)
     if width > 0:
         summary["contact_stress_theory_Pa"] = impact_stress_theory(c, sim)
-    damage0 = np.array(sim.material.fields(sim.n_el)[0], dtype=np.float64)
+    damage0 = resumed["damage0"] if resumed else np.array(sim.material.fields(sim.n_el)[0], dtype=np.float64)
 
     def history_row(energies=True):
         e = sim.energies() if energies else None
@@ -344,12 +359,23 @@ def run(c, out_dir=None, progress=True):
     t_loop = 0.0
     steps0 = 0
     first_call_s = None    # the first compiled call also loads or compiles the kernels: timed apart
+
+    def checkpoint():
+        loop = {"next_h": next_h, "next_o": next_o, "next_e": next_e, "next_r": next_r, "max_contact": max_contact[0],
+                "contact_hist": contact_hist, "damage0": damage0, "e0": e0}
+        summary["restart_file"] = f"{restart_mod.SUBDIR}/{restart_mod.write(out, c, sim, rec, loop).name}"
+
     with _Stop() as stop:
         try:
-            sim._prepare()
-            e0 = history_row()
-            out.snapshot()
-            next_h, next_o, next_e = h_every, every, e_every
+            if resumed:
+                e0 = resumed["e0"]
+                next_h, next_o, next_e = (resumed[k] for k in ("next_h", "next_o", "next_e"))
+            else:
+                sim._prepare()
+                e0 = history_row()
+                out.snapshot()
+                next_h, next_o, next_e = h_every, every, e_every
+            next_r = (math.floor(sim.t / r_every + 1e-9) + 1) * r_every if r_every else math.inf
             while sim.t < t_end * (1 - 1e-12) and stop.signum is None:
                 if sim.step > sol["max_steps"]:
                     raise InstabilityError(f"stopped: more than max_steps = {sol['max_steps']} steps", sim.step, sim.t)
@@ -358,7 +384,7 @@ def run(c, out_dir=None, progress=True):
                                            f"{sim.dt!r} (an element collapsed)", sim.step, sim.t)
                 target = min(next_h, next_o, t_end)
                 n = max(1, min(sol["chunk"], int(math.ceil((target - sim.t) / sim.dt - 1e-9))))
-                if first_call_s is None:
+                if first_call_s is None and not resumed:
                     n = 1          # the compiling call: one step, so the step rate (and the ETA) is measured after it
                 t0 = time.perf_counter()
                 s0 = sim.step
@@ -381,7 +407,12 @@ def run(c, out_dir=None, progress=True):
                 if sim.t >= next_o * (1 - 1e-9) or sim.t >= t_end * (1 - 1e-12):
                     out.snapshot()
                     next_o = (math.floor(sim.t / every + 1e-9) + 1) * every
+                if sim.t >= next_r * (1 - 1e-9) and sim.t < t_end * (1 - 1e-12):
+                    next_r = (math.floor(sim.t / r_every + 1e-9) + 1) * r_every
+                    checkpoint()
             if stop.signum is not None:
+                if r_every:
+                    checkpoint()         # where it stopped, before the final row and snapshot below
                 raise KeyboardInterrupt
         except InstabilityError as exc:
             status, message = "unstable", str(exc)
@@ -391,6 +422,8 @@ def run(c, out_dir=None, progress=True):
             status = "interrupted"
             message = f"interrupted by {signal.Signals(signum).name} at step {sim.step}, t = {sim.t:.6g} s"
             summary["signal"] = int(signum)
+            if summary.get("restart_file"):
+                message += f" (latest checkpoint {summary['restart_file']}: continue with --restart)"
             message += _final_output(history_row, out)
         except OSError as exc:
             status, message = "failed", f"cannot write the results in {str(out_dir)!r}: {exc}"

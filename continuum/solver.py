@@ -452,6 +452,32 @@ class Solver:
         s12 = (A11 * F21 + A12 * F22) / J
         return np.column_stack([s11, s22, s12])
 
+    # --- checkpoint (continuum.restart) -------------------------------------------------------
+    def state_arrays(self):
+        """The arrays the rest of a run depends on, by name: the live arrays the time loop writes
+        in place (nodal state, the element chunks' nodal forces fT, stress, energies, the
+        elements' step factors, the law's mutable state, contact state and the boundary
+        workspaces the loop carries between steps)."""
+        if not self._prepared:
+            self._prepare()
+        bc = self.bc
+        d = {"u": self.u, "v": self.v, "fT": self.fT, "S": self.S, "vold": self.vold, "energy": self.energy,
+             "stab": self.stab, "tabval": bc[3], "dp_mat": bc[10], "ct_open": self.ct_open,
+             "ct_force": self.ct_force, "vb_old": bc[19]}
+        if self.material.kind == kernels.GRANULAR:
+            d["beta"], d["gvoigt"], d["bound"] = self.mat_arrays[1:4]
+        return d
+
+    def state_scalars(self):
+        return {"t": self.t, "dt": self.dt, "step": self.step, "since_dt_check": self._since_dt_check}
+
+    def load_state(self, arrays, scalars):
+        """Copy a state_arrays() / state_scalars() pair back in place (shapes checked by the caller)."""
+        for k, a in self.state_arrays().items():
+            a[...] = arrays[k]
+        self.t, self.dt = float(scalars["t"]), float(scalars["dt"])
+        self.step, self._since_dt_check = int(scalars["step"]), int(scalars["since_dt_check"])
+
 
 def _max_p_modulus(C):
     from .materials import max_p_modulus
