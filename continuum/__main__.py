@@ -1,4 +1,6 @@
 """python -m continuum run CASE_DIR [--out DIR] [--set section.key=value ...] [--quiet] [--restart FILE]
+   python -m continuum sweep CASE_DIR --vary section.key=v1,v2,... [--vary ...] [--set ...]
+                             [--executor local|mpi] [--workers N] [--out DIR]
 
 Exit status: 0 done, 2 bad case file or option (the message names the file, the key and what
 was expected), 3 the run went unstable or could not write its results (the output written so
@@ -49,7 +51,18 @@ def main(argv=None):
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     r.add_argument("--restart", default=None, metavar="FILE",
                    help="continue from a checkpoint in OUT/restart/ ([output] restart_every, or an interrupted run)")
+    w = sub.add_parser("sweep", help="independent runs of CASE_DIR over the product of --vary values")
+    w.add_argument("case_dir")
+    w.add_argument("--vary", action="append", default=[], metavar="SECTION.KEY=V1,V2,...",
+                   help="values of one key (each read as TOML, like --set), repeatable: their cartesian product")
+    w.add_argument("--set", dest="overrides", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a case key in every point, repeatable")
+    w.add_argument("--executor", default="local", help="local (processes on this machine) | mpi (mpi4py)")
+    w.add_argument("--workers", type=int, default=1, help="processes running points at once")
+    w.add_argument("--out", default=None, help="output directory (default CASE_DIR/sweep)")
     a = ap.parse_args(argv)
+    if a.cmd == "sweep":
+        return sweep_main(a)
     from . import case, runner
     try:
         c = case.load(a.case_dir, a.overrides)
@@ -74,6 +87,23 @@ def main(argv=None):
         print(f"error: {s['message']}", file=sys.stderr)
         return 3
     return 0
+
+
+def sweep_main(a):
+    from . import sweep
+    try:
+        rows, path = sweep.sweep(a.case_dir, a.vary, a.overrides, a.executor, a.workers, a.out)
+    except CaseError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("sweep interrupted; sweep.csv has the points done", file=sys.stderr)
+        return 128 + signal.SIGINT
+    bad = [r for r in rows if r["status"] != "ok"]
+    print(f"{len(rows)} runs, {len(rows) - len(bad)} ok; {path}")
+    for r in bad:
+        print(f"  point {r['k']} ({r['dir']}): {r['status']}: {r['message']}", file=sys.stderr)
+    return 3 if bad else 0
 
 
 if __name__ == "__main__":
