@@ -29,15 +29,20 @@ KEY_FIGURES = ("steps", "t_final_s", "dt_s", "max_damage", "damaged_elements", "
 MPI_HINT = 'mpi4py is not installed; install the extra: pip install -e ".[mpi]"'
 
 
+def mpi_available():
+    try:
+        import mpi4py.futures  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
 def check_executor(kind):
     """CaseError unless `kind` is an executor this machine can start."""
     if kind not in EXECUTORS:
         raise CaseError(f"--executor {kind!r}: expected one of {list(EXECUTORS)}")
-    if kind == "mpi":
-        try:
-            import mpi4py.futures  # noqa: F401
-        except ImportError:
-            raise CaseError(f"--executor mpi: {MPI_HINT}") from None
+    if kind == "mpi" and not mpi_available():
+        raise CaseError(f"--executor mpi: {MPI_HINT}")
 
 
 def executor(kind, workers, start="spawn", initializer=None, initargs=()):

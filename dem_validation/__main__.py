@@ -1,8 +1,8 @@
 """Command line: build/export a sample, or regenerate the paper's Tables 1-2 and Figures 3-8.
 
     python -m dem_validation sample [--preset 1042|270] [--out DIR] [--seed N]
-    python -m dem_validation tables [--sample 1042|270] [--out DIR] [--seed N] [--workers N]
-    python -m dem_validation study [--sample 1042|270] [--seeds 1,2,3] [--out DIR] [--workers N]
+    python -m dem_validation tables [--sample 1042|270] [--out DIR] [--seed N] [--workers N] [--executor local|mpi]
+    python -m dem_validation study [--sample 1042|270] [--seeds 1,2,3] [--out DIR] [--workers N] [--executor local|mpi]
 
 `tables` loads DIR/sample.npz if present (its preset and seed must match the options given),
 otherwise builds the sample and saves it there; then runs the 42 rows and writes tables.csv,
@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from constitutive.cli import OneLineParser, bounded_int, shown
+from continuum.sweep import EXECUTORS
 
 from . import code_version
 from .errors import DEMInputError, UnstableRunError
@@ -149,7 +150,7 @@ def _run_rows(smp, material, ws, args, prefix, desc):
     from . import tables
     with tqdm(total=len(tables.paper_rows()), desc=desc, unit="run") as bar:
         return tables.run_tables(smp, material, ws, workers=args.workers, progress=bar.update,
-                                 state_prefix=str(args.out / prefix))
+                                 state_prefix=str(args.out / prefix), executor=args.executor)
 
 
 def cmd_tables(args, explicit):
@@ -221,7 +222,8 @@ def cmd_study(args, explicit):
     for seed in tqdm(seeds, desc="samples", unit="sample"):
         d = prepare_out(str(out / f"seed_{seed}"))
         smp = get_sample(d / "sample.npz", args.sample, seed, {"preset": True, "seed": True})
-        res = tables.run_tables(smp, material, ws, workers=args.workers, state_prefix=str(d / "unstable_row_"))
+        res = tables.run_tables(smp, material, ws, workers=args.workers, state_prefix=str(d / "unstable_row_"),
+                                executor=args.executor)
         failed += [f"seed {seed}: {r['error']}" for r in res if r.get("error")]
         _atomic(d / "tables.csv", lambda p: tables.write_tables_csv(res, p))
         ff = tables.form_factor_summary(res)
@@ -291,6 +293,15 @@ def _jsonable(x):
     raise TypeError(type(x))
 
 
+def _check_executor(kind):
+    from continuum.case import CaseError
+    from continuum.sweep import check_executor
+    try:
+        check_executor(kind)
+    except CaseError as exc:
+        raise DEMInputError(str(exc)) from None
+
+
 def build_parser():
     ap = OneLineParser(prog="python -m dem_validation", description=__doc__.split("\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
@@ -298,6 +309,8 @@ def build_parser():
     workers = dict(type=bounded_int(1, MAX_WORKERS, lambda v: f"this machine has {MAX_WORKERS} cores"),
                    default=min(2, MAX_WORKERS), metavar="N", help=f"processes for the 42 wave runs, 1..{MAX_WORKERS} (this machine's cores)")
     out = dict(metavar="DIR", help="output directory (created; must be writable)")
+    executor = dict(choices=EXECUTORS, default="local",
+                    help="where the rows run: local (forked processes) | mpi (mpi4py.futures workers)")
     a = sub.add_parser("sample", help="build (or load) and export a sample")
     a.add_argument("--preset", type=int, choices=sorted(PRESETS), default=1042)
     a.add_argument("--out", **out)
@@ -307,12 +320,14 @@ def build_parser():
     b.add_argument("--out", **out)
     b.add_argument("--seed", **seed)
     b.add_argument("--workers", **workers)
+    b.add_argument("--executor", **executor)
     c = sub.add_parser("study", help="form-factor spread over several seeded samples")
     c.add_argument("--sample", type=int, choices=sorted(PRESETS), default=1042)
     c.add_argument("--seeds", type=seed_list, default=[1, 2, 3, 4, 5], metavar="LIST",
                    help=f"comma-separated distinct seeds, at most {MAX_SEEDS} (default 1,2,3,4,5)")
     c.add_argument("--out", **out)
     c.add_argument("--workers", **workers)
+    c.add_argument("--executor", **executor)
     return ap
 
 
@@ -326,6 +341,8 @@ def main(argv=None):
     default_out = {"sample": f"out/dem_sample_{args.preset}", "tables": f"out/dem_tables_{args.preset}",
                    "study": f"out/dem_study_{args.preset}"}[args.cmd]
     try:
+        if args.cmd != "sample":
+            _check_executor(args.executor)
         args.out = prepare_out(default_out if args.out is None else args.out)
         {"sample": cmd_sample, "tables": cmd_tables, "study": cmd_study}[args.cmd](args, explicit)
     except DEMInputError as exc:

@@ -7,7 +7,7 @@ identical sample, alpha = 0.5, one wave run (waves.wave_run), K = speed / sqrt(a
 integral) with the paper's isotropic (a1)/(a2) (constitutive.theory.angular_integral).
 """
 import csv
-import multiprocessing as mp
+from concurrent.futures import as_completed
 from importlib import resources
 
 import numpy as np
@@ -59,10 +59,15 @@ def row_pattern(row):
     return damage.case2(row["beta0"], row["beta1"], row["phi_deg"])
 
 
-# --- parallel runs: the sample travels to the workers once (fork) -----------------------------
+# --- parallel runs: the sample travels to each worker once (inherited by fork on the local
+# executor, pickled once per worker by the initializer on MPI) -------------------------------------
 _JOB = {}
 ROW_KEYS = ("speed", "residual", "dt", "steps", "t0", "affine_c_p", "affine_c_s", "rho_bulk",
             "beta_changed", "n_driven")
+
+
+def _init_job(job):
+    _JOB.update(job)
 
 
 def _run_row(k):
@@ -107,20 +112,26 @@ def relaxed_ratio(smp, material, pattern, wave, ws):
 
 
 def run_tables(smp, material, ws: WaveSettings = WaveSettings(), workers=2, progress=None, rows=None,
-               state_prefix=None):
-    """Run every row (default all 42) on `smp` with `workers` processes; returns the list of
+               state_prefix=None, executor="local"):
+    """Run every row (default all 42) on `smp` with `workers` processes of `executor`
+    (continuum.sweep.executor: "local" forks processes of this machine, which inherit the sample;
+    "mpi" runs them on mpi4py.futures workers, each sent the sample once); returns the list of
     result dicts.  Row k (from 1) that goes unstable writes its state to
     f"{state_prefix}{k}.npz" (default: a file in the temp directory) and comes back as NaN."""
+    from continuum import sweep
     if int(workers) < 1:
         raise DEMInputError(f"run_tables: workers must be >= 1, got {workers!r}")
     rows = paper_rows() if rows is None else rows
-    _JOB.update(smp=smp, material=material, ws=ws, rows=rows, state_prefix=state_prefix)
+    job = dict(smp=smp, material=material, ws=ws, rows=rows, state_prefix=state_prefix)
+    _JOB.update(job)
     out = [None] * len(rows)
-    if workers > 1:
-        # warm the compiled kernels in the parent so that the forked workers inherit them
-        _run_row(0)
-        with mp.get_context("fork").Pool(workers) as pool:
-            for k, res in pool.imap_unordered(_run_row, range(len(rows))):
+    if workers > 1 or executor != "local":
+        if executor == "local":
+            # warm the compiled kernels in the parent so that the forked workers inherit them
+            _run_row(0)
+        with sweep.executor(executor, workers, start="fork", initializer=_init_job, initargs=(job,)) as ex:
+            for f in as_completed([ex.submit(_run_row, k) for k in range(len(rows))]):
+                k, res = f.result()
                 out[k] = res
                 if progress:
                     progress(1)

@@ -116,3 +116,21 @@ def test_mpi_executor_gives_the_local_results(tmp_path, capsys):
 def test_split_values_keeps_lists_and_quoted_commas():
     assert sweep.split_values('1.0, [1, 2],"a,b" ,{ x = 1, y = 2 }') == ["1.0", "[1, 2]", '"a,b"',
                                                                         "{ x = 1, y = 2 }"]
+
+
+def test_dem_rows_on_either_executor_equal_the_serial_rows():
+    """Three rows of the tables on a 200-disk sample: serial, 2 forked local workers (the sample
+    inherited) and 2 MPI workers (the sample sent once to each) give the same speeds, bit for
+    bit (each row is a deterministic run on its own)."""
+    from dem_validation.materials import Material
+    from dem_validation.sample import SampleSettings, build_sample
+    from dem_validation.tables import paper_rows, run_tables
+    from dem_validation.waves import WaveSettings
+    smp = build_sample(SampleSettings(n=200, width_diameters=14.0, seed=5))
+    rows = [paper_rows()[k] for k in (0, 1, 8)]
+    serial = run_tables(smp, Material(), WaveSettings(), workers=1, rows=rows)
+    kinds = ["local"] + (["mpi"] if sweep.mpi_available() else [])
+    for kind in kinds:
+        res = run_tables(smp, Material(), WaveSettings(), workers=2, rows=rows, executor=kind)
+        assert [r["speed"] for r in res] == [r["speed"] for r in serial], kind
+        assert all(r["error"] is None and r["speed"] > 0 for r in res)
