@@ -64,15 +64,14 @@ def main(argv=None):
     if a.cmd == "sweep":
         return sweep_main(a)
     from . import case, runner
-    try:
+
+    def load_and_run():
         c = case.load(a.case_dir, a.overrides)
-        s = runner.run(c, a.out, progress=not a.quiet, restart=a.restart)
-    except CaseError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("interrupted before the run started", file=sys.stderr)
-        return 128 + signal.SIGINT
+        return c, runner.run(c, a.out, progress=not a.quiet, restart=a.restart)
+    done, code = _attempt(load_and_run, "interrupted before the run started")
+    if code is not None:
+        return code
+    c, s = done
     out = a.out or f"{c['_dir']}/results"
     rate = s["ns_per_element_cycle"]
     rate = "" if rate is None else f", {rate:.1f} ns per element-cycle after the first (compiling) call"
@@ -89,16 +88,25 @@ def main(argv=None):
     return 0
 
 
-def sweep_main(a):
-    from . import sweep
+def _attempt(fn, interrupted):
+    """(fn(), None), or (None, the exit code) after printing a bad-input error (2) or an interrupt."""
     try:
-        rows, path = sweep.sweep(a.case_dir, a.vary, a.overrides, a.executor, a.workers, a.out)
+        return fn(), None
     except CaseError as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
+        return None, 2
     except KeyboardInterrupt:
-        print("sweep interrupted; sweep.csv has the points done", file=sys.stderr)
-        return 128 + signal.SIGINT
+        print(interrupted, file=sys.stderr)
+        return None, 128 + signal.SIGINT
+
+
+def sweep_main(a):
+    from . import sweep
+    done, code = _attempt(lambda: sweep.sweep(a.case_dir, a.vary, a.overrides, a.executor, a.workers, a.out),
+                          "sweep interrupted; sweep.csv has the points done")
+    if code is not None:
+        return code
+    rows, path = done
     bad = [r for r in rows if r["status"] != "ok"]
     print(f"{len(rows)} runs, {len(rows) - len(bad)} ok; {path}")
     for r in bad:

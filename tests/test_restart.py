@@ -3,6 +3,7 @@ history.csv, VTU series and summary figures, and ends in the same state, bit for
 done in one go; a checkpoint of another case, code version or a damaged, misplaced or hostile
 file is refused with a clear error (exit 2, no traceback)."""
 import io
+import itertools
 import json
 import os
 import shutil
@@ -40,6 +41,18 @@ def run_keeping_solver(monkeypatch, case_dir, overrides, out, restart_file=None)
     s = runner.run(case.load(case_dir, overrides), out, progress=False, restart=restart_file)
     monkeypatch.setattr(runner, "build", build)
     return s, built[0]
+
+
+def signal_after(n_calls):
+    """Solver.advance that sends this process SIGINT after its n_calls-th call (as a Ctrl-C would)."""
+    advance, count = solver.Solver.advance, itertools.count(1)
+
+    def advance_and_count(self, n):
+        done = advance(self, n)
+        if next(count) == n_calls:
+            os.kill(os.getpid(), signal.SIGINT)
+        return done
+    return advance_and_count
 
 
 def assert_same_run(a, b, sa, sb, sim_a, sim_b, name):
@@ -99,19 +112,10 @@ def test_interrupted_wave_run_continues_bitwise(tmp_path, monkeypatch, capsys):
     d = ROOT / "cases" / "plane_wave_p"
     sa, sim_a = run_keeping_solver(monkeypatch, d, WAVE, tmp_path / "A")
     assert sa["status"] == "ok" and sa["measured_speed_m_s"] > 0
-    calls = []
-    advance = solver.Solver.advance
-
-    def advance_then_signal(self, n):
-        done = advance(self, n)
-        calls.append(n)
-        if len(calls) == 40:
-            os.kill(os.getpid(), signal.SIGINT)
-        return done
-    monkeypatch.setattr(solver.Solver, "advance", advance_then_signal)
-    b = tmp_path / "B"
-    s_int = runner.run(case.load(d, WAVE), b, progress=False)
-    monkeypatch.setattr(solver.Solver, "advance", advance)
+    with monkeypatch.context() as m:
+        m.setattr(solver.Solver, "advance", signal_after(40))
+        b = tmp_path / "B"
+        s_int = runner.run(case.load(d, WAVE), b, progress=False)
     assert s_int["status"] == "interrupted" and 0 < s_int["steps"] < sa["steps"]
     ck = b / s_int["restart_file"]
     assert ck.name == f"plane_wave_p_{s_int['steps']:09d}.npz" and "--restart" in s_int["message"]
