@@ -50,13 +50,24 @@ def griffith_force_coefficients(alpha, beta, R, E, nu, T):
 
 
 @njit(cache=True, error_model="numpy")
-def bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T):
-    """Eq. 2's ratio for a bond under normal stretch u_n and shear displacement u_s
-    (forces k_n u_n, tension only, and k_s u_s; `griffith_force_coefficients`)."""
-    gn, gs = griffith_force_coefficients(alpha, beta, R, E, nu, T)
+def bond_griffith_terms(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T):
+    """Eq. 2's ratio for a bond under normal stretch u_n and shear displacement u_s (forces
+    k_n u_n, tension only, and k_s u_s) as a fraction (p, q), f = p / q with
+    q = (alpha - beta)^2 (`griffith_force_coefficients`), so that the threshold test f > 1 is
+    p > q, with no division.  A severed bond carries no force (p = 0)."""
+    w = alpha - beta
     f_n = max(k_n * u_n, 0.0)
     f_s = k_s * u_s
-    return gn * f_n * f_n + gs * f_s * f_s
+    p = (1.0 - nu * nu) / (2.0 * math.pi * T * E * R) * beta * (f_n * f_n + (0.5 / (1.0 + nu)) * f_s * f_s)
+    return p, w * w
+
+
+@njit(cache=True, error_model="numpy")
+def bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T):
+    """Eq. 2's ratio for a bond under normal stretch u_n and shear displacement u_s
+    (`bond_griffith_terms`; 0 for a severed bond)."""
+    p, q = bond_griffith_terms(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)
+    return p / q if q > 0.0 else 0.0
 
 
 @njit(cache=True, error_model="numpy")
@@ -92,8 +103,8 @@ def grow_crack_subcycled(beta, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max
 def grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
                               stiffness, k0n, k0s, k0b, table):
     """`grow_crack_subcycled` for a caller that already holds the bond's stiffnesses (k_n, k_s, k_b)
-    at beta (a solver's cache): a bond below the threshold costs one Eq.-2 ratio and no stiffness
-    evaluation (this function is small, so a caller's loop over bonds or bins inlines it; the
+    at beta (a solver's cache): a bond below the threshold costs one Eq.-2 ratio without division
+    and no stiffness evaluation (this function is small, so a caller's loop over bonds or bins inlines it; the
     sub-steps are `subcycled_growth`), and a growing one is evaluated once per sub-step, at the
     sub-step's new crack, by `bond.model_stiffnesses_from_intact` with the intact stiffnesses
     (k0n, k0s, k0b) when the caller keeps them (NaN otherwise) and the bond's `bond.fibre_table`
@@ -102,10 +113,10 @@ def grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j
     Returns (beta_new, n_substeps, k_n, k_s, k_b), the stiffnesses at beta_new (zero once severed),
     so the caller's cache needs no second evaluation."""
     R = min(R_i, R_j)
-    f = bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)
-    if f <= 1.0:
+    p, q = bond_griffith_terms(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)
+    if not (p > q and q > 0.0):          # f = p / q <= 1, or severed
         return beta, 0, k_n, k_s, k_b
-    return subcycled_growth(f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
+    return subcycled_growth(p / q, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
                             stiffness, k0n, k0s, k0b, table)
 
 
