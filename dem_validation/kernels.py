@@ -58,8 +58,14 @@ OK, NL_OVERFLOW, NOT_FINITE = 0, 1, 2
 
 @njit(cache=True)
 def _min_image(dx, width):
+    """The periodic image of dx nearest zero.  Positions are kept in [0, width) (`integrate`),
+    so |dx| < width and one comparison replaces dx - width floor(dx / width + 1/2) (a division
+    per bond and pair, measured as a tenth of a bond update)."""
     if width > 0.0:
-        dx -= width * math.floor(dx / width + 0.5)
+        if dx > 0.5 * width:
+            dx -= width
+        elif dx < -0.5 * width:
+            dx += width
     return dx
 
 
@@ -272,7 +278,8 @@ def bond_forces(pos, vel, rot, omg, frc, trq, bidx, bflt, prm, ctr):
         i, j = bidx[0, b], bidx[1, b]
         dx, dy = separation(pos, i, j, width)
         d = math.sqrt(dx * dx + dy * dy)
-        nx, ny = dx / d, dy / d
+        inv_d = 1.0 / d
+        nx, ny = dx * inv_d, dy * inv_d
         tx, ty = -ny, nx
         un = d - bflt[B_D0, b]
         vt = ((vel[0, j] - vel[0, i]) * tx + (vel[1, j] - vel[1, i]) * ty
@@ -322,6 +329,8 @@ def wall_and_body_forces(pos, vel, omg, rad, minv, frc, trq, wall_ut, prm):
     """Stage 5: bottom wall contact (same linear spring-friction law), gravity."""
     gx, gy = prm[P_GX], prm[P_GY]
     wall = prm[P_WALL] > 0.0
+    if not wall and gx == 0.0 and gy == 0.0:
+        return
     yw, kcn, kct, mu, dt = prm[P_WALL_Y], prm[P_KCN], prm[P_KCT], prm[P_MU], prm[P_DT]
     for i in range(pos.shape[1]):
         m = 1.0 / minv[i]
@@ -368,8 +377,11 @@ def integrate(pos, vel, rot, omg, frc, trq, minv, iinv, fixed, prm):
         pos[0, i] += vel[0, i] * dt
         pos[1, i] += vel[1, i] * dt
         rot[i] += omg[i] * dt
-        if width > 0.0:
-            pos[0, i] -= width * math.floor(pos[0, i] / width)
+        if width > 0.0:                # back into [0, width): a particle moves far less than a width a step
+            if pos[0, i] >= width:
+                pos[0, i] -= width
+            elif pos[0, i] < 0.0:
+                pos[0, i] += width
         check += vel[0, i] + vel[1, i] + omg[i]
     prm[P_TIME] = t + dt
     return math.isfinite(check)
