@@ -33,6 +33,13 @@ from numba import njit
 # 1/h(y) is analytic with its nearest singularity at distance ~sqrt(gap * R) from the
 # interval, so 32 points reach round-off for delta >= 0.02 (tested).
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(32)
+# A crack's growth in one sub-step spans a short piece of the fibre interval (beta grows by at
+# most the growth's dbeta_max, 0.01 by default), over which 1/h(y) is a smooth, slowly varying
+# function: 4 points integrate that piece to ~1e-13 of its value (tested), so a growing bond
+# updates its stiffness from the old one (`stiffnesses_after_growth`) at a fraction of the cost
+# of the full integral (unequal radii) or of two closed-form evaluations (equal radii).
+_GL4_X, _GL4_W = np.polynomial.legendre.leggauss(4)
+GL4_SPAN = 0.02                 # the longest piece (in beta) integrated with the 4-point rule
 
 # stiffness models: float codes (solvers carry them in their float parameter arrays)
 STIFFNESS_EXACT = 0.0
@@ -149,15 +156,21 @@ def bond_bending_stiffness(alpha, beta, delta, R, E_b):
 @njit(cache=True)
 def _fibre_quadrature_unequal(R_i, R_j, d, y0, y1):
     """int_{y0}^{y1} dy / h and int y^2 dy / h for h = d - sqrt(R_i^2-y^2) - sqrt(R_j^2-y^2)."""
+    return _fibre_gauss(R_i, R_j, d, y0, y1, _GL_X, _GL_W)
+
+
+@njit(cache=True, error_model="numpy")
+def _fibre_gauss(R_i, R_j, d, y0, y1, gx, gw):
+    """`_fibre_quadrature_unequal` with the Gauss-Legendre rule (gx, gw) on [-1, 1]."""
     half = 0.5 * (y1 - y0)
     mid = 0.5 * (y1 + y0)
     s0 = 0.0
     s2 = 0.0
-    for q in range(_GL_X.shape[0]):
-        y = mid + half * _GL_X[q]
-        h = d - math.sqrt(R_i * R_i - y * y) - math.sqrt(R_j * R_j - y * y)
-        s0 += _GL_W[q] / h
-        s2 += _GL_W[q] * y * y / h
+    for q in range(gx.shape[0]):
+        y = mid + half * gx[q]
+        wh = gw[q] / (d - math.sqrt(R_i * R_i - y * y) - math.sqrt(R_j * R_j - y * y))
+        s0 += wh
+        s2 += wh * y * y
     return half * s0, half * s2
 
 
@@ -227,6 +240,28 @@ def model_stiffnesses_from_intact(model, alpha, beta, R_i, R_j, d, E_b, nu_b, k0
         kn = k0n - E_b * s_b
         return kn, kn * (0.5 / (1.0 + nu_b)), k0b - E_b * R * R * sb_b
     return pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b)
+
+
+@njit(cache=True, error_model="numpy")
+def stiffnesses_after_growth(model, alpha, beta_old, beta_new, k_n, k_s, k_b, R_i, R_j, d, E_b, nu_b, k0n, k0s,
+                             k0b, table):
+    """The stiffnesses at beta_new of a bond whose crack grew from beta_old, where they were
+    (k_n, k_s, k_b).  With the bond's `fibre_table` (equal radii) or its intact stiffnesses
+    (k0n not NaN): `model_stiffnesses_from_intact` at beta_new.  Otherwise from the old ones:
+    "linear" scales them by (alpha - beta_new) / (alpha - beta_old); "exact" subtracts the intact
+    fibres lost between beta_old R and beta_new R (Eq. 1 is additive over fibres), integrated
+    with 4 Gauss points (the short piece a sub-step cuts, at most GL4_SPAN; see _GL4_X) instead
+    of two closed-form evaluations or 32 points over the whole ligament (unequal radii)."""
+    if beta_new >= alpha:
+        return 0.0, 0.0, 0.0
+    if table.shape[0] > 0 or k0n == k0n or beta_new - beta_old > GL4_SPAN:
+        return model_stiffnesses_from_intact(model, alpha, beta_new, R_i, R_j, d, E_b, nu_b, k0n, k0s, k0b, table)
+    if model == STIFFNESS_LINEAR:
+        lin = (alpha - beta_new) / (alpha - beta_old)
+        return k_n * lin, k_s * lin, k_b * lin
+    R = min(R_i, R_j)
+    i0, i2 = _fibre_gauss(R_i, R_j, d, beta_old * R, beta_new * R, _GL4_X, _GL4_W)
+    return k_n - 2.0 * E_b * i0, k_s - E_b / (1.0 + nu_b) * i0, k_b - 2.0 * E_b * i2
 
 
 @njit(cache=True)

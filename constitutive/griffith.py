@@ -15,7 +15,7 @@ import math
 
 from numba import njit
 
-from .bond import NO_TABLE, model_stiffnesses, model_stiffnesses_from_intact
+from .bond import NO_TABLE, model_stiffnesses, stiffnesses_after_growth
 
 
 @njit(cache=True)
@@ -106,7 +106,7 @@ def grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j
     at beta (a solver's cache): a bond below the threshold costs one Eq.-2 ratio without division
     and no stiffness evaluation (this function is small, so a caller's loop over bonds or bins inlines it; the
     sub-steps are `subcycled_growth`), and a growing one is evaluated once per sub-step, at the
-    sub-step's new crack, by `bond.model_stiffnesses_from_intact` with the intact stiffnesses
+    sub-step's new crack, by `bond.stiffnesses_after_growth` with the intact stiffnesses
     (k0n, k0s, k0b) when the caller keeps them (NaN otherwise) and the bond's `bond.fibre_table`
     when it holds one (bond.NO_TABLE otherwise).
 
@@ -133,6 +133,7 @@ def subcycled_growth(f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E
     while True:
         rate = crack_growth_rate(f, v_max) * inv_R  # d(beta)/dt
         left = dt - t
+        before = beta
         if rate * left <= dbeta_max:
             beta += rate * left
             t = dt
@@ -142,8 +143,8 @@ def subcycled_growth(f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E
         n_sub += 1
         if beta >= alpha:
             return alpha, n_sub, 0.0, 0.0, 0.0
-        k_n, k_s, k_b = model_stiffnesses_from_intact(stiffness, alpha, beta, R_i, R_j, d, E, nu, k0n, k0s, k0b,
-                                                    table)
+        k_n, k_s, k_b = stiffnesses_after_growth(stiffness, alpha, before, beta, k_n, k_s, k_b, R_i, R_j, d, E, nu,
+                                                 k0n, k0s, k0b, table)
         if t >= dt:
             break
         f = bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)

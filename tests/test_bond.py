@@ -131,3 +131,43 @@ def test_tabulated_fibre_integrals_against_quadrature(alpha, delta):
     mid = lambda n: (np.floor(x0 * n / alpha) + 0.5) * alpha / n
     coarse, fine = error(64, mid(64)), error(128, mid(128))
     assert np.all((coarse / fine > 12) & (coarse / fine < 20)), coarse / fine
+
+
+@pytest.mark.parametrize("delta", [0.02, 0.1, 0.5])
+def test_stiffness_after_growth_unequal_radii_against_quadrature(delta):
+    """A bond of unequal radii whose crack grows by sub-steps of at most GL4_SPAN keeps
+    stiffnesses equal to the full fibre quadrature at its final crack, to 1e-12 of the intact
+    ones, although each sub-step only subtracts the fibres it cut (4-point rule)."""
+    R_i, R_j, alpha, E_b, nu_b = 1.0e-3, 0.7e-3, 0.5, 2e9, 0.25
+    d = R_i + R_j + 2 * delta * min(R_i, R_j)
+    exact = bond.STIFFNESS_EXACT
+    k = bond.pair_stiffnesses(alpha, 0.05, R_i, R_j, d, E_b, nu_b)
+    k0 = bond.pair_stiffnesses(alpha, 0.0, R_i, R_j, d, E_b, nu_b)
+    beta = 0.05
+    for step in np.full(20, bond.GL4_SPAN):
+        k = bond.stiffnesses_after_growth(exact, alpha, beta, beta + step, *k, R_i, R_j, d, E_b, nu_b,
+                                          *k0, bond.NO_TABLE)
+        beta += step
+    direct = [_quad_fibres(R_i, R_j, d, beta * R_j, alpha * R_j, p) for p in (0, 0, 2)]
+    want = (2 * E_b * direct[0], E_b / (1 + nu_b) * direct[1], 2 * E_b * direct[2])
+    assert np.allclose(k, want, rtol=0, atol=1e-12 * np.array(k0)), (k, want)
+
+
+@pytest.mark.parametrize("model", ["exact", "linear"])
+@pytest.mark.parametrize("R_j", [1.0e-3, 0.7e-3])
+def test_stiffness_after_growth_from_the_old_ones(model, R_j):
+    """Without intact stiffnesses or a table (the DEM's case), the sub-step update from the old
+    stiffnesses equals model_stiffnesses at the new crack (closed form for equal radii, the
+    32-point quadrature otherwise) to 1e-12 of the intact ones after 20 sub-steps."""
+    R_i, alpha, delta, E_b, nu_b = 1.0e-3, 0.5, 0.1, 2e9, 0.25
+    d = R_i + R_j + 2 * delta * min(R_i, R_j)
+    code = bond.stiffness_code(model)
+    k0 = np.array(bond.model_stiffnesses(code, alpha, 0.0, R_i, R_j, d, E_b, nu_b))
+    k = bond.model_stiffnesses(code, alpha, 0.05, R_i, R_j, d, E_b, nu_b)
+    beta, nan = 0.05, float("nan")
+    for step in np.full(20, 0.7 * bond.GL4_SPAN):
+        k = bond.stiffnesses_after_growth(code, alpha, beta, beta + step, *k, R_i, R_j, d, E_b, nu_b, nan, nan, nan,
+                                          bond.NO_TABLE)
+        beta += step
+    want = bond.model_stiffnesses(code, alpha, beta, R_i, R_j, d, E_b, nu_b)
+    assert np.allclose(k, want, rtol=0, atol=1e-12 * k0), (k, want)
