@@ -48,6 +48,9 @@ def main(argv=None):
                    help="override a case key (value read as TOML), repeatable")
     r.add_argument("--quiet", action="store_true", help="no progress bar")
     a = ap.parse_args(argv)
+    from . import parallel
+    if parallel.launched_ranks() > 1:           # mpiexec -n N with N > 1: a distributed run
+        return parallel.main(a, report)
     from . import case, runner
     try:
         c = case.load(a.case_dir, a.overrides)
@@ -58,6 +61,11 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("interrupted before the run started", file=sys.stderr)
         return 128 + signal.SIGINT
+    return report(a, c, s)
+
+
+def report(a, c, s):
+    """The run's closing lines and its exit status."""
     out = a.out or f"{c['_dir']}/results"
     rate = s["ns_per_element_cycle"]
     rate = "" if rate is None else f", {rate:.1f} ns per element-cycle after the first (compiling) call"

@@ -9,6 +9,12 @@ Fields and units (SI, per unit out-of-plane thickness; docs/continuum.md section
                  moduli (Pa): 6 components named C11, C22, C33, C12, C13, C23 of the Voigt
                  matrix [S11, S22, S12] = C [E11, E22, 2 E12]
 
+A distributed run (continuum.parallel) writes one .vtu piece per rank and snapshot
+(vtu/NAME_00000_r0001.vtu: that rank's elements and nodes, with their global numbers in the
+arrays element_id and node_id; a shared node is in every piece that holds it) and a .pvtu that
+references them (vtu/NAME_00000.pvtu); the .pvd lists the .pvtu files, and a reader (ParaView,
+pyvista.read) sees one mesh.
+
 The output folder keeps a manifest (`manifest.json`) of the files this writer produced; a new
 run in the same folder deletes exactly the files the manifest lists (and only plain files at
 the places this writer puts them), never files found by a pattern built from the case name.
@@ -24,7 +30,7 @@ MODULI_COMPONENTS = ("C11", "C22", "C33", "C12", "C13", "C23")
 # the energy columns of history.csv, in order (keys of Solver.energies)
 HISTORY_ENERGIES = ("kinetic", "internal", "fracture", "viscous", "absorbed", "contact", "external", "balance")
 MANIFEST = "manifest.json"
-_SUBDIRS = {"vtu": ".vtu", "png": ".png"}
+_SUBDIRS = {"vtu": (".vtu", ".pvtu"), "png": (".png",)}
 
 
 def cell_fields(sim):
@@ -79,7 +85,7 @@ def _own_file(out_dir, rel):
     parts = p.parts
     if any(q in ("", ".", "..") for q in parts) or p.is_absolute():
         return None
-    ok = (len(parts) == 1 and p.suffix == ".pvd") or (len(parts) == 2 and _SUBDIRS.get(parts[0]) == p.suffix)
+    ok = (len(parts) == 1 and p.suffix == ".pvd") or (len(parts) == 2 and p.suffix in _SUBDIRS.get(parts[0], ()))
     if not ok:
         return None
     path = Path(out_dir, *parts)
@@ -124,6 +130,49 @@ def fill_grid(grid, cells, points):
     return grid
 
 
+def piece_grid(sim, node_ids, element_ids):
+    """One rank's piece of a snapshot: its sub-mesh with the fields and the global numbers."""
+    grid = fill_grid(triangle_grid(sim.mesh.X, sim.mesh.tri), cell_fields(sim), point_fields(sim))
+    grid.point_data["node_id"] = np.asarray(node_ids, dtype=np.int64)
+    grid.cell_data["element_id"] = np.asarray(element_ids, dtype=np.int64)
+    return grid
+
+
+_VTK_TYPES = {"float64": "Float64", "float32": "Float32", "int64": "Int64", "int32": "Int32", "uint8": "UInt8"}
+
+
+def _pdata(name, arr, component_names=()):
+    arr = np.asarray(arr)
+    comps = 1 if arr.ndim == 1 else arr.shape[1]
+    names = "".join(f' ComponentName{i}="{n}"' for i, n in enumerate(component_names))
+    return f'      <PDataArray type="{_VTK_TYPES[arr.dtype.name]}" Name="{name}" NumberOfComponents="{comps}"{names}/>'
+
+
+def write_pvtu(path, pieces, grid):
+    """The .pvtu of a distributed snapshot: the arrays of `grid` (one of the pieces, all have the
+    same) and the piece files, relative to the .pvtu's folder."""
+    lines = ['<?xml version="1.0"?>',
+             '<VTKFile type="PUnstructuredGrid" version="0.1" byte_order="LittleEndian">',
+             '  <PUnstructuredGrid GhostLevel="0">', "    <PPointData>"]
+    lines += [_pdata(k, grid.point_data[k]) for k in grid.point_data.keys()]
+    lines += ["    </PPointData>", "    <PCellData>"]
+    lines += [_pdata(k, grid.cell_data[k], MODULI_COMPONENTS if k == "moduli" else ())
+              for k in grid.cell_data.keys()]
+    lines += ["    </PCellData>", "    <PPoints>", _pdata("Points", grid.points), "    </PPoints>"]
+    lines += [f'    <Piece Source="{f}"/>' for f in pieces]
+    lines += ["  </PUnstructuredGrid>", "</VTKFile>", ""]
+    tmp = Path(str(path) + ".tmp")
+    tmp.write_text("\n".join(lines))
+    os.replace(tmp, path)
+
+
+def write_json(path, data):
+    """data as JSON in path, written to a temporary file first (a reader never sees half of it)."""
+    tmp = Path(str(path) + ".tmp")
+    tmp.write_text(json.dumps(data, indent=2, default=_jsonable))
+    os.replace(tmp, path)
+
+
 class Output:
     def __init__(self, out_dir, sim, name="run", vtu=True, png=False, png_field="von_mises", probe_cols=()):
         self.dir = Path(out_dir)
@@ -159,6 +208,8 @@ class Output:
         """One .vtu (and PNG if asked) at the current time; the .pvd is rewritten."""
         sim = self.sim
         k = len(self.entries)
+        if getattr(sim, "ranks", 1) > 1:
+            return self._pieces(k)
         rel = f"vtu/{self.name}_{k:05d}.vtu"
         if self._grid is None:
             self._grid = triangle_grid(sim.mesh.X, sim.mesh.tri)
@@ -172,6 +223,28 @@ class Output:
             write_pvd(self.dir / f"{self.name}.pvd", self.entries)
         if self.png and self.png_error is None:
             self._render(grid, k)
+
+    def _pieces(self, k):
+        """A distributed snapshot: every rank writes its piece, this one the .pvtu and the .pvd;
+        the PNG is rendered from the .pvtu read back as one mesh."""
+        sim = self.sim
+        if not self.vtu:
+            if self.png and self.png_error is None:
+                self.png_error = "PNG snapshots of a distributed run are rendered from its .pvtu files: set [output] vtu = true"
+                print(self.png_error)
+            return
+        rel = f"vtu/{self.name}_{k:05d}.pvtu"
+        names = [f"vtu/{self.name}_{k:05d}_r{r:04d}.vtu" for r in range(sim.ranks)]
+        for f in names + [rel]:
+            self._manifest(f)
+        grid = sim.write_pieces(self.dir, names)
+        write_pvtu(self.dir / rel, [PurePosixPath(f).name for f in names], grid)
+        self.entries.append((sim.t, rel))
+        self._manifest(f"{self.name}.pvd")
+        write_pvd(self.dir / f"{self.name}.pvd", self.entries)
+        if self.png and self.png_error is None:
+            import pyvista as pv
+            self._render(pv.read(str(self.dir / rel)), k)
 
     def _render(self, grid, k):
         os.environ.setdefault("VTK_DEFAULT_OPENGL_WINDOW", "vtkEGLRenderWindow")
@@ -200,9 +273,7 @@ class Output:
         self._hist.close()
 
     def summary(self, data):
-        tmp = self.dir / "summary.json.tmp"
-        tmp.write_text(json.dumps(data, indent=2, default=_jsonable))
-        os.replace(tmp, self.dir / "summary.json")
+        write_json(self.dir / "summary.json", data)
 
 
 def _jsonable(x):

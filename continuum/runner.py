@@ -279,8 +279,9 @@ class _Stop:
         return False
 
 
-def run(c, out_dir=None, progress=True):
+def run(c, out_dir=None, progress=True, builder=None):
     """Run a validated case; returns the summary dict (also written to summary.json).
+    builder(c) -> (solver, recorders) replaces build (a distributed run's, continuum.parallel).
 
     Before anything is written: the run name (a file name, NAME_PATTERN), the output directory
     (writable), the mesh size and memory, and the step count t_end / dt are checked (CaseError).
@@ -292,7 +293,7 @@ def run(c, out_dir=None, progress=True):
     t_wall0 = time.perf_counter()
     if progress:
         print(COMPILE_NOTE, file=sys.stderr, flush=True)
-    sim, rec = build(c)
+    sim, rec = (builder or build)(c)
     o, sol = c["output"], c["solver"]
     t_end = sol["t_end"]
     every = o.get("every") or t_end / 10

@@ -72,7 +72,9 @@ class Solver:
     conditions); bulk_viscosity (b1, b2), the linear and quadratic coefficients; safety, the
     fraction of the critical step taken; gravity (gx, gy) in m/s^2; initial_stress (n_el, 3)
     second Piola-Kirchhoff (S11, S22, S12) in Pa added to the material's; threads (default: one
-    per 25,000 elements, at most NUMBA_NUM_THREADS).
+    per 25,000 elements, at most NUMBA_NUM_THREADS).  periodic may also be the (k, 2) array of
+    (master, slave) node pairs itself (a rank's sub-mesh of a distributed run, continuum.parallel,
+    whose pairs come from the whole mesh).
 
     Boundary conditions, before the first step: velocity_bc, fixed, nodal_loads (point forces,
     N per m of thickness), traction, pressure, dashpots (non-reflecting), contact, set_velocity;
@@ -100,9 +102,10 @@ class Solver:
         # element kinematics with the merged node and the original reference gradients is exact)
         self.slaves = np.empty((0, 2), dtype=np.int64)
         self._to_master = np.arange(self.n_nodes)     # node -> the node it acts through
-        if periodic:
+        given = isinstance(periodic, np.ndarray)
+        if given or periodic:
             from .mesh import periodic_pairs
-            pairs = periodic_pairs(mesh)
+            pairs = periodic.astype(np.int64).reshape(-1, 2) if given else periodic_pairs(mesh)
             self._to_master[pairs[:, 1]] = pairs[:, 0]
             # corner nodes: bottom-right -> bottom-left etc. (already covered by the pairs)
             tri = self._to_master[tri].astype(np.int32)

@@ -1,0 +1,387 @@
+"""The distributed run: rank 0 leads, the other ranks follow its commands.
+
+Rank 0 reads and validates the case and runs the ordinary runner.run (the same loop, history,
+output and summary as a serial run) on a Distributed stand-in for the Solver: its methods
+broadcast a command (advance n steps, energies, probes, a snapshot, ...) that every rank carries
+out on its own piece, an ordinary Solver of its elements, and combine the answers.  The global
+Solver that runner.build makes on rank 0 gives the mesh, the material, the boundary conditions
+(already mapped to the periodic masters), the lumped mass and the time step; each rank receives
+its elements with their nodes, the global mass of those nodes and its boundary conditions
+(pieces of partition.pieces).
+
+A step is one Solver.advance(1) per rank (node stage -> fix-ups -> element stage), then the
+halo exchange (exchange.Halo: the shared nodes' forces summed), then one allreduce of the
+status, so an unstable rank stops every rank at the same step.  The critical step is
+re-evaluated as the serial Solver does (every dt_check_every steps once anything moved), with
+the global minimum.
+
+Any failure of a rank inside a command (an exception, e.g. a piece it cannot write) prints
+"error: rank R: ..." and aborts the world (MPI.COMM_WORLD.Abort).
+"""
+import signal
+import sys
+import traceback
+
+import numpy as np
+
+from .. import materials, runner
+from ..case import CaseError
+from ..mesh import Mesh
+from ..solver import InstabilityError, Solver
+from . import partition
+from .exchange import Halo
+
+ENERGY_ORDER = ("kinetic", "internal", "external", "viscous", "fracture", "absorbed", "contact")
+
+
+def _abort(comm, exc):
+    print(f"error: rank {comm.Get_rank()} of {comm.Get_size()}: {type(exc).__name__}: {exc}", file=sys.stderr,
+          flush=True)
+    traceback.print_exc(file=sys.stderr)
+    sys.stderr.flush()
+    comm.Abort(1)
+
+
+# --- rank 0: the pieces ---------------------------------------------------------------------------
+
+def boundary_nodes(g):
+    """The nodes (periodic masters) that carry a boundary fix-up in the global Solver g, and the
+    contact pairs."""
+    lists = [np.array([r[0] for r in g._vb], dtype=np.int64), np.array([r[0] for r in g._tr], dtype=np.int64)]
+    if g._dp:
+        lists.append(g._to_master[np.concatenate(g._dp).ravel()])
+    pairs = np.zeros((0, 2), np.int64)
+    if g._ct is not None:
+        pairs = np.column_stack([g._ct[0], g._ct[1]])
+        lists.append(pairs.ravel())
+    return np.unique(np.concatenate(lists)), pairs
+
+
+def payload(c, g, piece):
+    """What rank r needs to make its Solver: its piece of the mesh and of every global array."""
+    nodes, els = piece["nodes"], piece["elements"]
+    g2l = np.full(g.n_nodes, -1, dtype=np.int64)
+    g2l[nodes] = np.arange(nodes.size)
+    vb = [(int(g2l[i]), d, k) for i, d, k in g._vb if g2l[i] >= 0]
+    tr = [(int(g2l[i]), fx, fy, k) for i, fx, fy, k in g._tr if g2l[i] >= 0]
+    dp = []
+    for edges in g._dp:
+        loc = g2l[edges]
+        dp.append(loc[(loc >= 0).all(axis=1)])
+    ct = None
+    if g._ct is not None:
+        a, b, n = g._ct
+        keep = (g2l[a] >= 0) & (g2l[b] >= 0)
+        ct = (g2l[a[keep]], g2l[b[keep]], n[keep])
+    beta = g.material.law.beta[els] if g.material.kind == 1 else None
+    return dict(piece, X=g.mesh.X[nodes], mass=g.mass[nodes], minv=g.minv[nodes], v=g.v[nodes], dt=g.dt,
+                S0=g.S0[els] if g.S0.shape[0] else None, beta=beta, tables=list(g.tables._tabs),
+                vb=vb, tr=tr, dp=dp, ct=ct)
+
+
+def local_solver(c, p):
+    """Rank r's ordinary Solver of its piece p (payload), with the global mass, time step and
+    its boundary conditions."""
+    mat = c["material"]
+    if mat["model"] == "elastic":
+        material = materials.Elastic(mat["E"], mat["nu"], mat["density"])
+    else:
+        material = materials.Granular(materials.granular_from_spec(mat, p["beta"].shape[0], p["beta"]),
+                                      mat["density"])
+    sol = c["solver"]
+    sim = Solver(Mesh(p["X"], p["tri"]), material, periodic=p["slaves"] if len(p["slaves"]) else False,
+                 bulk_viscosity=(sol["b1"], sol["b2"]), safety=sol["safety"],
+                 gravity=sol.get("gravity") or (0.0, 0.0), initial_stress=p["S0"])
+    sim.mass, sim.minv, sim.dt = p["mass"], p["minv"], p["dt"]
+    sim.v[:] = p["v"]
+    for tab in p["tables"]:
+        sim.tables.add(tab)
+    sim._vb, sim._tr, sim._dp = list(p["vb"]), list(p["tr"]), [d for d in p["dp"] if len(d)]
+    if p["ct"] is not None and len(p["ct"][0]):
+        sim._ct = tuple(np.ascontiguousarray(x) for x in p["ct"])
+    sim.dt_check_every = np.iinfo(np.int64).max     # the global check is Rank.advance's
+    return sim
+
+
+# --- every rank: a piece and the commands ---------------------------------------------------------
+
+class Rank:
+    """One rank's part of the run: its Solver, its halo and the commands rank 0 sends."""
+
+    def __init__(self, comm, case, n_nodes):
+        self.comm, self.case, self.n_nodes = comm, case, n_nodes      # n_nodes: of the whole mesh
+        self.rank, self.size = comm.Get_rank(), comm.Get_size()
+        self.sim = None
+
+    def setup(self, payloads=None):
+        p = self.comm.scatter(payloads, root=0)
+        self.sim = local_solver(self.case, p)
+        self.nodes, self.elements, self.owned = p["nodes"], p["elements"], p["owned"]
+        self.owned_mass = np.where(self.owned, self.sim.mass, 0.0)
+        self.halo = Halo(self.comm, p["halo"])
+        self.since_dt_check = 0
+        self.dt_check_every = self.case["solver"]["chunk"]
+        return {"shared_nodes": int(self.halo.nodes.size), "neighbours": len(self.halo.neighbours)}
+
+    def _sum(self, x, op="SUM"):
+        from mpi4py import MPI
+        out = np.zeros_like(x)
+        self.comm.Allreduce(x, out, op=getattr(MPI, op))
+        return out
+
+    def prepare(self, _=None):
+        self.sim._prepare()
+        self.halo.sum_forces(self.sim.fT)
+
+    def advance(self, n):
+        """n steps, each exchanged; returns None or the first unstable rank's message."""
+        sim = self.sim
+        status = np.zeros(1, dtype=np.int64)
+        for _ in range(int(n)):
+            message = None
+            try:
+                sim.advance(1)
+            except InstabilityError as exc:
+                message = str(exc)
+            self.halo.sum_forces(sim.fT)
+            status[0] = message is not None
+            if self._sum(status, "MAX")[0]:
+                return next(m for m in self.comm.allgather(message) if m is not None)
+        self.since_dt_check += int(n)
+        if self.since_dt_check >= self.dt_check_every and self._sum(np.array([np.any(sim.u)]), "LOR")[0]:
+            self.since_dt_check = 0
+            crit = self._sum(np.array([sim.critical_step()]), "MIN")[0]
+            if sim.dt > sim.safety * crit:
+                sim.dt = sim.safety * crit
+        return None
+
+    def energies(self, _=None):
+        """Solver.energies of the nodes this rank owns (the others' mass counts zero there) and its
+        elements, summed over the ranks."""
+        sim = self.sim
+        full = sim.mass
+        sim.mass = self.owned_mass
+        try:
+            e = sim.energies()
+        finally:
+            sim.mass = full
+        total = self._sum(np.array([e[k] for k in ENERGY_ORDER]))
+        d = dict(zip(ENERGY_ORDER, (float(x) for x in total)))
+        d["balance"] = (d["kinetic"] + d["internal"] + d["viscous"] + d["fracture"] + d["absorbed"] + d["contact"]
+                        - d["external"])
+        return d
+
+    def contact_force(self, _=None):
+        return float(self._sum(np.array([self.sim.contact_force()]))[0])
+
+    def _gather(self, ids, mine, values):
+        """Rank 0 assembles the answers: values are the rows of ids[mine], this rank's."""
+        parts = self.comm.gather((np.flatnonzero(mine), values), root=0)
+        if self.rank != 0:
+            return None
+        width = next(v.shape[1:] for _, v in parts if len(v)) if any(len(v) for _, v in parts) else ()
+        out = np.zeros((len(ids),) + tuple(width))
+        for where, v in parts:
+            out[where] = v
+        return out
+
+    def _mine(self, ids, table, owned=None):
+        ids = np.asarray(ids, dtype=np.int64)
+        pos = np.minimum(np.searchsorted(table, ids), table.size - 1)
+        mine = table[pos] == ids
+        if owned is not None:
+            mine &= owned[pos]
+        return ids, pos, mine
+
+    def velocity_now(self, nodes):
+        ids = np.arange(self.n_nodes) if nodes is None else nodes
+        ids, pos, mine = self._mine(ids, self.nodes, self.owned)
+        return self._gather(ids, mine, self.sim.velocity_now(pos[mine]) if mine.any() else np.zeros((0, 2)))
+
+    def cauchy_stress(self, elements):
+        ids, pos, mine = self._mine(elements, self.elements)
+        return self._gather(ids, mine, self.sim.cauchy_stress(pos[mine]) if mine.any() else np.zeros((0, 3)))
+
+    def damage(self, elements):
+        ids, pos, mine = self._mine(elements, self.elements)
+        vals = self.sim.material.damage(pos[mine]) if mine.any() else np.zeros(0)
+        return self._gather(ids, mine, np.asarray(vals, dtype=np.float64))
+
+    def fields(self, _=None):
+        """The material's cell fields (damage, direction, moduli) of every element, on rank 0."""
+        dmg, ddir, moduli = self.sim.material.fields(self.sim.n_el)
+        everyone = self.comm.gather((self.elements, np.asarray(dmg, np.float64), np.asarray(ddir, np.float64),
+                                     np.asarray(moduli, np.float64)), root=0)
+        if self.rank != 0:
+            return None
+        n = sum(len(e) for e, *_ in everyone)
+        out = (np.zeros(n), np.zeros(n), np.zeros((n, 6)))
+        for els, *vals in everyone:
+            for o, v in zip(out, vals):
+                o[els] = v
+        return out
+
+    def write_piece(self, args):
+        from .. import output
+        out_dir, names = args
+        grid = output.piece_grid(self.sim, self.nodes, self.elements)
+        grid.save(str(out_dir / names[self.rank]), binary=True)
+        return grid
+
+    def exchange_seconds(self, _=None):
+        return self.comm.gather((self.halo.seconds, self.halo.calls), root=0)
+
+
+def follow(comm):
+    """A follower rank: carry out rank 0's commands until it says stop; returns the exit code."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, signal.SIG_IGN)        # rank 0 decides how a run stops
+    me = None
+    while True:
+        cmd, arg = comm.bcast(None, root=0)
+        if cmd == "stop":
+            return arg
+        if cmd == "error":
+            return 2
+        try:
+            if cmd == "case":
+                me = Rank(comm, *arg)
+                continue
+            getattr(me, cmd)(arg)
+        except Exception as exc:  # noqa: BLE001 -- any failure of a rank stops the world
+            _abort(comm, exc)
+
+
+# --- rank 0: the stand-in for the Solver --------------------------------------------------------
+
+class _Material:
+    """The material seen by runner.run: the global one (kind, law, C, density), with fields()
+    and damage() gathered from the ranks."""
+
+    def __init__(self, run, material):
+        self._run, self._material = run, material
+
+    def __getattr__(self, name):
+        return getattr(self._material, name)
+
+    def fields(self, n_el):
+        return self._run.command("fields")
+
+    def damage(self, elements):
+        return self._run.command("damage", np.asarray(elements, dtype=np.int64))
+
+
+class Distributed:
+    """What runner.run sees as its Solver on rank 0: the global Solver g for the mesh, sets,
+    masses and boundary conditions; stepping, energies, probes and snapshots by every rank."""
+
+    def __init__(self, comm, g, me, info):
+        self.comm, self.g, self.me = comm, g, me
+        self.ranks = comm.Get_size()
+        self.material = _Material(self, g.material)
+        self.info = info
+        self.t, self.step = 0.0, 0
+
+    def __getattr__(self, name):             # mesh, n_el, n_nodes, mass, slaves, _ct, threads, ...
+        return getattr(self.g, name)
+
+    def command(self, cmd, arg=None):
+        self.comm.bcast((cmd, arg), root=0)
+        try:
+            return getattr(self.me, cmd)(arg)
+        except Exception as exc:  # noqa: BLE001 -- as on the followers: the world stops
+            _abort(self.comm, exc)
+
+    @property
+    def dt(self):
+        return self.me.sim.dt
+
+    @property
+    def dt_check_every(self):
+        return self.me.dt_check_every
+
+    @dt_check_every.setter
+    def dt_check_every(self, n):
+        self.me.dt_check_every = int(n)
+
+    def _prepare(self):
+        self.command("prepare")
+
+    def advance(self, n):
+        message = self.command("advance", int(n))
+        self.t, self.step = self.me.sim.t, self.me.sim.step
+        if message is not None:
+            raise InstabilityError(message, self.step, self.t)
+        return n
+
+    def energies(self):
+        return self.command("energies")
+
+    def contact_force(self):
+        return self.command("contact_force")
+
+    def velocity_now(self, nodes=None):
+        return self.command("velocity_now", None if nodes is None else np.asarray(nodes, dtype=np.int64))
+
+    def cauchy_stress(self, elements=None):
+        return self.command("cauchy_stress", np.arange(self.g.n_el) if elements is None
+                            else np.asarray(elements, dtype=np.int64))
+
+    def write_pieces(self, out_dir, names):
+        """Every rank writes its piece (names[r], relative to out_dir); returns rank 0's grid."""
+        return self.command("write_piece", (out_dir, names))
+
+
+def build(c, comm, method="auto"):
+    """runner.build on rank 0, the partition, and every rank's Solver: (Distributed, recorders)."""
+    g, rec = runner.build(c)
+    bc_nodes, pairs = boundary_nodes(g)
+    try:
+        parts, used = partition.element_parts(g.tri, g.mesh.centroids(), comm.Get_size(), bc_nodes, pairs, method)
+    except partition.PartitionError as exc:
+        raise CaseError(f"{c['_file']}: [mesh] {exc}") from None
+    pcs = partition.pieces(g.mesh.tri, g.tri, g.slaves, parts)
+    me = Rank(comm, c, g.n_nodes)
+    comm.bcast(("case", (c, g.n_nodes)), root=0)
+    comm.bcast(("setup", None), root=0)
+    info = me.setup([payload(c, g, p) for p in pcs])
+    info.update(partition=used, elements_per_rank=[int(len(p["elements"])) for p in pcs],
+                shared_nodes_per_rank=[int(sum(len(v) for v in p["halo"].values())) for p in pcs])
+    return Distributed(comm, g, me, info), rec
+
+
+def main(a, report):
+    """mpiexec -n N python -m continuum run ...: rank 0 leads (runner.run on a Distributed), the
+    others follow; every rank returns the same exit code."""
+    from mpi4py import MPI
+    from .. import case as case_mod, output
+    comm = MPI.COMM_WORLD
+    if comm.Get_rank() != 0:
+        return follow(comm)
+    made = {}
+
+    def builder(c):
+        made["run"], rec = build(c, comm)
+        return made["run"], rec
+
+    try:
+        c = case_mod.load(a.case_dir, a.overrides)
+        s = runner.run(c, a.out, progress=not a.quiet, builder=builder)
+    except CaseError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        comm.bcast(("error", str(exc)), root=0)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted before the run started", file=sys.stderr)
+        comm.bcast(("stop", 128 + signal.SIGINT), root=0)
+        return 128 + signal.SIGINT
+    except Exception as exc:  # noqa: BLE001 -- rank 0 failed outside a command: stop the world
+        _abort(comm, exc)
+    run = made["run"]
+    times = run.command("exchange_seconds")
+    s["ranks"] = comm.Get_size()
+    s["parallel"] = dict(run.info, exchange_s=[t for t, _ in times], exchanges=[n for _, n in times])
+    output.write_json(runner.prepare_out_dir(a.out if a.out else f"{c['_dir']}/results") / "summary.json", s)
+    code = report(a, c, s)
+    comm.bcast(("stop", code), root=0)
+    return code
