@@ -138,6 +138,14 @@ def piece_grid(sim, node_ids, element_ids):
     return grid
 
 
+def save_piece(grid, path):
+    """Write a piece; OSError when the file is not there afterwards (VTK only logs a failure)."""
+    path = Path(path)
+    grid.save(str(path), binary=True)
+    if not path.is_file() or path.stat().st_size == 0:
+        raise OSError(f"cannot write the piece {str(path)!r}")
+
+
 _VTK_TYPES = {"float64": "Float64", "float32": "Float32", "int64": "Int64", "int32": "Int32", "uint8": "UInt8"}
 
 

@@ -37,7 +37,8 @@ ENERGY_ORDER = ("kinetic", "internal", "external", "viscous", "fracture", "absor
 def _abort(comm, exc):
     print(f"error: rank {comm.Get_rank()} of {comm.Get_size()}: {type(exc).__name__}: {exc}", file=sys.stderr,
           flush=True)
-    traceback.print_exc(file=sys.stderr)
+    if not isinstance(exc, OSError):             # a file that cannot be written needs no traceback
+        traceback.print_exc(file=sys.stderr)
     sys.stderr.flush()
     comm.Abort(1)
 
@@ -137,12 +138,17 @@ class Rank:
         """n steps, each exchanged; returns None or the first unstable rank's message."""
         sim = self.sim
         status = np.zeros(1, dtype=np.int64)
-        for _ in range(int(n)):
+        t0 = sim.t
+        for s in range(int(n)):
             message = None
+            # the time of step s as run_steps has it in one call of n steps, t0 + s dt (not a sum of
+            # dt's: a time table is read at that time, and one ulp can change the run)
+            sim.t = t0 + s * sim.dt
             try:
                 sim.advance(1)
             except InstabilityError as exc:
                 message = str(exc)
+            sim.t = t0 + (s + 1) * sim.dt
             self.halo.sum_forces(sim.fT)
             status[0] = message is not None
             if self._sum(status, "MAX")[0]:
@@ -225,7 +231,7 @@ class Rank:
         from .. import output
         out_dir, names = args
         grid = output.piece_grid(self.sim, self.nodes, self.elements)
-        grid.save(str(out_dir / names[self.rank]), binary=True)
+        output.save_piece(grid, out_dir / names[self.rank])
         return grid
 
     def exchange_seconds(self, _=None):

@@ -1,0 +1,242 @@
+"""Distributed runs (continuum.parallel): the partition on its own, then `mpiexec -n 2 python -m
+continuum run` against the serial run of the same case, mesh and step count.
+
+Tolerance of parallel against serial: 1e-8 of each quantity's scale (its largest magnitude over
+the run: the history column, or the field over all snapshots; a probe's velocity components and
+its stress components each on one scale).  The two runs do the same arithmetic except the order
+of the force sums at the shared nodes (serial: one element after another; parallel: the ranks'
+partial sums added), a round-off difference of about 1e-16 relative per step.  The serial solver
+itself carries such a difference a long way: in plane_wave_p (ny = 100) a change of one nodal
+velocity by 1e-18 m/s at step 50 grows to 3e-12 m/s by step 400, 3e-10 of the pulse's 0.01 m/s
+(two serial runs, measured).  1e-8 leaves a factor 30 above that; a missing force, mass or
+boundary term of a shared node is an O(1) error.
+"""
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from continuum import mesh as mesh_mod
+from continuum.parallel import partition
+
+ROOT = Path(__file__).resolve().parents[1]
+MPIEXEC = shutil.which("mpiexec", path=str(Path(sys.executable).parent))
+try:
+    import mpi4py  # noqa: F401
+    HAVE_MPI = MPIEXEC is not None
+except ImportError:
+    HAVE_MPI = False
+needs_mpi = pytest.mark.skipif(not HAVE_MPI, reason="mpi4py (the [mpi] extra: pip install -e '.[mpi]') and its "
+                               "mpiexec in the environment's bin/ are not installed")
+RTOL = 1e-8
+
+
+# --- the partition (no MPI) ---------------------------------------------------------------------
+
+def test_dual_graph_of_a_rectangle_counts_its_inner_edges():
+    m = mesh_mod.rectangle(0, 1, 0, 1, 3, 2)
+    xadj, adjncy = partition.dual_graph(m.tri)
+    # 3 x 2 squares, 2 triangles each: inner edges = 6 diagonals + (3 - 1) * 2 vertical + 3 * (2 - 1) horizontal
+    assert xadj[-1] == 2 * (6 + 4 + 3)
+    deg = np.diff(xadj)
+    assert deg.min() >= 1 and deg.max() <= 3
+    for e in range(m.n_elements):             # symmetric, and neighbours share two nodes
+        for f in adjncy[xadj[e]:xadj[e + 1]]:
+            assert e in adjncy[xadj[f]:xadj[f + 1]]
+            assert len(set(m.tri[e]) & set(m.tri[f])) == 2
+
+
+@pytest.mark.parametrize("n", [2, 3, 5])
+def test_coordinate_bisection_balances_and_cuts_across_the_long_side(n):
+    m = mesh_mod.rectangle(0, 10, 0, 1, 40, 4)
+    parts = partition.rcb_parts(m.centroids(), n)
+    counts = np.bincount(parts, minlength=n)
+    assert counts.sum() == m.n_elements and counts.max() - counts.min() <= 1
+    x = m.centroids()[:, 0]
+    # a long strip is cut across x only: the parts are x intervals that do not overlap
+    spans = sorted((x[parts == r].min(), x[parts == r].max()) for r in range(n))
+    assert all(a[1] <= b[0] for a, b in zip(spans, spans[1:]))
+
+
+def test_pieces_share_the_nodes_of_a_horizontal_cut():
+    m = mesh_mod.rectangle(0, 1, 0, 1, 6, 8)
+    parts = (m.centroids()[:, 1] > 0.5).astype(np.int64)
+    pcs = partition.pieces(m.tri, m.tri, np.zeros((0, 2), np.int64), parts)
+    for r, q in ((0, 1), (1, 0)):
+        shared = pcs[r]["nodes"][pcs[r]["halo"][q]]
+        assert np.allclose(m.X[shared, 1], 0.5) and shared.size == 7     # the nx + 1 nodes of the cut
+        assert np.array_equal(shared, pcs[q]["nodes"][pcs[q]["halo"][r]])   # the same order on both sides
+    # each node owned once; the lower rank owns the cut
+    owned = np.concatenate([p["nodes"][p["owned"]] for p in pcs])
+    assert np.array_equal(np.sort(owned), np.arange(m.n_nodes))
+    assert np.all(pcs[0]["owned"][pcs[0]["halo"][1]]) and not np.any(pcs[1]["owned"][pcs[1]["halo"][0]])
+
+
+def test_boundary_groups_stay_on_one_rank():
+    m = mesh_mod.rectangle(0, 1, 0, 1, 8, 8)
+    parts = (m.centroids()[:, 0] > 0.5).astype(np.int64)            # a vertical cut through the bottom row
+    bottom = np.flatnonzero(m.X[:, 1] == 0.0)
+    kept = partition.keep_boundary_groups(parts, m.tri, bottom)
+    touching = np.isin(m.tri, bottom).any(axis=1)
+    assert np.unique(kept[touching]).size == 1
+    assert np.array_equal(kept[~touching], parts[~touching])        # nothing else moved
+    h_node, h_rank = partition.node_holders(m.tri, kept)
+    assert np.all(np.bincount(h_node, minlength=m.n_nodes)[bottom] == 1)   # no boundary node is shared
+
+
+def test_too_many_ranks_for_the_mesh_is_a_clear_error():
+    m = mesh_mod.rectangle(0, 1, 0, 1, 1, 1)
+    with pytest.raises(partition.PartitionError, match="2 elements cannot be shared by 3 ranks"):
+        partition.element_parts(m.tri, m.centroids(), 3, method="rcb")
+
+
+# --- distributed runs ----------------------------------------------------------------------------
+
+def _env():
+    return dict(os.environ, PYTHONPATH=str(ROOT), NUMBA_NUM_THREADS="1")
+
+
+def _run(case, out, sets, ranks=None):
+    cmd = [sys.executable, "-m", "continuum", "run", str(ROOT / "cases" / case), "--out", str(out), "--quiet"]
+    for s in sets:
+        cmd += ["--set", s]
+    if ranks:
+        cmd = [MPIEXEC, "-n", str(ranks)] + cmd
+    return subprocess.run(cmd, capture_output=True, text=True, env=_env(), timeout=600)
+
+
+def _history(out):
+    rows = list(csv.reader(open(out / "history.csv")))
+    return rows[0], np.array([[float(x) if x else np.nan for x in r] for r in rows[1:]])
+
+
+def _scale_groups(columns):
+    """Columns compared on one scale: the energies together, each probe's velocity, its stress."""
+    groups = {}
+    for j, k in enumerate(columns):
+        key = k
+        if k in ("kinetic", "internal", "fracture", "viscous", "absorbed", "contact", "external", "balance"):
+            key = "energy"
+        elif k.startswith("p") and "_" in k:
+            probe, field = k.split("_", 1)
+            key = probe + ("_v" if field.startswith("v") else "_s" if field.startswith("s") else "_" + field)
+        groups.setdefault(key, []).append(j)
+    return groups
+
+
+def _close(a, b):
+    scale = np.nanmax(np.abs(a)) if np.isfinite(a).any() else 0.0
+    return np.array_equal(np.isnan(a), np.isnan(b)) and np.nanmax(np.abs(a - b), initial=0.0) <= RTOL * scale
+
+
+def _compare(serial, par):
+    cs, s = _history(serial)
+    cp, p = _history(par)
+    assert cs == cp and s.shape == p.shape
+    for key, cols in _scale_groups(cs).items():
+        assert _close(s[:, cols], p[:, cols]), key
+    ss, sp = (json.loads((d / "summary.json").read_text()) for d in (serial, par))
+    assert sp["status"] == ss["status"] == "ok" and sp["steps"] == ss["steps"] and sp["ranks"] == 2
+    import pyvista as pv
+    name, pairs = ss["case"], []
+    for k in range(ss["outputs"]):
+        g = pv.read(str(par / "vtu" / f"{name}_{k:05d}.pvtu"))
+        q = pv.read(str(serial / "vtu" / f"{name}_{k:05d}.vtu"))
+        assert g.n_cells == q.n_cells and np.array_equal(np.sort(g.cell_data["element_id"]), np.arange(q.n_cells))
+        pairs.append((q.cell_data, g.cell_data, g.cell_data["element_id"]))
+        pairs.append((q.point_data, g.point_data, g.point_data["node_id"]))
+    stress = ("stress_xx", "stress_yy", "stress_xy")      # the stress tensor on one scale
+    scale = {}
+    for a, _, _ in pairs:
+        for k in a.keys():
+            m = np.abs(a[k]).max() if a[k].size else 0.0
+            for key in (stress if k in stress else (k,)):
+                scale[key] = max(scale.get(key, 0.0), m)
+    for a, b, ids in pairs:
+        # the damage direction is the principal axis of the damage tensor: any angle (round-off)
+        # where that tensor is isotropic, so it is compared where the moduli are anisotropic
+        aniso = np.ones(len(ids), dtype=bool)
+        if "moduli" in a.keys():
+            C = a["moduli"][ids]
+            aniso = np.abs(C[:, 0] - C[:, 1]) > 1e-6 * np.abs(C[:, 0])
+        for k in a.keys():
+            diff = np.abs(a[k][ids] - b[k])
+            if k == "damage_direction_deg":
+                diff = diff[aniso]
+            assert diff.max(initial=0.0) <= RTOL * scale[k], k
+    return ss, sp
+
+
+CASES = {
+    # Griffith on, a contact interface, periodic sides
+    "plate_impact": ["mesh.nx=4", "mesh.ny=100"],
+    # periodic sides, a prescribed velocity pulse, dashpots on top, the slab recorder
+    "plane_wave_p": ["mesh.ny=100"],
+    # dashpots on three sides, a pressure pulse in a hole, Griffith on
+    "buried_source": ["mesh.nx=100", "mesh.ny=50", "solver.t_end=1e-4", "output.png=false"],
+}
+
+
+@needs_mpi
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_two_ranks_equal_the_serial_run(case, tmp_path):
+    serial, par = tmp_path / "serial", tmp_path / "mpi"
+    r = _run(case, serial, CASES[case])
+    assert r.returncode == 0, r.stderr
+    r = _run(case, par, CASES[case], ranks=2)
+    assert r.returncode == 0, r.stderr
+    ss, sp = _compare(serial, par)
+    assert sp["parallel"]["shared_nodes"] > 0
+    if case != "plane_wave_p":
+        assert ss["damaged_elements"] > 0 and sp["damaged_elements"] == ss["damaged_elements"]
+    else:
+        assert sp["measured_speed_m_s"] == pytest.approx(ss["measured_speed_m_s"], rel=RTOL)
+
+
+@needs_mpi
+def test_pvtu_reads_back_as_one_mesh(tmp_path):
+    r = _run("plate_impact", tmp_path, CASES["plate_impact"] + ["solver.t_end=2e-6"], ranks=2)
+    assert r.returncode == 0, r.stderr
+    import pyvista as pv
+    pieces = sorted((tmp_path / "vtu").glob("plate_impact_00000_r*.vtu"))
+    assert len(pieces) == 2
+    g = pv.read(str(tmp_path / "vtu" / "plate_impact_00000.pvtu"))
+    assert g.n_cells == 2 * 4 * 100                                   # 2 nx ny triangles
+    assert g.n_points == sum(pv.read(str(p)).n_points for p in pieces)   # a shared node is in both pieces
+    # 5 x 101 nodes, plus the 5 interface nodes duplicated for the contact
+    assert np.unique(g.point_data["node_id"]).size == 5 * 101 + 5
+    pvd = (tmp_path / "plate_impact.pvd").read_text()
+    assert pvd.count(".pvtu") == json.loads((tmp_path / "summary.json").read_text())["outputs"]
+
+
+@needs_mpi
+def test_a_failing_rank_stops_the_world_with_its_message(tmp_path):
+    # rank 1 cannot write its first piece: a directory sits where the file goes
+    (tmp_path / "vtu" / "plate_impact_00000_r0001.vtu").mkdir(parents=True)
+    r = _run("plate_impact", tmp_path, CASES["plate_impact"], ranks=2)
+    assert r.returncode != 0
+    assert "error: rank 1 of 2: OSError: cannot write the piece" in r.stderr
+
+
+@needs_mpi
+def test_a_bad_case_exits_2_on_every_rank_with_one_message(tmp_path):
+    r = _run("plate_impact", tmp_path, ["mesh.nx=-1"], ranks=2)
+    assert r.returncode == 2
+    assert r.stderr.count("[mesh] key 'nx': expected a positive value") == 1
+
+
+@needs_mpi
+def test_an_unstable_run_stops_every_rank_at_the_serial_step(tmp_path):
+    sets = CASES["plate_impact"] + ["solver.safety=1.9", "solver.t_end=2e-6"]
+    serial = _run("plate_impact", tmp_path / "s", sets)
+    par = _run("plate_impact", tmp_path / "p", sets, ranks=2)
+    assert serial.returncode == par.returncode == 3
+    ss, sp = (json.loads((tmp_path / d / "summary.json").read_text()) for d in "sp")
+    assert sp["status"] == ss["status"] == "unstable" and sp["steps"] == ss["steps"]
+    assert sp["message"] == ss["message"]
