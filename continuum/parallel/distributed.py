@@ -10,8 +10,8 @@ its elements with their nodes, the global mass of those nodes and its boundary c
 (pieces of partition.pieces).
 
 A step is one Solver.advance(1) per rank (node stage -> fix-ups -> element stage), then the
-halo exchange (exchange.Halo: the shared nodes' forces summed), then one allreduce of the
-status, so an unstable rank stops every rank at the same step.  The critical step is
+halo exchange (exchange.Halo: the shared nodes' forces summed) together with the allreduce of
+the step's status, so an unstable rank stops every rank at the same step.  The critical step is
 re-evaluated as the serial Solver does (every dt_check_every steps once anything moved), with
 the global minimum.
 
@@ -132,7 +132,7 @@ class Rank:
 
     def prepare(self, _=None):
         self.sim._prepare()
-        self.halo.sum_forces(self.sim.fT)
+        self.halo.sum_forces(self.sim.fT, np.zeros(1, dtype=np.int64))
 
     def advance(self, n):
         """n steps, each exchanged; returns None or the first unstable rank's message."""
@@ -149,9 +149,8 @@ class Rank:
             except InstabilityError as exc:
                 message = str(exc)
             sim.t = t0 + (s + 1) * sim.dt
-            self.halo.sum_forces(sim.fT)
             status[0] = message is not None
-            if self._sum(status, "MAX")[0]:
+            if self.halo.sum_forces(sim.fT, status):
                 return next(m for m in self.comm.allgather(message) if m is not None)
         self.since_dt_check += int(n)
         if self.since_dt_check >= self.dt_check_every and self._sum(np.array([np.any(sim.u)]), "LOR")[0]:
