@@ -98,17 +98,17 @@ def test_too_many_ranks_for_the_mesh_is_a_clear_error():
 
 # --- distributed runs ----------------------------------------------------------------------------
 
-def _env():
-    return dict(os.environ, PYTHONPATH=str(ROOT), NUMBA_NUM_THREADS="1")
+def _env(path=()):
+    return dict(os.environ, PYTHONPATH=os.pathsep.join([*map(str, path), str(ROOT)]), NUMBA_NUM_THREADS="1")
 
 
-def _run(case, out, sets, ranks=None):
+def _run(case, out, sets, ranks=None, path=()):
     cmd = [sys.executable, "-m", "continuum", "run", str(ROOT / "cases" / case), "--out", str(out), "--quiet"]
     for s in sets:
         cmd += ["--set", s]
     if ranks:
         cmd = [MPIEXEC, "-n", str(ranks)] + cmd
-    return subprocess.run(cmd, capture_output=True, text=True, env=_env(), timeout=600)
+    return subprocess.run(cmd, capture_output=True, text=True, env=_env(path), timeout=600)
 
 
 def _history(out):
@@ -135,14 +135,14 @@ def _close(a, b):
     return np.array_equal(np.isnan(a), np.isnan(b)) and np.nanmax(np.abs(a - b), initial=0.0) <= RTOL * scale
 
 
-def _compare(serial, par):
+def _compare(serial, par, ranks=2):
     cs, s = _history(serial)
     cp, p = _history(par)
     assert cs == cp and s.shape == p.shape
     for key, cols in _scale_groups(cs).items():
         assert _close(s[:, cols], p[:, cols]), key
     ss, sp = (json.loads((d / "summary.json").read_text()) for d in (serial, par))
-    assert sp["status"] == ss["status"] == "ok" and sp["steps"] == ss["steps"] and sp["ranks"] == 2
+    assert sp["status"] == ss["status"] == "ok" and sp["steps"] == ss["steps"] and sp["ranks"] == ranks
     import pyvista as pv
     name, pairs = ss["case"], []
     for k in range(ss["outputs"]):
@@ -197,6 +197,30 @@ def test_two_ranks_equal_the_serial_run(case, tmp_path):
         assert ss["damaged_elements"] > 0 and sp["damaged_elements"] == ss["damaged_elements"]
     else:
         assert sp["measured_speed_m_s"] == pytest.approx(ss["measured_speed_m_s"], rel=RTOL)
+
+
+@needs_mpi
+def test_three_ranks_equal_the_serial_run(tmp_path):
+    # nodes shared by three ranks, several neighbours per rank
+    serial, par = tmp_path / "serial", tmp_path / "mpi"
+    assert _run("buried_source", serial, CASES["buried_source"]).returncode == 0
+    r = _run("buried_source", par, CASES["buried_source"], ranks=3)
+    assert r.returncode == 0, r.stderr
+    _, sp = _compare(serial, par, ranks=3)
+    assert max(sp["parallel"]["shared_nodes_per_rank"]) > 0
+
+
+@needs_mpi
+def test_without_pymetis_the_bisection_partition_runs_the_same(tmp_path):
+    hide = tmp_path / "hide"
+    hide.mkdir()
+    (hide / "pymetis.py").write_text("raise ImportError('pymetis hidden by the test')\n")
+    serial, par = tmp_path / "serial", tmp_path / "mpi"
+    assert _run("plate_impact", serial, CASES["plate_impact"]).returncode == 0
+    r = _run("plate_impact", par, CASES["plate_impact"], ranks=2, path=[hide])
+    assert r.returncode == 0, r.stderr
+    _, sp = _compare(serial, par)
+    assert sp["parallel"]["partition"] == "rcb"
 
 
 @needs_mpi
