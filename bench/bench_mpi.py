@@ -14,9 +14,10 @@ Exchange share: the time spent in exchange.Halo.sum_forces (posting, waiting, su
 the wall time of the calls, the larger of the two ranks (waiting includes the other rank's
 imbalance).  Weak scaling: 1 rank at size / 2 against 2 ranks at size.
 Cost model: t_step(P) = c_e N / P + c_h h(P) + c_0, with c_e the measured per-element cost of a
-rank, c_h the exchange cost per shared node and c_0 the per-step fixed cost (the one-step call,
-the status allreduce), measured at the given sizes; h(P) = 4 sqrt(N / (2 P)) the shared nodes of
-a square piece of a square mesh.  The machine is shared: the load average is printed.
+rank (the serial one), c_h the cost of an exchange alone (200 exchanges of a scratch force array,
+the ranks started together) over its shared nodes, c_0 the rest of a 2-rank step (the one-step
+call, waiting for the other rank); h(P) = 4 sqrt(N / (2 P)) the shared nodes of a square piece
+of a square mesh.  The machine is shared: the load average is printed.
 """
 import argparse
 import json
@@ -66,10 +67,23 @@ def serial(size, law, steps, repeats):
     return {"ranks": 1, "n_el": sim.n_el, "ns": 1e9 * statistics.median(walls) / steps / sim.n_el}
 
 
+def exchange_only(rank, k):
+    """k halo exchanges alone (a scratch force array, ranks started together): seconds per
+    exchange on this rank, gathered on rank 0."""
+    fT = np.zeros_like(rank.sim.fT)
+    status = np.zeros(1, dtype=np.int64)
+    rank.comm.Barrier()
+    t0 = time.perf_counter()
+    for _ in range(int(k)):
+        rank.halo.sum_forces(fT, status)
+    return rank.comm.gather((time.perf_counter() - t0) / int(k), root=0)
+
+
 def worker(size, law, steps, repeats):
     """Under mpiexec: every rank; rank 0 prints one JSON line."""
     from mpi4py import MPI
     from continuum.parallel import distributed
+    distributed.Rank.exchange_only = exchange_only       # a benchmark command, on every rank
     comm = MPI.COMM_WORLD
     if comm.Get_rank() != 0:
         distributed.follow(comm)
@@ -86,10 +100,12 @@ def worker(size, law, steps, repeats):
         after = run.command("exchange_seconds")
         walls.append(wall)
         shares.append(max(a[0] - b[0] for a, b in zip(after, before)) / wall)
+    exchange_s = max(run.command("exchange_only", 200))
     comm.bcast(("stop", 0), root=0)
     shared = run.info["shared_nodes_per_rank"]
     print(json.dumps({"ranks": comm.Get_size(), "n_el": run.n_el, "ns": 1e9 * statistics.median(walls) / steps / run.n_el,
                       "exchange_share": statistics.median(shares), "shared_nodes": max(shared),
+                      "exchange_alone_s": exchange_s,
                       "elements_per_rank": run.info["elements_per_rank"], "partition": run.info["partition"]}),
           flush=True)
 
@@ -107,15 +123,17 @@ def two_ranks(size, law, steps, repeats):
 
 
 def cost_model(one, two, n_el):
-    """Per-element cost c_e (ns), per shared node c_h (ns) and fixed c_0 (us) per step, from the
-    1- and 2-rank figures; predicted speedup at 100 and 1000 ranks for n_el elements."""
+    """Per-element cost c_e (ns), per shared node c_h (ns, the exchange alone over its shared
+    nodes: latency included) and the rest of a 2-rank step c_0 (us: the one-step call, waiting
+    for the other rank), from the 1- and 2-rank figures; predicted speedup at 100 and 1000 ranks
+    for n_el elements."""
     t1 = one["ns"] * one["n_el"] * 1e-9                   # s per step, 1 rank
     t2 = two["ns"] * two["n_el"] * 1e-9
     c_e = t1 / one["n_el"]
-    exch = two["exchange_share"] * t2
-    c_h = exch / max(two["shared_nodes"], 1)
-    c_0 = max(t2 - c_e * two["n_el"] / 2 - exch, 0.0)
-    out = {"c_e_ns": c_e * 1e9, "c_h_ns": c_h * 1e9, "c_0_us": c_0 * 1e6}
+    c_h = two["exchange_alone_s"] / max(two["shared_nodes"], 1)
+    c_0 = max(t2 - c_e * two["n_el"] / 2 - two["exchange_alone_s"], 0.0)
+    out = {"c_e_ns": c_e * 1e9, "c_h_ns": c_h * 1e9, "c_0_us": c_0 * 1e6,
+           "exchange_alone_us": two["exchange_alone_s"] * 1e6}
     for p in (100, 1000):
         tp = c_e * n_el / p + c_h * 4 * (n_el / (2 * p)) ** 0.5 + c_0
         out[f"speedup_{p}"] = t1 * n_el / one["n_el"] / tp
@@ -145,7 +163,8 @@ def main():
                   f"strong {t1 / t2:.2f}x; weak (1 rank at {half['n_el']:,}) efficiency {th / t2:.2f}; "
                   f"exchange {100 * two['exchange_share']:.1f} % of a step")
             m = cost_model(one, two, one["n_el"])
-            print(f"          cost model: c_e {m['c_e_ns']:.2f} ns/element, c_h {m['c_h_ns']:.0f} ns/shared node, "
+            print(f"          cost model: c_e {m['c_e_ns']:.2f} ns/element, exchange alone "
+                  f"{m['exchange_alone_us']:.0f} us = c_h {m['c_h_ns']:.0f} ns/shared node, "
                   f"c_0 {m['c_0_us']:.0f} us/step -> speedup at 100 ranks {m['speedup_100']:.1f}x, "
                   f"at 1000 ranks {m['speedup_1000']:.1f}x")
     print(f"load average after: {os.getloadavg()}")
