@@ -2,8 +2,8 @@
 continuum run` against the serial run of the same case, mesh and step count.
 
 Tolerance of parallel against serial: 1e-8 of each quantity's scale (its largest magnitude over
-the run: the history column, or the field over all snapshots; a probe's velocity components and
-its stress components each on one scale).  The two runs do the same arithmetic except the order
+the run: the history column, or the field over all snapshots; the probes' velocity components
+together, their stress components together).  The two runs do the same arithmetic except the order
 of the force sums at the shared nodes (serial: one element after another; parallel: the ranks'
 partial sums added), a round-off difference of about 1e-16 relative per step.  The serial solver
 itself carries such a difference a long way: in plane_wave_p (ny = 100) a change of one nodal
@@ -117,15 +117,16 @@ def _history(out):
 
 
 def _scale_groups(columns):
-    """Columns compared on one scale: the energies together, each probe's velocity, its stress."""
+    """Columns compared on one scale: the energies together, the probes' velocities together, their
+    stresses together (a probe on a symmetry line records round-off in some components)."""
     groups = {}
     for j, k in enumerate(columns):
         key = k
         if k in ("kinetic", "internal", "fracture", "viscous", "absorbed", "contact", "external", "balance"):
             key = "energy"
         elif k.startswith("p") and "_" in k:
-            probe, field = k.split("_", 1)
-            key = probe + ("_v" if field.startswith("v") else "_s" if field.startswith("s") else "_" + field)
+            field = k.split("_", 1)[1]
+            key = "probe_" + ("v" if field.startswith("v") else "s" if field.startswith("s") else field)
         groups.setdefault(key, []).append(j)
     return groups
 
@@ -180,7 +181,10 @@ CASES = {
     "plane_wave_p": ["mesh.ny=100"],
     # dashpots on three sides, a pressure pulse in a hole, Griffith on
     "buried_source": ["mesh.nx=100", "mesh.ny=50", "solver.t_end=1e-4", "output.png=false"],
+    # a disk mesh, pressure on two arcs, crack closure (every element sums its bins), probes
+    "brazilian_disk": ["mesh.n_rings=15", "solver.t_end=3e-5", "output.png=false"],
 }
+CRACKING = ("plate_impact", "buried_source")     # Griffith growth within the shrunk runs
 
 
 @needs_mpi
@@ -193,9 +197,9 @@ def test_two_ranks_equal_the_serial_run(case, tmp_path):
     assert r.returncode == 0, r.stderr
     ss, sp = _compare(serial, par)
     assert sp["parallel"]["shared_nodes"] > 0
-    if case != "plane_wave_p":
+    if case in CRACKING:
         assert ss["damaged_elements"] > 0 and sp["damaged_elements"] == ss["damaged_elements"]
-    else:
+    if case == "plane_wave_p":
         assert sp["measured_speed_m_s"] == pytest.approx(ss["measured_speed_m_s"], rel=RTOL)
 
 
