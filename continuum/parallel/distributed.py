@@ -31,6 +31,7 @@ from ..solver import InstabilityError, Solver
 from . import partition
 from .exchange import Halo
 
+STATE = ("u", "v", "S", "fT", "vold", "fe", "energy", "ct_force", "ct_open", "stab", "bc")   # on the ranks only
 ENERGY_ORDER = ("kinetic", "internal", "external", "viscous", "fracture", "absorbed", "contact")
 
 
@@ -288,6 +289,9 @@ class Distributed:
         self.t, self.step = 0.0, 0
 
     def __getattr__(self, name):             # mesh, n_el, n_nodes, mass, slaves, _ct, threads, ...
+        if name in STATE:
+            raise AttributeError(f"the distributed run's {name!r} lives on the ranks (no global copy); "
+                                 "ask for it through a Distributed method")
         return getattr(self.g, name)
 
     def command(self, cmd, arg=None):
