@@ -63,6 +63,13 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if a.cmd == "sweep":
         return sweep_main(a)
+    from . import parallel
+    if parallel.launched_ranks() > 1:           # mpiexec -n N with N > 1: a distributed run
+        if a.restart:
+            print("error: --restart: restarting a distributed (mpiexec) run is not supported yet; "
+                  "checkpoints are written and read by serial runs", file=sys.stderr)
+            return 2
+        return parallel.main(a, report)
     from . import case, runner
 
     def load_and_run():
@@ -72,6 +79,11 @@ def main(argv=None):
     if code is not None:
         return code
     c, s = done
+    return report(a, c, s)
+
+
+def report(a, c, s):
+    """The run's closing lines and its exit status."""
     out = a.out or f"{c['_dir']}/results"
     rate = s["ns_per_element_cycle"]
     rate = "" if rate is None else f", {rate:.1f} ns per element-cycle after the first (compiling) call"
