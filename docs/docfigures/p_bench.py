@@ -20,7 +20,15 @@ FE_RE = re.compile(r"^(elastic|granular-36|granular-bins)\s+(\d+)\s+(\d+)\s+(\d+
 AKANTU_RE = re.compile(r"^akantu_explicit (\d+)x\d+ \((\d+) triangles, (\d+) steps\), 1 core: ([\d.]+) ns", re.M)
 DEM_RE = re.compile(r"^\s+(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s+(\S+)\s+(\S+)\s+(\d+)\s*$", re.M)
 TABLES_RE = re.compile(r"^tables: 42 wave runs, (\d+) workers, wall ([\d.]+) s", re.M)
-LAMMPS_RE = re.compile(r"^LAMMPS BPM on our assembly: (\S+) bond-updates/s \(median\); ours (\S+); ratio ([\d.]+)x", re.M)
+LAMMPS_RE = re.compile(r"^LAMMPS BPM on our (\d+)-disk assembly: (\S+) bond-updates/s \(median\); ours (\S+); "
+                       r"ratio ([\d.]+)x", re.M)
+# the raw files of 2026-12-16 and before compared one assembly only (the smallest)
+LAMMPS_OLD_RE = re.compile(r"^LAMMPS BPM on our assembly: (\S+) bond-updates/s \(median\); ours (\S+); ratio ([\d.]+)x",
+                           re.M)
+CRACK_RE = re.compile(r"^cracking: (\d+) particles, (\d+) bonds, (\d+) steps, wall ([\d.]+) s, (\S+) bond-updates/s, "
+                      r"(\d+) growth events \(([\d.]+) % of the bond updates\), (\d+) bonds severed", re.M)
+CRACK_PEER_RE = re.compile(r"^cracking against LAMMPS BPM \(elastic\) on the (\d+)-disk assembly: ours (\S+), "
+                           r"LAMMPS (\S+); ratio ([\d.]+)x", re.M)
 NUMBA_RE = re.compile(r"^numba (\S+), NUMBA_NUM_THREADS=(\d+), medians of (\d+), load average ([\d.]+)", re.M)
 LOAD_END_RE = re.compile(r"^load average at the end ([\d.]+)", re.M)
 OUTPUT_RE = re.compile(r"^elements (\d+), t_end (\S+) s, (\d+) runs each\n"
@@ -70,9 +78,21 @@ def parse(text):
     t = TABLES_RE.search(dem_text)
     if t:
         v["tables"] = {"workers": int(t[1]), "wall_s": float(t[2])}
-    lm = LAMMPS_RE.search(dem_text)
+    lm = LAMMPS_RE.findall(dem_text)
+    if not lm and dem:
+        lm = [(dem[0]["particles"],) + m for m in LAMMPS_OLD_RE.findall(dem_text)]
     if lm:
-        v["lammps"] = {"bond_updates_per_s": float(lm[1]), "ours": float(lm[2]), "ratio": float(lm[3])}
+        v["lammps"] = [{"particles": int(m[0]), "bond_updates_per_s": float(m[1]), "ours": float(m[2]),
+                        "ratio": float(m[3])} for m in lm]
+    cm = CRACK_RE.search(dem_text)
+    if cm:
+        v["cracking"] = {"particles": int(cm[1]), "bonds": int(cm[2]), "steps": int(cm[3]), "wall_s": float(cm[4]),
+                         "bond_updates_per_s": float(cm[5]), "growth_events": int(cm[6]), "growth_pct": float(cm[7]),
+                         "severed": int(cm[8])}
+    cp = CRACK_PEER_RE.search(dem_text)
+    if cp:
+        v["cracking"]["lammps_elastic"] = float(cp[3])
+        v["cracking"]["ratio"] = float(cp[4])
     out_text = next((v for k, v in sec.items() if "bench/bench_output.py" in k), "")
     om = OUTPUT_RE.search(out_text)
     if om:

@@ -1,8 +1,8 @@
 """Blocks from the benchmark raw file (README, docs/continuum.md, docs/dem.md).
 
 The aims quoted here are the project's targets, not measurements: elastic FE cycle at most
-0.2 x Akantu's, the 36-bin law faster than Akantu's elastic cycle, the DEM at least 4 x LAMMPS
-BPM per core, the 42 DEM wave runs under a minute."""
+0.2 x Akantu's, the 36-bin law faster than Akantu's elastic cycle, the DEM at least 10 x LAMMPS
+BPM per core at every size and 4 x while cracks grow, the 42 DEM wave runs under a minute."""
 from .fmt import sci, table, thousands
 from .registry import block
 
@@ -12,7 +12,8 @@ LAW_LABELS = {"fast": "Griffith on, no bond can crack (cached moduli + exact Gri
 FE_LABELS = {"elastic": "elastic", "granular-36": "granular, 36 bins, Griffith on (fast path)",
              "granular-bins": "granular, 36-bin loop in every element (crack closure on)"}
 AIM_ELASTIC = 0.2       # elastic cycle / Akantu's, at most
-AIM_DEM = 4.0           # DEM bond-updates/s / LAMMPS BPM's, at least
+AIM_DEM = 10.0          # DEM bond-updates/s / LAMMPS BPM's, at least, at every size
+AIM_DEM_CRACKING = 4.0  # ... while cracks grow (against LAMMPS's elastic loop)
 AIM_TABLES_S = 60.0     # the 42 wave runs, wall time at most
 AIM_OUTPUT_PCT = 5.0    # history rows every 2 us, extra wall time at most
 
@@ -96,11 +97,22 @@ def bench_dem_table(e):
            "bonds, Griffith checks and neighbour search on; the larger assemblies are the settled 1042 sample "
            f"tiled along its periodic x; {src(e)}):\n\n"
            + table(("particles", "bonds", "steps", "particle-steps/s", "bond-updates/s"), rows) + "\n")
+    if "cracking" in v:
+        C = v["cracking"]
+        out += (f"\nWhile cracks grow (the {thousands(C['particles'])}-disk assembly with a weak cement, "
+                f"{C['growth_pct']:.2f} % of the bond updates growing a crack, {thousands(C['severed'])} of "
+                f"{thousands(C['bonds'])} bonds severed in {C['steps']} steps): {sci(C['bond_updates_per_s'])} "
+                "bond-updates/s.")
     if "lammps" in v:
-        L = v["lammps"]
-        out += (f"\nLAMMPS BPM on our exported {thousands(v['dem'][0]['particles'])}-disk assembly, same session: "
-                f"{sci(L['bond_updates_per_s'])} bond-updates/s, so ours is **{L['ratio']:.1f}x** per core "
-                f"(aim: {AIM_DEM:g}x, {met(L['ratio'] >= AIM_DEM)}).")
+        parts = ", ".join(f"{thousands(L['particles'])} disks {sci(L['bond_updates_per_s'])} (ours "
+                          f"**{L['ratio']:.1f}x**)" for L in v["lammps"])
+        ok = all(L["ratio"] >= AIM_DEM for L in v["lammps"])
+        out += (f"\nLAMMPS BPM on our exported assemblies, same session, bond-updates/s: {parts} (aim: "
+                f"{AIM_DEM:g}x at every size, {met(ok)}).")
+        if "ratio" in v.get("cracking", {}):
+            C = v["cracking"]
+            out += (f" While cracks grow, ours is **{C['ratio']:.1f}x** LAMMPS's elastic rate on the same assembly "
+                    f"(its fastest loop; aim: {AIM_DEM_CRACKING:g}x, {met(C['ratio'] >= AIM_DEM_CRACKING)}).")
     if "tables" in v:
         T = v["tables"]
         out += (f" The 42 wave runs of `python -m dem_validation tables` take **{T['wall_s']:.2f} s** on "
