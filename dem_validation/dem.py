@@ -150,8 +150,15 @@ class DEM:
         f[K.B_KN], f[K.B_KS], f[K.B_KB] = kn, ks, kb
         m = self.material
         for b in range(self.n_bonds):
-            f[K.B_GN, b], f[K.B_GS, b] = griffith_force_coefficients(
-                f[K.B_ALPHA, b], f[K.B_BETA, b], min(f[K.B_RI, b], f[K.B_RJ, b]), m.E_b, m.nu_b, m.T)
+            f[K.B_GN, b] = griffith_force_coefficients(
+                f[K.B_ALPHA, b], f[K.B_BETA, b], min(f[K.B_RI, b], f[K.B_RJ, b]), m.E_b, m.nu_b, m.T)[0]
+
+    def bond_loads(self):
+        """(normal force, shear force, moment) arrays of the bonds at the current state (N, N, N m
+        per m of thickness; zero for severed bonds)."""
+        out = [np.zeros(self.n_bonds) for _ in range(3)]
+        K.bond_loads(self.pos, self.rot, self.bidx, self.bflt, self.width, *out)
+        return tuple(out)
 
     def bond_angles(self):
         """Bond orientations theta in (-pi/2, pi/2], from the horizontal."""

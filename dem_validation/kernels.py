@@ -31,10 +31,11 @@ B_D0 = 3                            # bonded (stress-free) centre distance
 B_US = 4                            # accumulated shear displacement at the bond midpoint
 B_ROT0 = 5                          # relative rotation rot_j - rot_i at bonding
 B_ALPHA, B_BETA = 6, 7              # cement and crack half-widths over the smaller radius
-B_GN, B_GS = 8, 9                   # Griffith coefficients: f = GN max(Fn,0)^2 + GS Fs^2
-B_RI, B_RJ, B_DEFF = 10, 11, 12     # radii and the (delta_min floored) stiffness distance
-B_FN, B_FS, B_M = 13, 14, 15        # last normal force, shear force, moment (for output)
-NB_ROWS = 16
+B_GN = 8                            # Griffith coefficient: f = GN (max(Fn,0)^2 + Fs^2 / (2 (1 + nu_b)))
+B_RI, B_RJ, B_DEFF = 9, 10, 11      # radii and the (delta_min floored) stiffness distance
+NB_ROWS = 12
+# (the bond loads are not stored: `bond_loads` computes them from the state for output; at 1e5
+# disks the bond loop streams its rows from memory, and three stores a bond a step cost ~15 %)
 
 # --- float parameters ---------------------------------------------------------------------
 P_DT, P_TIME, P_GX, P_GY, P_DAMP = 0, 1, 2, 3, 4
@@ -253,10 +254,11 @@ def contact_forces(pos, vel, omg, rad, frc, trq, bflt, nl_ptr, nl_j, nl_b, nl_ut
 
 @njit(cache=True)
 def store_bond_stiffness(bflt, b, kn, ks, kb, E, nu, T):
-    """Keep bond b's stiffnesses at its current beta and its Griffith coefficients."""
+    """Keep bond b's stiffnesses at its current beta and its Griffith coefficient GN (the shear
+    one is GN / (2 (1 + nu)), constitutive.griffith.griffith_force_coefficients)."""
     bflt[B_KN, b], bflt[B_KS, b], bflt[B_KB, b] = kn, ks, kb
-    bflt[B_GN, b], bflt[B_GS, b] = griffith_force_coefficients(bflt[B_ALPHA, b], bflt[B_BETA, b],
-                                                               min(bflt[B_RI, b], bflt[B_RJ, b]), E, nu, T)
+    bflt[B_GN, b] = griffith_force_coefficients(bflt[B_ALPHA, b], bflt[B_BETA, b],
+                                                min(bflt[B_RI, b], bflt[B_RJ, b]), E, nu, T)[0]
 
 
 @njit(cache=True)
@@ -271,6 +273,7 @@ def bond_forces(pos, vel, rot, omg, frc, trq, bidx, bflt, prm, ctr):
     """
     dt, width = prm[P_DT], prm[P_WIDTH]
     griffith = prm[P_GRIFFITH] > 0.0
+    shear_factor = 0.5 / (1.0 + prm[P_NUB])      # GS / GN of griffith_force_coefficients
     for b in range(bidx.shape[1]):
         alpha, beta = bflt[B_ALPHA, b], bflt[B_BETA, b]
         if beta >= alpha:                # severed: the pair is left to contact
@@ -291,28 +294,25 @@ def bond_forces(pos, vel, rot, omg, frc, trq, bidx, bflt, prm, ctr):
         fs = ks * us
         if griffith:
             fp = max(fn, 0.0)
-            if bflt[B_GN, b] * fp * fp + bflt[B_GS, b] * fs * fs > 1.0:
-                ri, rj = bflt[B_RI, b], bflt[B_RJ, b]
-                if bond_griffith_ratio(un, us, kn, ks, alpha, beta, min(ri, rj),
-                                       prm[P_EB], prm[P_NUB], prm[P_T]) > 1.0:
-                    # from the cached stiffnesses, which come back at the new crack
-                    beta_new, nsub, kn2, ks2, kb2 = grow_crack_from_stiffness(
-                        beta, kn, ks, bflt[B_KB, b], alpha, un, us, dt, ri, rj, bflt[B_DEFF, b], prm[P_EB],
-                        prm[P_NUB], prm[P_T], prm[P_VMAX], prm[P_DBMAX], prm[P_STIFFNESS], math.nan, math.nan,
-                        math.nan, NO_TABLE)
-                    if beta_new != beta:
-                        bflt[B_BETA, b] = beta_new
-                        store_bond_stiffness(bflt, b, kn2, ks2, kb2, prm[P_EB], prm[P_NUB], prm[P_T])
-                        ctr[C_GROWTH] += 1
-                        kn, ks = bflt[B_KN, b], bflt[B_KS, b]
-                        fn = kn * un
-                        fs = ks * us
-                        if beta_new >= alpha:
-                            ctr[C_SEVERED] += 1
-                            bflt[B_FN, b], bflt[B_FS, b], bflt[B_M, b] = 0.0, 0.0, 0.0
-                            continue
+            if bflt[B_GN, b] * (fp * fp + shear_factor * fs * fs) > 1.0 and \
+                    bond_griffith_ratio(un, us, kn, ks, alpha, beta, min(bflt[B_RI, b], bflt[B_RJ, b]), prm[P_EB],
+                                        prm[P_NUB], prm[P_T]) > 1.0:
+                # from the cached stiffnesses, which come back at the new crack
+                beta_new, nsub, kn2, ks2, kb2 = grow_crack_from_stiffness(
+                    beta, kn, ks, bflt[B_KB, b], alpha, un, us, dt, bflt[B_RI, b], bflt[B_RJ, b], bflt[B_DEFF, b],
+                    prm[P_EB], prm[P_NUB], prm[P_T], prm[P_VMAX], prm[P_DBMAX], prm[P_STIFFNESS], math.nan,
+                    math.nan, math.nan, NO_TABLE)
+                if nsub > 0:
+                    bflt[B_BETA, b] = beta_new
+                    store_bond_stiffness(bflt, b, kn2, ks2, kb2, prm[P_EB], prm[P_NUB], prm[P_T])
+                    ctr[C_GROWTH] += 1
+                    kn, ks = kn2, ks2
+                    fn = kn * un
+                    fs = ks * us
+                    if beta_new >= alpha:
+                        ctr[C_SEVERED] += 1
+                        continue
         m = bflt[B_KB, b] * (rot[j] - rot[i] - bflt[B_ROT0, b])
-        bflt[B_FN, b], bflt[B_FS, b], bflt[B_M, b] = fn, fs, m
         fx = fn * nx + fs * tx
         fy = fn * ny + fs * ty
         frc[0, i] += fx
@@ -490,6 +490,21 @@ def _pair_rows(row, dofs, g, sinv, i, j, nx, ny, li, lj, minv, iinv, fixed, kn, 
     # bending: rot_j - rot_i
     g[0], g[1], g[2], g[3], g[4], g[5] = 0.0, 0.0, -1.0, 0.0, 0.0, 1.0
     _gershgorin_add(row, dofs, g, sinv, kb)
+
+
+@njit(cache=True)
+def bond_loads(pos, rot, bidx, bflt, width, fn, fs, m):
+    """Each bond's normal force k_n u_n, shear force k_s u_s and moment k_b dtheta at the current
+    state (zero for a severed bond), into fn, fs, m (for output)."""
+    for b in range(bidx.shape[1]):
+        if bflt[B_BETA, b] >= bflt[B_ALPHA, b]:
+            fn[b] = fs[b] = m[b] = 0.0
+            continue
+        i, j = bidx[0, b], bidx[1, b]
+        dx, dy = separation(pos, i, j, width)
+        fn[b] = bflt[B_KN, b] * (math.sqrt(dx * dx + dy * dy) - bflt[B_D0, b])
+        fs[b] = bflt[B_KS, b] * bflt[B_US, b]
+        m[b] = bflt[B_KB, b] * (rot[j] - rot[i] - bflt[B_ROT0, b])
 
 
 @njit(cache=True)

@@ -32,8 +32,9 @@ def write_bonds_vtu(dem, path):
     nb = dem.n_bonds
     lines = np.stack([np.arange(nb), nb + np.arange(nb)], axis=1)
     f = dem.bflt
-    cd = {"beta": f[K.B_BETA], "beta_over_alpha": f[K.B_BETA] / f[K.B_ALPHA], "normal_force": f[K.B_FN],
-          "shear_force": f[K.B_FS], "moment": f[K.B_M], "intact": dem.intact.astype(np.float64)}
+    fn, fs, m = dem.bond_loads()
+    cd = {"beta": f[K.B_BETA], "beta_over_alpha": f[K.B_BETA] / f[K.B_ALPHA], "normal_force": fn,
+          "shear_force": fs, "moment": m, "intact": dem.intact.astype(np.float64)}
     meshio.write(path, meshio.Mesh(pts, [("line", lines)], cell_data={k: [v] for k, v in cd.items()}))
 
 

@@ -222,7 +222,7 @@ def test_dem_and_law_grow_the_same_crack(stiffness):
     assert beta0 + 0.02 < beta_dem < mat_d.alpha
     assert beta_law == pytest.approx(beta_dem, rel=1e-10)
     kn1, _ = hand_stiffness(stiffness, mat_d.alpha, beta_dem, delta, mat_d.E_b, mat_d.nu_b)
-    assert dem.bflt[K.B_FN, 0] == pytest.approx(kn1 * un, rel=1e-9)       # the force it carries
+    assert dem.bond_loads()[0][0] == pytest.approx(kn1 * un, rel=1e-9)    # the force it carries
     assert cont.kbins[0, k] * d * eps == pytest.approx(kn1 * un, rel=1e-9)
 
 
