@@ -250,3 +250,113 @@ def surface_displacement(x, t, F0, T, E, nu, rho, n=32):
     """Surface displacement (u_x, u_y) in m, as `surface_velocity` (g * F)."""
     ux, uz = convolve(x, t, lambda s: F0 * sin4_pulse(s, T), T, *_material(E, nu, rho), n=n)
     return ux, -uz
+
+
+# --- a run against the exact solution -----------------------------------------------------------
+
+class LambError(ValueError):
+    """A run that is not the Lamb problem this module solves (the message says what and where)."""
+
+
+def pulse_duration(table_t, table_v, where):
+    """T of a load table that samples sin4_pulse(t, T) (the case's point_force function, a
+    factor of the vector): its points on the pulse to 1e-9, and dense enough that the
+    piecewise-linear load the solver applies stays within 1e-3 of the pulse (at the midpoints).
+    LambError otherwise."""
+    t, v = np.asarray(table_t, dtype=np.float64), np.asarray(table_v, dtype=np.float64)
+    T = float(t[-1]) if t.size > 1 else 0.0
+    if not (T > 0 and t[0] == 0 and np.all(np.diff(t) > 0) and np.all(np.abs(v - sin4_pulse(t, T)) <= 1e-9)):
+        raise LambError(f"{where}: expected a table of sin^4(pi t / T) from t = 0 to T (peak 1), got another function")
+    mid = 0.5 * (t[1:] + t[:-1])
+    gap = float(np.max(np.abs(0.5 * (v[1:] + v[:-1]) - sin4_pulse(mid, T))))
+    if gap > 1e-3:
+        raise LambError(f"{where}: the table samples sin^4(pi t / T) too coarsely (the linear load is {gap:.2g} "
+                        f"off the pulse between its points; expected <= 1e-3: more points)")
+    return T
+
+
+def run_setup(results_dir):
+    """From a run's summary.json (its resolved case): the material (E, nu, rho), the load
+    (F0 N/m pushing down at the node nearest `at`, pulse T), and the receivers' distances
+    x_k = x(probe node) - x(load node); every probe node and the load node on the top surface.
+    LambError (naming the file and key) for anything else."""
+    from . import probes, runner
+    path = Path(results_dir) / "summary.json"
+    try:
+        c = json.loads(path.read_text())["resolved_case"]
+    except (OSError, ValueError, KeyError) as exc:
+        raise LambError(f"{path}: cannot read a run's resolved case ({exc})") from None
+    mat = c["material"]
+    if mat["model"] != "elastic":
+        raise LambError(f"{path}: [material] model: expected 'elastic', got {mat['model']!r}")
+    loads = [b for b in c["bc"] if b["type"] == "point_force"]
+    if len(loads) != 1 or "at" not in loads[0] or loads[0]["vector"][0] != 0 or not loads[0]["vector"][1] < 0:
+        raise LambError(f"{path}: [[bc]]: expected one point_force with 'at' and a vector [0, -F0], F0 > 0")
+    b = loads[0]
+    f = b.get("function") or {}
+    if f.get("kind") != "table":
+        raise LambError(f"{path}: [[bc]] point_force function: expected kind = 'table' (the sin^4 pulse)")
+    T = pulse_duration(f["t"], f["values"], f"{path}: [[bc]] point_force function")
+    pts = c["output"].get("probes") or []
+    if not pts:
+        raise LambError(f"{path}: [output] probes: expected receivers on the surface, got none")
+    msh = runner.build_mesh(dict(c, _file=str(path), _dir=str(Path(results_dir))))
+    nodes = probes.nearest_nodes(msh.X, [b["at"]] + pts)
+    X = msh.X[nodes]
+    top = float(msh.X[:, 1].max())
+    if np.any(np.abs(X[:, 1] - top) > 1e-9 * max(1.0, abs(top))):
+        raise LambError(f"{path}: [output] probes / point_force 'at': expected nodes on the top surface y = {top:g}, "
+                        f"got y = {X[:, 1].tolist()}")
+    return {"E": mat["E"], "nu": mat["nu"], "rho": mat["density"], "F0": -float(b["vector"][1]), "T": T,
+            "x": (X[1:, 0] - X[0, 0]).tolist(), "t_end": c["solver"]["t_end"]}
+
+
+def l2_error(t, v_run, v_exact):
+    """Relative L2 error over the window, all receivers and both components together:
+
+        e = sqrt( sum_k int |v_run,k - v_exact,k|^2 dt / sum_k int |v_exact,k|^2 dt )
+
+    (trapezoidal rule on the run's history times; v arrays shaped (receivers, 2, times))."""
+    t = np.asarray(t, dtype=np.float64)
+    d2 = np.sum((np.asarray(v_run) - np.asarray(v_exact)) ** 2, axis=(0, 1))
+    e2 = np.sum(np.asarray(v_exact) ** 2, axis=(0, 1))
+    return float(np.sqrt(np.trapezoid(d2, t) / np.trapezoid(e2, t)))
+
+
+def compare(results_dir):
+    """A run of the Lamb case against the exact solution: (setup, t, v_run, v_exact, e) with
+    e = `l2_error`; the run's probe velocities are history.csv's p<k>_vx, p<k>_vy."""
+    s = run_setup(results_dir)
+    path = Path(results_dir) / "history.csv"
+    try:
+        h = np.genfromtxt(path, delimiter=",", names=True)
+    except (OSError, ValueError) as exc:
+        raise LambError(f"{path}: cannot read the history ({exc})") from None
+    t = np.atleast_1d(h["time"])
+    v_run = np.array([[h[f"p{k}_vx"], h[f"p{k}_vy"]] for k in range(len(s["x"]))])
+    v_ex = np.array([surface_velocity(x, t, s["F0"], s["T"], s["E"], s["nu"], s["rho"]) for x in s["x"]])
+    return s, t, v_run, v_ex, l2_error(t, v_run, v_ex)
+
+
+def main(argv=None):
+    """python -m continuum.lamb RESULTS_DIR: prints the run's relative L2 error (`l2_error`)
+    against the exact solution, all receivers together and each one.  Exit 2 on a run that is
+    not this problem (the message says why)."""
+    argv = sys.argv[1:] if argv is None else argv
+    if len(argv) != 1:
+        print("usage: python -m continuum.lamb RESULTS_DIR", file=sys.stderr)
+        return 2
+    try:
+        s, t, v_run, v_ex, e = compare(argv[0])
+    except LambError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
+    print(f"lamb: {len(s['x'])} receivers, {t.size} times to {t[-1] * 1e6:.2f} us, F0 = {s['F0']:g} N/m down, "
+          f"T = {s['T'] * 1e6:g} us: relative L2 error of the surface velocities {100 * e:.3f} %")
+    for k, x in enumerate(s["x"]):
+        print(f"  x = {x * 1e3:+.2f} mm: {100 * l2_error(t, v_run[k:k + 1], v_ex[k:k + 1]):.3f} %")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -121,3 +121,54 @@ def test_convolution_converges_with_its_resolution():
     err = [np.linalg.norm(np.array(lamb.surface_velocity(x, t, F0, T_PULSE, E, NU, RHO, n=n)) - ref)
            / np.linalg.norm(ref) for n in (8, 16, 24)]
     assert err[0] > 1e-4 and err[1] < err[0] / 1e3 and err[2] < err[1] / 100 and err[2] < 1e-9
+
+
+# --- the case through the case format ----------------------------------------------------------
+
+CASE = "cases/lamb_line_load"
+
+
+def _run(tmp_path, name, *overrides):
+    from continuum import case, runner
+    out = tmp_path / name
+    s = runner.run(case.load(CASE, list(overrides)), out_dir=out, progress=False)
+    assert s["status"] == "ok"
+    return out
+
+
+@pytest.fixture(scope="module")
+def default_run(tmp_path_factory):
+    return _run(tmp_path_factory.mktemp("lamb"), "default")
+
+
+def test_case_matches_the_exact_solution_and_a_broken_solver_does_not(default_run, tmp_path):
+    s, t, v_run, v_ex, e = lamb.compare(default_run)
+    assert s["x"] == pytest.approx([-0.02, 0.01, 0.02, 0.03], abs=1e-12) and s["F0"] == 1000.0
+    assert e < 0.08                                        # measured 6.2 % at the default 0.5 mm
+    # the FE's own symmetry: v_y even, v_x odd between the receivers at -20 and +20 mm
+    assert np.linalg.norm(v_run[0, 1] - v_run[2, 1]) < 0.05 * np.linalg.norm(v_run[2, 1])
+    assert np.linalg.norm(v_run[0, 0] + v_run[2, 0]) < 0.05 * np.linalg.norm(v_run[2, 0])
+    # the same comparison fails a solver that pushes the wrong way or has a 10 % wrong density
+    assert lamb.l2_error(t, -v_run, v_ex) > 1.5
+    wrong = _run(tmp_path, "heavy", "material.density=2530")
+    _, t2, v2, _, _ = lamb.compare(wrong)
+    v_ex2 = np.array([lamb.surface_velocity(x, t2, s["F0"], s["T"], E, NU, RHO) for x in s["x"]])
+    assert lamb.l2_error(t2, v2, v_ex2) > 0.3
+
+
+def test_case_error_falls_at_second_order(default_run, tmp_path):
+    e1 = lamb.compare(default_run)[-1]
+    e2 = lamb.compare(_run(tmp_path, "fine", "mesh.nx=520", "mesh.ny=200"))[-1]
+    assert 1.6 < np.log2(e1 / e2) < 2.4                    # P1: about 2 (measured 1.8 from 0.5 to 0.25 mm)
+
+
+def test_lamb_command(default_run, tmp_path, capsys):
+    assert lamb.main([str(default_run)]) == 0
+    out = capsys.readouterr().out
+    assert "relative L2 error of the surface velocities" in out and "x = +30.00 mm" in out
+    assert lamb.main([str(tmp_path)]) == 2                 # no run there
+    assert "summary.json" in capsys.readouterr().err
+    with pytest.raises(lamb.LambError, match="sin\\^4"):
+        lamb.pulse_duration([0.0, 1e-5, 2e-5], [0.0, 0.5, 0.0], "case.toml")
+    with pytest.raises(lamb.LambError, match="too coarsely"):       # on the pulse, but 3 points
+        lamb.pulse_duration([0.0, 1e-5, 2e-5], [0.0, 1.0, 0.0], "case.toml")
