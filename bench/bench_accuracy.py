@@ -94,13 +94,16 @@ def time_to(rows, target=TARGET):
 
 
 def series(label, sizes, run_one):
+    """Run each mesh, print its row (with the observed order log(e_prev / e) / log(h_prev / h)
+    against the previous mesh); returns the time to TARGET."""
     rows = []
     for k, nx in enumerate(sizes):
         times, err, n_el, n_nodes, steps = run_one(nx, k == 0)
         med = statistics.median(times)
+        rate = f"{math.log(rows[-1][1] / err) / math.log(nx / sizes[k - 1]):5.2f}" if rows else "    -"
         rows.append((med, err))
-        print(f"{label:<22} {nx:5d} {130 / nx:7.3f} {n_el:9d} {n_nodes:9d} {steps:6d} {med:9.3f}  {100 * err:7.3f}  "
-              + " ".join(f"{x:.3f}" for x in times), flush=True)
+        print(f"{label:<22} {nx:5d} {130 / nx:7.3f} {n_el:9d} {n_nodes:9d} {steps:6d} {med:9.3f}  {100 * err:7.3f} "
+              f"{rate}  " + " ".join(f"{x:.3f}" for x in times), flush=True)
     return time_to(rows)
 
 
@@ -123,7 +126,7 @@ def main(argv=None):
     print(f"load average before: {load_average()}  (cpus {os.cpu_count()}, NUMBA_NUM_THREADS=1, medians of "
           f"{a.repeats} timed runs after a warm-up)")
     print(f"{'code / element':<22} {'NX':>5} {'h_mm':>7} {'elements':>9} {'nodes':>9} {'steps':>6} {'wall_s':>9}  "
-          f"{'L2_%':>7}  runs")
+          f"{'L2_%':>7} order  runs")
     results = {}
     with tempfile.TemporaryDirectory(prefix="bench_accuracy.") as tmp:
         for order in a.orders:

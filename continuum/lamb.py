@@ -283,9 +283,12 @@ def run_setup(results_dir):
     from . import probes, runner
     path = Path(results_dir) / "summary.json"
     try:
-        c = json.loads(path.read_text())["resolved_case"]
-    except (OSError, ValueError, KeyError) as exc:
+        summary = json.loads(path.read_text())
+        c = summary["resolved_case"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
         raise LambError(f"{path}: cannot read a run's resolved case ({exc})") from None
+    if summary.get("status") != "ok":
+        raise LambError(f"{path}: the run did not finish (status {summary.get('status')!r}); expected 'ok'")
     mat = c["material"]
     if mat["model"] != "elastic":
         raise LambError(f"{path}: [material] model: expected 'elastic', got {mat['model']!r}")
@@ -332,6 +335,10 @@ def compare(results_dir):
         h = np.genfromtxt(path, delimiter=",", names=True)
     except (OSError, ValueError) as exc:
         raise LambError(f"{path}: cannot read the history ({exc})") from None
+    cols = ["time"] + [f"p{k}_v{a}" for k in range(len(s["x"])) for a in "xy"]
+    missing = [n for n in cols if n not in (h.dtype.names or ())]
+    if missing:
+        raise LambError(f"{path}: expected the columns {cols}, missing {missing}")
     t = np.atleast_1d(h["time"])
     v_run = np.array([[h[f"p{k}_vx"], h[f"p{k}_vy"]] for k in range(len(s["x"]))])
     v_ex = np.array([surface_velocity(x, t, s["F0"], s["T"], s["E"], s["nu"], s["rho"]) for x in s["x"]])

@@ -162,12 +162,30 @@ def test_case_error_falls_at_second_order(default_run, tmp_path):
     assert 1.6 < np.log2(e1 / e2) < 2.4                    # P1: about 2 (measured 1.8 from 0.5 to 0.25 mm)
 
 
+def test_case_order_2(default_run, tmp_path):
+    """6-node triangles ([mesh] order = 2), once continuum.mesh.to_quadratic exists: on the 1 mm
+    mesh (the default's node count) more accurate than P1 on the 0.5 mm mesh, and converging."""
+    from continuum import mesh
+    if not hasattr(mesh, "to_quadratic"):
+        pytest.skip("continuum.mesh.to_quadratic does not exist yet")
+    e_p1 = lamb.compare(default_run)[-1]
+    e_coarse, e_fine = (lamb.compare(_run(tmp_path, f"p2_{nx}", f"mesh.nx={nx}", f"mesh.ny={nx * 5 // 13}",
+                                          "mesh.order=2"))[-1] for nx in (65, 130))
+    assert e_fine < e_p1 and np.log2(e_coarse / e_fine) > 1.0
+
+
 def test_lamb_command(default_run, tmp_path, capsys):
     assert lamb.main([str(default_run)]) == 0
     out = capsys.readouterr().out
     assert "relative L2 error of the surface velocities" in out and "x = +30.00 mm" in out
     assert lamb.main([str(tmp_path)]) == 2                 # no run there
     assert "summary.json" in capsys.readouterr().err
+    bad = tmp_path / "cut"                                 # a history without the probes' columns
+    bad.mkdir()
+    (bad / "summary.json").write_text((default_run / "summary.json").read_text())
+    (bad / "history.csv").write_text("time,kinetic\n0.0,0.0\n1e-6,0.0\n")
+    assert lamb.main([str(bad)]) == 2
+    assert "missing ['p0_vx'" in capsys.readouterr().err
     with pytest.raises(lamb.LambError, match="sin\\^4"):
         lamb.pulse_duration([0.0, 1e-5, 2e-5], [0.0, 0.5, 0.0], "case.toml")
     with pytest.raises(lamb.LambError, match="too coarsely"):       # on the pulse, but 3 points
