@@ -198,7 +198,10 @@ def convolve(x, t, f, support, c_p, c_s, mu, n=32):
     c / (tau - t_R) is integrated by subtraction:
 
         PV int_lo^hi f(t - tau) / (tau - t_R) dtau
-            = int_lo^hi (f(t - tau) - f(t - t_R)) / (tau - t_R) dtau + f(t - t_R) ln|(hi - t_R) / (lo - t_R)|,
+            = int_lo^hi (f(t - tau) - C) / (tau - t_R) dtau + C ln|(hi - t_R) / (lo - t_R)|,
+
+    C = f(t - tau*), tau* the point of [lo, hi] nearest t_R (so the integrand stays smooth when
+    t is just before t_R, too),
 
     the regular rest of g by `_cosine_gauss` (n points, n even) on the pieces between the
     arrivals |x|/c_p, |x|/c_s and a piece centred on t_R (no node lands near t_R, where the
@@ -219,7 +222,9 @@ def convolve(x, t, f, support, c_p, c_s, mu, n=32):
         tau, w = np.concatenate(taus), np.concatenate(ws)
         gx, gz = impulse_response(x, tau, c_p, c_s, mu)
         g = np.array([gx, gz])
-        ft, fr = f(ti - tau), float(f(ti - t_r))
+        # the constant subtracted: f at the point of [lo, hi] nearest t_R (the identity holds for
+        # any constant; this one keeps the integrand smooth also when t_R lies just outside)
+        ft, fr = f(ti - tau), float(f(ti - min(max(t_r, lo), hi)))
         regular = g - c_pv[:, None] / (tau - t_r)
         pv = np.sum(w * (ft - fr) / (tau - t_r)) + (fr * np.log(abs((hi - t_r) / (lo - t_r))) if fr else 0.0)
         out[:, i] = regular @ (w * ft) + c_pv * pv
@@ -310,8 +315,24 @@ def run_setup(results_dir):
     if np.any(np.abs(X[:, 1] - top) > 1e-9 * max(1.0, abs(top))):
         raise LambError(f"{path}: [output] probes / point_force 'at': expected nodes on the top surface y = {top:g}, "
                         f"got y = {X[:, 1].tolist()}")
+    lo, hi = msh.X.min(axis=0), msh.X.max(axis=0)
     return {"E": mat["E"], "nu": mat["nu"], "rho": mat["density"], "F0": -float(b["vector"][1]), "T": T,
-            "x": (X[1:, 0] - X[0, 0]).tolist(), "t_end": c["solver"]["t_end"]}
+            "x": (X[1:, 0] - X[0, 0]).tolist(), "t_end": c["solver"]["t_end"],
+            "box": [float(lo[0] - X[0, 0]), float(hi[0] - X[0, 0]), float(top - lo[1])]}
+
+
+def window(s):
+    """(t_passed, t_reflected) of a run setup (`run_setup`): when the Rayleigh pulse has passed
+    the farthest receiver, max |x_k| / c_R + T, and the earliest arrival of a wave reflected by
+    a side or the bottom of the box (the P wave, the fastest: source -> side x = a -> receiver,
+    |a| + |a - x_k|, or source -> bottom at depth D -> receiver, sqrt(x_k^2 + 4 D^2), over c_p).
+    A window t_end between the two sees the whole pulse and no reflection."""
+    c_p, c_s = wave_speeds(s["E"], s["nu"], s["rho"])
+    x = np.abs(np.asarray(s["x"]))
+    left, right, depth = s["box"]
+    xs = np.asarray(s["x"])
+    paths = np.concatenate([abs(left) + np.abs(left - xs), right + np.abs(right - xs), np.hypot(x, 2 * depth)])
+    return float(x.max() / rayleigh_speed(c_p, c_s) + s["T"]), float(paths.min() / c_p)
 
 
 def l2_error(t, v_run, v_exact):
@@ -358,6 +379,13 @@ def main(argv=None):
     except LambError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    c_p, c_s = wave_speeds(s["E"], s["nu"], s["rho"])
+    passed, reflected = window(s)
+    print(f"lamb: c_p = {c_p:.1f}, c_s = {c_s:.1f}, c_R = {rayleigh_speed(c_p, c_s):.1f} m/s; the Rayleigh pulse "
+          f"has passed every receiver at {passed * 1e6:.2f} us, the first reflection arrives at {reflected * 1e6:.2f} us")
+    if t[-1] > reflected:
+        print(f"warning: the run's window (to {t[-1] * 1e6:.2f} us) includes reflections from the box's sides",
+              file=sys.stderr)
     print(f"lamb: {len(s['x'])} receivers, {t.size} times to {t[-1] * 1e6:.2f} us, F0 = {s['F0']:g} N/m down, "
           f"T = {s['T'] * 1e6:g} us: relative L2 error of the surface velocities {100 * e:.3f} %")
     for k, x in enumerate(s["x"]):

@@ -57,6 +57,12 @@ def test_step_response_arrivals():
     assert abs(ux[5] - ux[4]) > 0.9 * lamb.flamant_surface(E, NU)[0]
     near = lamb.step_response(x, tr * (1 + np.array([1e-3, 1e-6])), E, NU, RHO)[1]
     assert near[1] > near[0] > 0
+    # ... also just before it, where the principal value's integrand is nearly singular: the
+    # quadrature agrees with itself at twice the points
+    before = tr * (1 - np.array([1e-3, 1e-5, 1e-7]))
+    u32, u64 = (lamb.step_response(x, before, E, NU, RHO, n=n)[1] for n in (32, 64))
+    np.testing.assert_allclose(u32, u64, rtol=1e-9)
+    assert np.all(np.diff(u32) > 0)                       # rising into the spike
 
 
 @pytest.mark.parametrize("nu", [0.25, 0.33])
@@ -145,6 +151,12 @@ def test_case_matches_the_exact_solution_and_a_broken_solver_does_not(default_ru
     s, t, v_run, v_ex, e = lamb.compare(default_run)
     assert s["x"] == pytest.approx([-0.02, 0.01, 0.02, 0.03], abs=1e-12) and s["F0"] == 1000.0
     assert e < 0.08                                        # measured 6.2 % at the default 0.5 mm
+    # the window holds the whole Rayleigh pulse at every receiver and no reflection: from the
+    # box (130 x 50 mm, load at the centre) by hand, 30 mm / c_R + T and (65 + 35) mm / c_p
+    passed, reflected = lamb.window(s)
+    c_r = lamb.rayleigh_speed(CP, CS)
+    assert passed == pytest.approx(0.03 / c_r + 1e-5, rel=1e-12) and reflected == pytest.approx(0.1 / CP, rel=1e-12)
+    assert passed < t[-1] < reflected
     # the FE's own symmetry: v_y even, v_x odd between the receivers at -20 and +20 mm
     assert np.linalg.norm(v_run[0, 1] - v_run[2, 1]) < 0.05 * np.linalg.norm(v_run[2, 1])
     assert np.linalg.norm(v_run[0, 0] + v_run[2, 0]) < 0.05 * np.linalg.norm(v_run[2, 0])
