@@ -142,7 +142,8 @@ def flamant_surface(E, nu):
         u_x = -(1 - 2 nu)(1 + nu) P sign(x) / (2 E)         (towards the load)
         u_z = -2 (1 - nu^2) P ln|x| / (pi E) + C            (down, the constant undetermined)
 
-    Returns (the u_x magnitude, the u_z slope -du_z/d ln|x|), both per unit P (m per N/m)."""
+    (derived for plane strain in docs/verification.md section 2).  Returns (the u_x magnitude,
+    the u_z slope -du_z/d ln|x|), both per unit P (m per N/m)."""
     return (1.0 - 2.0 * nu) * (1.0 + nu) / (2.0 * E), 2.0 * (1.0 - nu ** 2) / (np.pi * E)
 
 
