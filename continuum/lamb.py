@@ -380,6 +380,10 @@ def main(argv=None):
     except LambError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except (KeyError, TypeError, IndexError, AttributeError) as exc:      # a summary.json of another shape
+        print(f"error: {Path(argv[0]) / 'summary.json'}: expected the resolved case of a run of the case format "
+              f"(material, bc, output, solver, mesh), got another layout ({exc!r})", file=sys.stderr)
+        return 2
     c_p, c_s = wave_speeds(s["E"], s["nu"], s["rho"])
     passed, reflected = window(s)
     print(f"lamb: c_p = {c_p:.1f}, c_s = {c_s:.1f}, c_R = {rayleigh_speed(c_p, c_s):.1f} m/s; the Rayleigh pulse "

@@ -198,6 +198,9 @@ def test_lamb_command(default_run, tmp_path, capsys):
     (bad / "history.csv").write_text("time,kinetic\n0.0,0.0\n1e-6,0.0\n")
     assert lamb.main([str(bad)]) == 2
     assert "missing ['p0_vx'" in capsys.readouterr().err
+    (bad / "summary.json").write_text('{"status": "ok", "resolved_case": {"material": 3}}')
+    assert lamb.main([str(bad)]) == 2
+    assert "expected the resolved case" in capsys.readouterr().err
     with pytest.raises(lamb.LambError, match="sin\\^4"):
         lamb.pulse_duration([0.0, 1e-5, 2e-5], [0.0, 0.5, 0.0], "case.toml")
     with pytest.raises(lamb.LambError, match="too coarsely"):       # on the pulse, but 3 points
