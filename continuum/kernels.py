@@ -217,6 +217,64 @@ def bulk_viscosity_pressure(Fd, F11, F12, F21, F22, J, rho, c, L, b1, b2):
     return q, trD
 
 
+@njit(cache=True, inline="always")
+def step_too_long(E11, E22, J, a):
+    """The per-step stability check of one strain point: with s = sigma_min(F)^2 the smaller
+    root of s^2 - 2 hm s + J^2 = 0 (hm = tr(F^T F)/2 = E11 + E22 + 1), s < a (a = (c dt / h)^2
+    scaled by the point's wave-modulus ratio) <=> hm < a or J^2 + a^2 < 2 a hm (no square root)."""
+    hm = E11 + E22 + 1.0
+    return 1 if hm < a or J * J + a * a < 2.0 * a * hm else 0
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
+def point_stress(k, E11, E22, G12, dt, kind, voigt, beta, gvoigt, bound, params, cs, sn, w, closure,
+                 stab, m0inv):
+    """The constitutive update at law point k (a P1 element, or an integration point of a T6):
+    S(E) elastic or the granular law (law.granular_stress, unrolled: most points take the
+    one-product fast path, one Griffith bound evaluation; a point that may crack keeps its
+    stress before growth Sb for the released energy and refreshes stab[k]).  Returns
+    (S11, S22, S12, released, Sb11, Sb22, Sb12)."""
+    released = False
+    Sb11 = Sb22 = Sb12 = 0.0
+    if kind == ELASTIC:
+        S11, S22, S12 = law.voigt_stress(voigt, 0, E11, E22, G12)
+    elif law.needs_bins(k, E11, E22, G12, gvoigt, params):
+        may_grow = params[law.P_GRIFFITH] > 0.5 and law.griffith_bound(gvoigt, k, E11, E22, G12) > 1.0
+        if may_grow:
+            if closure:
+                Sb11, Sb22, Sb12 = law.closure_stress(k, E11, E22, G12, beta, bound, params, cs, sn, w)
+            else:
+                Sb11, Sb22, Sb12 = law.voigt_stress(gvoigt, k, E11, E22, G12)
+        S11, S22, S12, wf = law.granular_stress_bins(k, E11, E22, G12, dt, beta, gvoigt, bound, params,
+                                                     cs, sn, w)
+        released = may_grow and wf != 0.0
+        if may_grow:
+            stab[k] = wave_modulus_ratio(gvoigt, k, closure, m0inv)
+    else:
+        S11, S22, S12 = law.voigt_stress(gvoigt, k, E11, E22, G12)
+    return S11, S22, S12, released, Sb11, Sb22, Sb12
+
+
+@njit(cache=True, inline="always", fastmath={"contract"})
+def piola_stress(F11, F12, F21, F22, S11, S22, S12, J, visc, Fd, rho, c, L, b1, b2):
+    """First Piola-Kirchhoff stress P = F S, with the bulk-viscosity pressure q pulled back
+    (P_visc = -q J F^-T = -q adj(F)^T) when visc; returns (P11, P12, P21, P22, viscous power per
+    reference area -q tr(D) J)."""
+    P11 = F11 * S11 + F12 * S12
+    P12 = F11 * S12 + F12 * S22
+    P21 = F21 * S11 + F22 * S12
+    P22 = F21 * S12 + F22 * S22
+    pv = 0.0
+    if visc:
+        q, trD = bulk_viscosity_pressure(Fd, F11, F12, F21, F22, J, rho, c, L, b1, b2)
+        P11 -= q * F22
+        P12 += q * F21
+        P21 += q * F12
+        P22 -= q * F11
+        pv = -q * trD * J
+    return P11, P12, P21, P22, pv
+
+
 @njit(cache=True, inline="always", fastmath={"contract"})
 def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
                    S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, S_out, store):
@@ -227,8 +285,8 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
     height shrinks at most by the smallest singular value of F, so dt c / h_ref > sigma_min(F)
     flags an unstable step (c^2 = c2dt2 / dt^2; for the granular law scaled by stab[e], the
     element's wave-modulus ratio, so that a cracked, softened element may distort; see
-    `wave_modulus_ratio`).  The check reuses F and E (a few multiplies, no square root).  An
-    element whose cracks grew refreshes stab[e].  Returns
+    `wave_modulus_ratio`; `step_too_long`).  The check reuses F and E (a few multiplies, no
+    square root).  An element whose cracks grew refreshes stab[e] (`point_stress`).  Returns
     (f0x, f0y, f1x, f1y, f2x, f2y, bad_finite, bad_dt, viscous power, fracture energy released)."""
     g = element_gradients(e, G)
     area, hinv2 = element_geometry(g)
@@ -239,38 +297,13 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
     if not (J > 0.0):
         bad_finite = 1
         J = 1.0
-    # stability: with s = sigma_min(F)^2 the smaller root of s^2 - 2 hm s + J^2 = 0
-    # (hm = tr(F^T F)/2), s >= a  <=>  hm >= a and J^2 + a^2 >= 2 a hm  (no square root)
-    hm = E11 + E22 + 1.0
     a = c2dt2 * hinv2
     if kind == GRANULAR:
         a *= stab[e]
-    bad_dt = 0
-    if hm < a or J * J + a * a < 2.0 * a * hm:
-        bad_dt = 1
+    bad_dt = step_too_long(E11, E22, J, a)
     wfrac = 0.0
-    released = False
-    Sb11 = Sb22 = Sb12 = 0.0
-    if kind == ELASTIC:
-        S11, S22, S12 = law.voigt_stress(voigt, 0, E11, E22, G12)
-    else:
-        # law.granular_stress, unrolled: most elements take the one-product fast path (one Griffith
-        # bound evaluation); an element that may crack keeps its stress before growth, for the
-        # released energy
-        if law.needs_bins(e, E11, E22, G12, gvoigt, params):
-            may_grow = params[law.P_GRIFFITH] > 0.5 and law.griffith_bound(gvoigt, e, E11, E22, G12) > 1.0
-            if may_grow:
-                if closure:
-                    Sb11, Sb22, Sb12 = law.closure_stress(e, E11, E22, G12, beta, bound, params, cs, sn, w)
-                else:
-                    Sb11, Sb22, Sb12 = law.voigt_stress(gvoigt, e, E11, E22, G12)
-            S11, S22, S12, wf = law.granular_stress_bins(e, E11, E22, G12, dt, beta, gvoigt, bound, params,
-                                                         cs, sn, w)
-            released = may_grow and wf != 0.0
-            if may_grow:
-                stab[e] = wave_modulus_ratio(gvoigt, e, closure, m0inv)
-        else:
-            S11, S22, S12 = law.voigt_stress(gvoigt, e, E11, E22, G12)
+    S11, S22, S12, released, Sb11, Sb22, Sb12 = point_stress(e, E11, E22, G12, dt, kind, voigt, beta, gvoigt,
+                                                             bound, params, cs, sn, w, closure, stab, m0inv)
     # the velocity gradient only where it is needed (v is not read otherwise)
     Fd = (0.0, 0.0, 0.0, 0.0)
     if visc or released:
@@ -285,20 +318,9 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
         S_out[e, 0] = S11
         S_out[e, 1] = S22
         S_out[e, 2] = S12
-    P11 = F11 * S11 + F12 * S12
-    P12 = F11 * S12 + F12 * S22
-    P21 = F21 * S11 + F22 * S12
-    P22 = F21 * S12 + F22 * S22
-    pv = 0.0
-    if visc:
-        L = 1.0 / math.sqrt(hinv2)
-        q, trD = bulk_viscosity_pressure(Fd, F11, F12, F21, F22, J, rho, c, L, b1, b2)
-        # Cauchy -q I pulled back: P_visc = -q J F^-T = -q adj(F)^T
-        P11 -= q * F22
-        P12 += q * F21
-        P21 += q * F12
-        P22 -= q * F11
-        pv = -q * trD * J * area
+    L = 1.0 / math.sqrt(hinv2) if visc else 0.0
+    P11, P12, P21, P22, pv = piola_stress(F11, F12, F21, F22, S11, S22, S12, J, visc, Fd, rho, c, L, b1, b2)
+    pv *= area
     g0x, g1x, g2x, g0y, g1y, g2y = g
     P11 *= area
     P12 *= area
@@ -626,10 +648,45 @@ def save_old_dir(nodes, dirs, v, out):
 # --- the time loop ----------------------------------------------------------------------------
 
 @njit(cache=True)
+def save_boundary_velocities(v, vold, bc):
+    """Keep v^{n-1/2} of the boundary nodes for the fix-ups' work and dashpot terms."""
+    fix_nodes, vb_node, vb_dir, vb_old = bc[4], bc[16], bc[17], bc[19]
+    for k in range(fix_nodes.shape[0]):
+        i = fix_nodes[k]
+        vold[i, 0] = v[i, 0]
+        vold[i, 1] = v[i, 1]
+    save_old_dir(vb_node, vb_dir, v, vb_old)
+
+
+@njit(cache=True)
+def boundary_fixups(t, dt, kind, voigt, gvoigt, rho, minv, mass, X, u, v, vold, bc, out):
+    """The boundary fix-ups of one step after the node update (tractions, dashpots, contact,
+    prescribed velocities, in this order), their energies added into out; shared by the element
+    orders (the nodes and edge weights they act on were set up for the mesh's order)."""
+    (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_edges, dp_mat,
+     ct_a, ct_b, ct_n, ct_open, ct_force, vb_node, vb_dir, vb_tab, vb_old) = bc
+    if tr_node.shape[0] > 0:
+        eval_tables(tab_ptr, tab_t, tab_v, t, tabval)
+        out[0] += apply_tractions(tr_node, tr_vec, tr_tab, tabval, minv, v, u, vold, dt)
+    if dp_node.shape[0] > 0:
+        # the impedance of the current moduli of each edge's element (damage grows in the loop)
+        dp_loc, dp_n, dp_l, dp_row = dp_edges
+        dashpot_matrices(dp_loc, dp_n, dp_l, dp_row, voigt if kind == ELASTIC else gvoigt, rho, dp_mat)
+        out[3] += apply_dashpots(dp_node, dp_mat, minv, v, u, vold, dt)
+    if ct_a.shape[0] > 0:
+        out[4] += apply_contact(ct_a, ct_b, ct_n, ct_open, mass, X, v, u, vold, dt, ct_force)
+    if vb_node.shape[0] > 0:
+        eval_tables(tab_ptr, tab_t, tab_v, t + 0.5 * dt, tabval)
+        out[0] += apply_velocity_bcs(vb_node, vb_dir, vb_tab, tabval, mass, v, u, vb_old, dt)
+
+
+@njit(cache=True)
 def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
     """Run up to n_steps explicit cycles from time t0 in one compiled call.
 
-    geo   = (tri, G, minv, mass, X, gravity), G = packed_gradients(gx, gy)
+    geo   = (tri, G, minv, mass, X, gravity), G = packed_gradients(gx, gy) for 3-node triangles,
+            kernels_t6.reference_geometry for 6-node ones (tri.shape[1] decides the element stage;
+            the same types, so one compiled signature serves both orders)
     state = (u, v, fT, S_out, vold_nodes): fT (n_chunks, n_nodes, 2) the element chunks' nodal forces
     mat   = (kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, stab, m0inv)
     bc    = (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_edges, dp_mat,
@@ -639,37 +696,24 @@ def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
     tri, G, minv, mass, X, gravity = geo
     u, v, fT, S_out, vold = state
     kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, stab, m0inv = mat
-    (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_edges, dp_mat,
-     ct_a, ct_b, ct_n, ct_open, ct_force, vb_node, vb_dir, vb_tab, vb_old) = bc
+    quadratic = tri.shape[1] == 6
     status = OK
     done = 0
     for s in range(n_steps):
         t = t0 + s * dt
-        # keep v^{n-1/2} of the boundary nodes for the fix-ups' work and dashpot terms
-        for k in range(fix_nodes.shape[0]):
-            i = fix_nodes[k]
-            vold[i, 0] = v[i, 0]
-            vold[i, 1] = v[i, 1]
-        save_old_dir(vb_node, vb_dir, v, vb_old)
+        save_boundary_velocities(v, vold, bc)
         # 1) stress divergence -> 2) velocity (and displacement)
         node_stage_scatter(fT, minv, gravity, v, u, dt)
-        if tr_node.shape[0] > 0:
-            eval_tables(tab_ptr, tab_t, tab_v, t, tabval)
-            out[0] += apply_tractions(tr_node, tr_vec, tr_tab, tabval, minv, v, u, vold, dt)
-        if dp_node.shape[0] > 0:
-            # the impedance of the current moduli of each edge's element (damage grows in the loop)
-            dp_loc, dp_n, dp_l, dp_row = dp_edges
-            dashpot_matrices(dp_loc, dp_n, dp_l, dp_row, voigt if kind == ELASTIC else gvoigt, rho, dp_mat)
-            out[3] += apply_dashpots(dp_node, dp_mat, minv, v, u, vold, dt)
-        if ct_a.shape[0] > 0:
-            out[4] += apply_contact(ct_a, ct_b, ct_n, ct_open, mass, X, v, u, vold, dt, ct_force)
-        if vb_node.shape[0] > 0:
-            eval_tables(tab_ptr, tab_t, tab_v, t + 0.5 * dt, tabval)
-            out[0] += apply_velocity_bcs(vb_node, vb_dir, vb_tab, tabval, mass, v, u, vb_old, dt)
+        boundary_fixups(t, dt, kind, voigt, gvoigt, rho, minv, mass, X, u, v, vold, bc, out)
         # 3) strain -> constitutive update (stress, damage) -> element forces for the next step
-        status, pv, wf = element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params, cs,
-                                               sn, w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, S_out,
-                                               s == n_steps - 1)
+        if quadratic:
+            status, pv, wf = kernels_t6.element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound,
+                                                              params, cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2,
+                                                              stab, m0inv, S_out, s == n_steps - 1)
+        else:
+            status, pv, wf = element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params,
+                                                   cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv,
+                                                   S_out, s == n_steps - 1)
         out[1] += pv * dt
         out[2] += wf
         done = s + 1
@@ -798,3 +842,7 @@ def strain_energy_total(tri, G, u, S):
         E11, E22, G12 = green_lagrange(F11, F12, F21, F22)
         total += 0.5 * area * (S[e, 0] * E11 + S[e, 1] * E22 + S[e, 2] * G12)
     return total
+
+
+# the 6-node element stage that run_steps takes for tri with 6 columns (imported last: it uses this module)
+from . import kernels_t6  # noqa: E402

@@ -4,6 +4,10 @@ splitting of a mesh into bodies that touch at an interface (for contact).
 
 A Mesh is plain arrays (scikit-fem style): X (n_nodes, 2) float64, tri (n_el, 3) int32,
 counter-clockwise; node_sets / edge_sets / elem_sets are dicts of index arrays.
+
+Order 2 (6-node triangles, T6): tri (n_el, 6) in the VTK / gmsh order, corners c0, c1, c2
+(counter-clockwise), then the midside nodes mid(c0, c1), mid(c1, c2), mid(c2, c0); its edges,
+and its edge sets, are (k, 3) rows (a, b, mid).  `to_quadratic` makes one from a P1 mesh.
 """
 import ast
 from dataclasses import dataclass, field
@@ -30,6 +34,11 @@ class Mesh:
         orient_ccw(self.X, self.tri)
 
     @property
+    def order(self):
+        """1 for 3-node, 2 for 6-node triangles (the number of columns of tri decides)."""
+        return 2 if self.tri.shape[1] == 6 else 1
+
+    @property
     def n_nodes(self):
         return self.X.shape[0]
 
@@ -38,29 +47,86 @@ class Mesh:
         return self.tri.shape[0]
 
     def centroids(self):
-        return self.X[self.tri].mean(axis=1)
+        return self.X[self.tri[:, :3]].mean(axis=1)
 
     def boundary_edges(self):
         return boundary_edges(self.tri)
 
 
 def orient_ccw(X, tri):
-    """Make every triangle counter-clockwise (positive reference area), in place."""
-    p = X[tri]
+    """Make every triangle counter-clockwise (positive reference area), in place (a 6-node
+    triangle swaps c1, c2 and so mid(c0, c1), mid(c2, c0))."""
+    if tri.shape[1] not in (3, 6):
+        raise MeshError(f"triangles need 3 or 6 nodes, got {tri.shape[1]} columns")
+    p = X[tri[:, :3]]
     a2 = (p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1]) - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1])
     if np.any(a2 == 0.0):
         raise MeshError(f"mesh has {int(np.sum(a2 == 0))} degenerate (zero-area) triangles")
     flip = a2 < 0
     tri[flip, 1], tri[flip, 2] = tri[flip, 2].copy(), tri[flip, 1].copy()
+    if tri.shape[1] == 6:
+        tri[flip, 3], tri[flip, 5] = tri[flip, 5].copy(), tri[flip, 3].copy()
+
+
+# the element edges as local node indices (a, b) and, for 6-node triangles, their midside node
+EDGE_CORNERS = ((0, 1), (1, 2), (2, 0))
+EDGE_MID = (3, 4, 5)
+
+
+def element_edges(tri):
+    """All element edges, (3 n_el, 2) corner pairs (a, b) or (3 n_el, 3) rows (a, b, mid) for
+    6-node triangles, edge k of element e at row k n_el + e."""
+    cols = [[a, b] + ([m] if tri.shape[1] == 6 else []) for (a, b), m in zip(EDGE_CORNERS, EDGE_MID)]
+    return np.concatenate([tri[:, c] for c in cols])
 
 
 def boundary_edges(tri):
     """Edges (k, 2) that belong to a single triangle, oriented as in that (ccw) triangle, so the
-    outward normal of edge (i, j) is (y_j - y_i, x_i - x_j) / length."""
-    e = np.concatenate([tri[:, [0, 1]], tri[:, [1, 2]], tri[:, [2, 0]]])
-    key = np.sort(e, axis=1)
+    outward normal of edge (i, j) is (y_j - y_i, x_i - x_j) / length; (k, 3) rows (a, b, mid)
+    for 6-node triangles."""
+    e = element_edges(tri)
+    key = np.sort(e[:, :2], axis=1)
     _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
     return np.ascontiguousarray(e[cnt[inv.ravel()] == 1])
+
+
+def to_quadratic(mesh):
+    """The 6-node mesh of a 3-node one: one new node at the middle of each unique edge
+    (vectorised: one sort of the edge keys), numbered after the corner nodes.  Node and element
+    sets are carried over (a node set gains the midside nodes of the edges with both ends in it,
+    an edge set's rows become (a, b, mid)); a mesh of order 2 is returned as it is."""
+    if mesh.order == 2:
+        return mesh
+    tri = mesh.tri.astype(np.int64)
+    n, n_el = mesh.n_nodes, mesh.n_elements
+    a = tri[:, [0, 1, 2]].ravel()
+    b = tri[:, [1, 2, 0]].ravel()
+    key = np.minimum(a, b) * n + np.maximum(a, b)
+    uniq, inv = np.unique(key, return_inverse=True)
+    lo, hi = uniq // n, uniq % n
+    X = np.concatenate([mesh.X, 0.5 * (mesh.X[lo] + mesh.X[hi])])
+    mid = (n + inv).reshape(n_el, 3)
+    out = Mesh(X, np.column_stack([tri, mid]), warnings=list(mesh.warnings))
+
+    def mid_of(p, q):
+        k = np.minimum(p, q) * n + np.maximum(p, q)
+        pos = np.minimum(np.searchsorted(uniq, k), uniq.size - 1)
+        ok = uniq[pos] == k
+        return n + pos, ok
+
+    for nm, ed in mesh.edge_sets.items():
+        ed = np.asarray(ed, dtype=np.int64).reshape(-1, 2)
+        m, ok = mid_of(ed[:, 0], ed[:, 1])
+        if not ok.all():
+            raise MeshError(f"edge set {nm!r}: ({ed[~ok][0, 0]}, {ed[~ok][0, 1]}) is not an edge of any element")
+        out.edge_sets[nm] = np.column_stack([ed, m])
+    for nm, s in mesh.node_sets.items():
+        inside = np.zeros(n, dtype=bool)
+        inside[np.asarray(s, dtype=np.int64)] = True
+        extra = n + np.flatnonzero(inside[lo] & inside[hi])
+        out.node_sets[nm] = np.concatenate([np.asarray(s, dtype=np.int64), extra])
+    out.elem_sets = dict(mesh.elem_sets)
+    return out
 
 
 # --- generators -----------------------------------------------------------------------------
@@ -110,15 +176,18 @@ def disk(radius, n_rings, x0=0.0, y0=0.0):
     return Mesh(X, tri)
 
 
-_READ_TYPES = ("triangle", "line", "vertex")    # cell blocks read; any other type is refused
+_READ_TYPES = ("triangle", "line", "triangle6", "line3", "vertex")   # cell blocks read; any other is refused
+_DIMS = {"line": 1, "line3": 1, "triangle": 2, "triangle6": 2, "vertex": 0}
 
 
 def read(path):
     """Any 2D triangle mesh meshio reads (.msh with physical groups, .vtu, ...).  Physical
     groups become sets: lines -> edge and node sets, triangles -> element sets, points -> node sets.
 
-    Refused (MeshError): cells other than 3-node triangles, lines and points (quads, 6-node
-    triangles, tetrahedra are not silently dropped), points off a plane z = const, non-finite
+    6-node triangles ("triangle6", with "line3" physical groups: (a, b, mid) edge rows) give an
+    order-2 mesh.  Refused (MeshError): cells other than 3- or 6-node triangles, lines and points
+    (quads, tetrahedra are not silently dropped), 3- and 6-node triangles mixed in one file,
+    points off a plane z = const, non-finite
     coordinates, node indices outside the point list.  A named physical group without cells is
     reported in mesh.warnings."""
     import meshio
@@ -141,8 +210,11 @@ def read(path):
     if other:
         counts = {t: sum(len(b.data) for b in m.cells if b.type == t) for t in other}
         raise MeshError(f"{path}: cells of type {', '.join(f'{t!r} ({counts[t]})' for t in other)} are not supported: "
-                        "only 3-node triangles (with lines and points for physical groups); "
-                        "mesh with linear triangles, e.g. gmsh -2 -order 1 without recombination")
+                        "only 3- or 6-node triangles (with lines and points for physical groups); "
+                        "mesh with triangles, e.g. gmsh -2 -order 1 (or 2) without recombination")
+    kinds = sorted({b.type for b in m.cells if b.type in ("triangle", "triangle6") and len(b.data)})
+    if len(kinds) > 1:
+        raise MeshError(f"{path}: both 3-node and 6-node triangles in one mesh; expected one element order")
     n_pts = points.shape[0]
     for b in m.cells:
         d = np.asarray(b.data)
@@ -156,17 +228,16 @@ def read(path):
     tris, tri_tags, line_sets, node_sets = [], [], {}, {}
     used_tags = set()
     n_tri = 0
-    dims = {"line": 1, "triangle": 2, "vertex": 0}
     for b, block in enumerate(m.cells):
         tags = phys[b] if phys is not None else None
         if tags is not None:
-            used_tags |= {(dims[block.type], int(t)) for t in np.unique(tags)}
-        if block.type == "triangle":
+            used_tags |= {(_DIMS[block.type], int(t)) for t in np.unique(tags)}
+        if block.type in ("triangle", "triangle6"):
             tris.append(block.data)
             if tags is not None:
                 tri_tags.append((n_tri, tags))
             n_tri += len(block.data)
-        elif block.type == "line" and tags is not None:
+        elif block.type in ("line", "line3") and tags is not None:
             for tag in np.unique(tags):
                 nm = names.get((1, int(tag)), f"line_{int(tag)}")
                 line_sets.setdefault(nm, []).append(block.data[tags == tag])
@@ -175,7 +246,7 @@ def read(path):
                 nm = names.get((0, int(tag)), f"point_{int(tag)}")
                 node_sets.setdefault(nm, []).append(block.data[tags == tag].ravel())
     if not tris:
-        raise MeshError(f"{path}: no triangles in the mesh (only 3-node triangles are supported)")
+        raise MeshError(f"{path}: no triangles in the mesh (only 3- and 6-node triangles are supported)")
     mesh = Mesh(points, np.concatenate(tris))
     for (dim, tag), nm in sorted(names.items()):
         if (dim, tag) not in used_tags:
@@ -195,13 +266,15 @@ def read(path):
 
 
 def _orient_edges(mesh, edges):
-    """Orient given boundary edges like the boundary edges of the mesh (outward normal rule)."""
+    """Orient given boundary edges like the boundary edges of the mesh (outward normal rule);
+    (a, b, mid) rows keep their midside node last."""
     bnd = mesh.boundary_edges()
-    lookup = {(int(a), int(b)): True for a, b in bnd}
+    lookup = {(int(r[0]), int(r[1])): True for r in bnd}
     out = []
-    for a, b in edges:
-        out.append((a, b) if (int(a), int(b)) in lookup else (b, a))
-    return np.array(out, dtype=np.int64).reshape(-1, 2)
+    for r in edges:
+        a, b = r[0], r[1]
+        out.append((a, b, *r[2:]) if (int(a), int(b)) in lookup else (b, a, *r[2:]))
+    return np.array(out, dtype=np.int64).reshape(-1, np.shape(edges)[1] if len(edges) else 2)
 
 
 # --- sets from predicates -------------------------------------------------------------------
@@ -333,7 +406,7 @@ def add_set(mesh, name, spec, where):
     bnd = mesh.boundary_edges()
     inside = np.zeros(mesh.n_nodes, dtype=bool)
     inside[nodes] = True
-    edges = bnd[inside[bnd[:, 0]] & inside[bnd[:, 1]]]
+    edges = bnd[inside[bnd].all(axis=1)]
     if nodes.size == 0 and elems.size == 0:
         raise MeshError(f"{where}: set {name!r} selects no node and no element")
     mesh.node_sets[name] = nodes
@@ -388,12 +461,12 @@ def split_body(mesh, elems):
     rest_edges = boundary_edges(tri[~in_body])
     on = np.zeros(X.shape[0], dtype=bool)
     on[shared] = True
-    ie = rest_edges[on[rest_edges[:, 0]] & on[rest_edges[:, 1]]]
+    ie = rest_edges[on[rest_edges].all(axis=1)]
     nrm = np.zeros((X.shape[0], 2))
     d = X[ie[:, 1]] - X[ie[:, 0]]
     en = np.column_stack([d[:, 1], -d[:, 0]])
-    np.add.at(nrm, ie[:, 0], en)
-    np.add.at(nrm, ie[:, 1], en)
+    for col in range(ie.shape[1]):          # the end nodes (and a 6-node edge's midside node)
+        np.add.at(nrm, ie[:, col], en)
     nn = nrm[shared]
     nn /= np.linalg.norm(nn, axis=1, keepdims=True)
     out = Mesh(X, tri)

@@ -24,7 +24,7 @@ import numpy as np
 
 from constitutive import law
 
-from . import kernels
+from . import kernels, kernels_t6
 from .bcs import TableSet
 
 
@@ -32,6 +32,13 @@ from .bcs import TableSet
 # the largest eigenvalue of M^-1 K on the structured right-triangle mesh (power iteration,
 # nu = 0.25) gives 0.981 h/c; 0.95 keeps a margin for less regular meshes.
 CST_FACTOR = 0.95
+# The same for the 6-node triangle with HRZ lumped mass, h the smallest height of its corner
+# triangle: the element bound 2 / sqrt(lambda_max(M_e^-1 K_e)) over h / c is 0.388 (right
+# isosceles), 0.365 (equilateral), 0.351 (an obtuse 1 : 0.3 element) at nu = 0.25 and falls to
+# 0.366 / 0.330 / 0.347 at nu = 0.49; the element bound is below the assembled mesh's critical
+# step (the largest element eigenvalue bounds the assembled one), so 0.32 is safe for these
+# shapes (docs/continuum.md, "6-node triangles").
+T6_FACTOR = 0.32
 PARALLEL_MIN_ELEMENTS = 25_000     # elements per thread below which extra threads do not pay
 
 
@@ -88,14 +95,25 @@ class Solver:
         self.material = material
         self.n_nodes, self.n_el = mesh.n_nodes, mesh.n_elements
         X, tri = mesh.X, mesh.tri.copy()
-        # the element loops read one (n_el, 4) gradient row per element (kernels.element_geometry
-        # derives grad N2, A and 1/h^2 from it); gx, gy, area here are the same numbers, for the
-        # Python-side diagnostics and the mass
-        G = kernels.packed_gradients(*kernels.reference_gradients(X, tri)[:2])
-        gx = np.column_stack([G[:, 0], G[:, 1], -(G[:, 0] + G[:, 1])])
-        gy = np.column_stack([G[:, 2], G[:, 3], -(G[:, 2] + G[:, 3])])
-        area = kernels.element_areas(G)
-        h = kernels.smallest_heights(X, tri, area)
+        # 6-node triangles: three integration points per element, each a point of the law
+        self.order = 2 if tri.shape[1] == 6 else 1
+        self.n_points = kernels_t6.N_POINTS if self.order == 2 else 1
+        if self.order == 2:
+            # one (n_el, 40) row per element: the gradients and weights of the three points, 1/h^2
+            G = kernels_t6.reference_geometry(X, tri)
+            gx = np.stack([G[:, 13 * q:13 * q + 6] for q in range(3)], axis=1)        # (n_el, 3, 6)
+            gy = np.stack([G[:, 13 * q + 6:13 * q + 12] for q in range(3)], axis=1)
+            area = kernels_t6.element_areas(G)
+            h = kernels_t6.corner_heights(X, tri)
+        else:
+            # the element loops read one (n_el, 4) gradient row per element (kernels.element_geometry
+            # derives grad N2, A and 1/h^2 from it); gx, gy, area here are the same numbers, for the
+            # Python-side diagnostics and the mass
+            G = kernels.packed_gradients(*kernels.reference_gradients(X, tri)[:2])
+            gx = np.column_stack([G[:, 0], G[:, 1], -(G[:, 0] + G[:, 1])])
+            gy = np.column_stack([G[:, 2], G[:, 3], -(G[:, 2] + G[:, 3])])
+            area = kernels.element_areas(G)
+            h = kernels.smallest_heights(X, tri, area)
         # periodic sides: the right side's nodes are the left side's (u is periodic, so the
         # element kinematics with the merged node and the original reference gradients is exact)
         self.slaves = np.empty((0, 2), dtype=np.int64)
@@ -109,13 +127,19 @@ class Solver:
             self.slaves = pairs
         self.tri, self.G, self.gx, self.gy, self.area, self.h = tri, G, gx, gy, area, h
         rho = material.density
-        self.mass = kernels.lumped_mass(tri, area, np.full(self.n_el, rho), self.n_nodes)
+        if self.order == 2:
+            # HRZ: the consistent mass's diagonal scaled to the element mass (row sums give the corners 0)
+            self.mass = kernels_t6.hrz_mass(X, tri, np.full(self.n_el, rho), self.n_nodes)
+            self.ptr, self.idx = np.zeros(1, np.int64), np.zeros(0, np.int32)
+        else:
+            self.mass = kernels.lumped_mass(tri, area, np.full(self.n_el, rho), self.n_nodes)
+            self.ptr, self.idx = kernels.node_incidence_csr(tri, self.n_nodes)
         self.minv = np.where(self.mass > 0, 1.0 / np.where(self.mass > 0, self.mass, 1.0), 0.0)
-        self.ptr, self.idx = kernels.node_incidence_csr(tri, self.n_nodes)
         self.u = np.zeros((self.n_nodes, 2))
         self.v = np.zeros((self.n_nodes, 2))
-        self.fe = np.zeros((3 * self.n_el, 2))
-        self.S = np.zeros((self.n_el, 3))
+        self.fe = np.zeros((3 * self.n_el if self.order == 1 else 0, 2))
+        # second Piola-Kirchhoff stress at the law's points: per element (P1), per integration point (T6)
+        self.S = np.zeros((self.n_points * self.n_el, 3))
         self.vold = np.zeros((self.n_nodes, 2))
         self.gravity = np.array(gravity, dtype=np.float64)
         self.S0 = np.zeros((0, 3)) if initial_stress is None else np.ascontiguousarray(initial_stress, dtype=np.float64)
@@ -134,7 +158,7 @@ class Solver:
         self.c_max = math.sqrt(self.M_max / rho)
         # per element: the bound s_e of its largest wave modulus over the intact M_max (the step
         # goes as 1/sqrt(s_e); kernels.wave_modulus_ratio), refreshed by the kernels as cracks grow
-        self.stab = np.ones(self.n_el if material.kind == kernels.GRANULAR else 1)
+        self.stab = np.ones(self.n_points * self.n_el if material.kind == kernels.GRANULAR else 1)
         self.refresh_wave_moduli()
         self.visc_factor = math.sqrt(1.0 + self.b1 ** 2) - self.b1
         self.dt = self.safety * self.critical_step()
@@ -168,17 +192,57 @@ class Solver:
         wave modulus relative to the intact one (kernels.wave_modulus_ratio).  An undamaged
         block gets the intact step; damage can only lengthen it, never beyond what the stiffest
         direction of any element allows."""
-        crit = kernels.critical_length(self.tri, self.G, self.u, self.h, self.material.kind, self.stab)
-        return CST_FACTOR * float(crit) / self.c_max * self.visc_factor
+        if self.order == 2:
+            crit = kernels_t6.critical_length(self.tri, self.G, self.u, self.material.kind, self.stab)
+        else:
+            crit = kernels.critical_length(self.tri, self.G, self.u, self.h, self.material.kind, self.stab)
+        return self.step_factor * float(crit) / self.c_max * self.visc_factor
+
+    @property
+    def step_factor(self):
+        """The critical step of an intact element over h / c_max: CST_FACTOR (P1), T6_FACTOR (T6)."""
+        return T6_FACTOR if self.order == 2 else CST_FACTOR
 
     def _F(self, elements=slice(None)):
-        ue = self.u[self.tri[elements]]             # (n_el, 3, 2)
+        """F at the law's points of the elements: one per element (P1); three per element, in the
+        order 3 e + q, for T6."""
+        ue = self.u[self.tri[elements]]             # (n_el, nodes, 2)
         gx, gy = self.gx[elements], self.gy[elements]
-        F11 = 1 + np.einsum("ea,ea->e", ue[:, :, 0], gx)
-        F12 = np.einsum("ea,ea->e", ue[:, :, 0], gy)
-        F21 = np.einsum("ea,ea->e", ue[:, :, 1], gx)
-        F22 = 1 + np.einsum("ea,ea->e", ue[:, :, 1], gy)
+        sub = "ea" if self.order == 1 else "eqa"
+        F11 = 1 + np.einsum(f"ea,{sub}->e" + sub[1:-1], ue[:, :, 0], gx).ravel()
+        F12 = np.einsum(f"ea,{sub}->e" + sub[1:-1], ue[:, :, 0], gy).ravel()
+        F21 = np.einsum(f"ea,{sub}->e" + sub[1:-1], ue[:, :, 1], gx).ravel()
+        F22 = 1 + np.einsum(f"ea,{sub}->e" + sub[1:-1], ue[:, :, 1], gy).ravel()
         return F11, F12, F21, F22
+
+    def law_points(self, elements):
+        """The law's point indices of the given elements, (k, n_points): e (P1), 3 e + q (T6)."""
+        e = np.asarray(elements, dtype=np.int64).reshape(-1, 1)
+        return self.n_points * e + np.arange(self.n_points)
+
+    def element_mean(self, values):
+        """The mean over each element's points of a per-point array (identity for P1)."""
+        values = np.asarray(values)
+        if self.n_points == 1:
+            return values
+        return values.reshape(-1, self.n_points, *values.shape[1:]).mean(axis=1)
+
+    def material_fields(self):
+        """Per element: damage, damage direction (rad), effective moduli (n_el, 6), for output.
+        T6: the damage and moduli are the means over the element's integration points, the
+        direction is the most damaged point's."""
+        dmg, ddir, moduli = self.material.fields(self.n_points * self.n_el)
+        if self.n_points == 1:
+            return dmg, ddir, moduli
+        dmg = np.asarray(dmg, dtype=np.float64).reshape(-1, self.n_points)
+        pick = np.argmax(dmg, axis=1)
+        ddir = np.asarray(ddir, dtype=np.float64).reshape(-1, self.n_points)[np.arange(self.n_el), pick]
+        return dmg.mean(axis=1), ddir, self.element_mean(moduli)
+
+    def element_damage(self, elements):
+        """The damage scalar of the given elements (T6: the mean over their points)."""
+        pts = self.law_points(elements)
+        return np.asarray(self.material.damage(pts.ravel()), dtype=np.float64).reshape(pts.shape).mean(axis=1)
 
     def _master(self, nodes):
         """Periodic slaves act through their masters."""
@@ -204,7 +268,8 @@ class Solver:
             self._tr.append((self._master([i])[0], f[0], f[1], k))
 
     def traction(self, edges, vector, table):
-        """Traction (Pa) on boundary edges, lumped half to each end node."""
+        """Traction (Pa) on boundary edges, lumped half to each end node (T6 edges (a, b, mid):
+        the consistent loads 1/6, 1/6, 2/3 of the edge's)."""
         nodes, loads = _edge_lumped(self.mesh.X, edges, lambda n, l: np.asarray(vector, dtype=float) * l[:, None])
         self.nodal_loads(nodes, loads, table)
 
@@ -219,7 +284,7 @@ class Solver:
         element on that edge (kernels.christoffel_impedance: rho c_p normal and rho c_s tangential,
         Lysmer-Kuhlemeyer, for an isotropic element; the full matrix for an anisotropic one).  The
         compiled loop recomputes Z every step, so the boundary follows damage as it grows."""
-        self._dp.append(np.asarray(edges, dtype=np.int64).reshape(-1, 2))
+        self._dp.append(np.asarray(edges, dtype=np.int64).reshape(-1, 3 if self.order == 2 else 2))
 
     def _dashpot_arrays(self):
         """(dp_node, (loc, normal, length, moduli row), workspace) for kernels.apply_dashpots."""
@@ -234,6 +299,9 @@ class Solver:
         row = np.zeros(len(edges), dtype=np.int64)
         if self.material.kind == kernels.GRANULAR:
             row = _edge_elements(self.mesh.tri, edges)
+        if self.order == 2:
+            edges, normal, length, row = _t6_dashpot_edges(self.mesh.tri, edges, normal, length, row,
+                                                           self.material.kind == kernels.GRANULAR)
         # periodic slaves act through their masters
         nodes, loc = np.unique(self._to_master[edges.ravel()], return_inverse=True)
         loc = loc.reshape(-1, 2).astype(np.int64)
@@ -281,14 +349,14 @@ class Solver:
         # the nodes whose integer-step velocity a boundary fix-up changes (energies() treats them apart)
         self._fix_nodes = np.unique(np.concatenate([tr_node, vb_node, ct_a, ct_b])).astype(np.int64)
         self._tr_arrays = (tr_node, tr_vec, tr_tab)
-        self.mat_arrays = self.material.kernel_arrays(self.n_el)
+        self.mat_arrays = self.material.kernel_arrays(self.n_points * self.n_el)
         self._prepared = True
         # the initial stress state (fe, S) before the first step
         self._run(0)
 
     def _tuples(self):
         voigt, beta, gvoigt, bound, params, cs, sn, w = self.mat_arrays
-        c_eff = self.c_max / (self.visc_factor * CST_FACTOR)
+        c_eff = self.c_max / (self.visc_factor * self.step_factor)
         mat = (self.material.kind, voigt, beta, gvoigt, bound, params, cs, sn, w, self.S0,
                float(self.material.density), self.c_max, self.b1, self.b2, (c_eff * self.dt) ** 2,
                self.stab, 1.0 / self.M_max)
@@ -298,6 +366,12 @@ class Solver:
 
     def _run(self, n):
         geo, state, mat = self._tuples()
+        if n == 0 and self.order == 2:
+            # one constitutive evaluation at the current state (no time advance) into fT
+            self.fT[:] = 0.0
+            st, pv, wf = kernels_t6.element_stage_scatter(*geo[:2], self.u, self.v, self.fT, *mat[:10], 0.0,
+                                                          *mat[10:], self.S, True)
+            return 0, st
         if n == 0:
             # one constitutive evaluation at the current state (no time advance), both force forms
             st, pv, wf = kernels.element_stage(*geo[:2], self.u, self.v, self.fe, *mat[:10], 0.0, *mat[10:],
@@ -416,7 +490,8 @@ class Solver:
         fix = self._fix_nodes
         vn, f, ft = self._integer_step(fix)
         ke = ke_all - ke_fix_plain + 0.5 * float(np.sum(self.mass[fix, None] * vn * vn))
-        ie = float(kernels.strain_energy_total(self.tri, self.G, self.u, self.S))
+        energy = kernels_t6.strain_energy_total if self.order == 2 else kernels.strain_energy_total
+        ie = float(energy(self.tri, self.G, self.u, self.S))
         d = dict(zip(ENERGY_KEYS, (float(x) for x in self.energy)))
         v = self.v[fix]
         half = 0.25 * self.dt
@@ -437,11 +512,13 @@ class Solver:
         return float(np.sum(self.ct_force)) if self._ct is not None else 0.0
 
     def cauchy_stress(self, elements=None):
-        """Cauchy stress sigma = F S F^T / J per element, all or the given ones: (s11, s22, s12)."""
+        """Cauchy stress sigma = F S F^T / J per element, all or the given ones: (s11, s22, s12)
+        (T6: the mean over the element's integration points)."""
         els = slice(None) if elements is None else np.asarray(elements, dtype=np.int64)
         F11, F12, F21, F22 = self._F(els)
         J = F11 * F22 - F12 * F21
-        S11, S22, S12 = self.S[els, 0], self.S[els, 1], self.S[els, 2]
+        pts = slice(None) if elements is None else self.law_points(els).ravel()
+        S11, S22, S12 = self.S[pts, 0], self.S[pts, 1], self.S[pts, 2]
         # F S
         A11 = F11 * S11 + F12 * S12
         A12 = F11 * S12 + F12 * S22
@@ -450,7 +527,7 @@ class Solver:
         s11 = (A11 * F11 + A12 * F12) / J
         s22 = (A21 * F21 + A22 * F22) / J
         s12 = (A11 * F21 + A12 * F22) / J
-        return np.column_stack([s11, s22, s12])
+        return self.element_mean(np.column_stack([s11, s22, s12]))
 
 
 def _max_p_modulus(C):
@@ -465,9 +542,10 @@ def _positions(idx, items):
     return pos, inside
 
 
-def _edge_elements(tri, edges):
+def _edge_elements(tri, edges, local=False):
     """The element holding each boundary edge (both its nodes), by a sorted search over the
-    elements' edge keys (vectorised: a 1e6-element mesh takes a fraction of a second)."""
+    elements' edge keys (vectorised: a 1e6-element mesh takes a fraction of a second); with
+    local, also the edge's number k in it (corners k, k + 1)."""
     tri = np.asarray(tri, dtype=np.int64)
     n = int(tri.max()) + 1
     a = tri[:, [0, 1, 2]].ravel()
@@ -479,18 +557,41 @@ def _edge_elements(tri, edges):
     if not np.all(keys[order][pos] == want):
         bad = edges[np.flatnonzero(keys[order][pos] != want)[0]]
         raise ValueError(f"edge ({bad[0]}, {bad[1]}) is not an edge of any element")
-    return order[pos] // 3
+    return (order[pos] // 3, order[pos] % 3) if local else order[pos] // 3
+
+
+def _t6_dashpot_edges(tri, edges, normal, length, row, granular):
+    """A T6 edge (a, b, mid) as the P1 dashpot kernel's two-node edges (half of l Z to each end):
+    (a, mid) and (b, mid) of length l/3 and two (mid, mid) of length l/6, so that a and b get
+    l/6 and mid 2 l/3 of the edge's impedance (the consistent weights of edge_weights).  The
+    impedance of a granular element comes from its integration point nearest each end: the
+    point next to corner a for a's share, next to b for b's, and half each for mid's."""
+    rows_a = rows_b = row
+    if granular:
+        e, k = _edge_elements(tri, edges, local=True)
+        tri = np.asarray(tri, dtype=np.int64)
+        first = tri[e, k] == edges[:, 0]
+        la = np.where(first, k, (k + 1) % 3)
+        lb = np.where(first, (k + 1) % 3, k)
+        rows_a, rows_b = kernels_t6.N_POINTS * e + la, kernels_t6.N_POINTS * e + lb
+    a, b, m = edges[:, 0], edges[:, 1], edges[:, 2]
+    pairs = np.concatenate([np.column_stack(p) for p in ((a, m), (b, m), (m, m), (m, m))])
+    lengths = np.concatenate([length / 3, length / 3, length / 6, length / 6])
+    return pairs, np.tile(normal, (4, 1)), lengths, np.concatenate([rows_a, rows_b, rows_a, rows_b])
 
 
 def _edge_lumped(X, edges, per_edge):
-    """Lump a per-edge quantity per_edge(normals (k,2), lengths (k,)) half to each end node."""
-    edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+    """Lump a per-edge quantity per_edge(normals (k,2), lengths (k,)) to the edge's nodes: half to
+    each end of a 2-node edge, the consistent 1/6, 1/6, 2/3 to (a, b, mid) of a T6 edge."""
+    edges = np.asarray(edges, dtype=np.int64)
+    edges = edges.reshape(-1, edges.shape[-1] if edges.ndim == 2 else 2)
     d = X[edges[:, 1]] - X[edges[:, 0]]
     length = np.linalg.norm(d, axis=1)
     n = np.column_stack([d[:, 1], -d[:, 0]]) / length[:, None]
     q = np.asarray(per_edge(n, length))
-    nodes = np.concatenate([edges[:, 0], edges[:, 1]])
-    vals = 0.5 * np.concatenate([q, q])
+    weights = kernels_t6.edge_weights() if edges.shape[1] == 3 else np.array([0.5, 0.5])
+    nodes = edges.T.ravel()
+    vals = np.concatenate([w * q for w in weights])
     uniq, inv = np.unique(nodes, return_inverse=True)
     out = np.zeros((uniq.size, 2))
     np.add.at(out, inv.ravel(), vals)
