@@ -117,6 +117,9 @@ SCHEMA = {
         "file": K(str, None, "file: mesh path relative to the case directory and inside it (.msh, .vtu, ...)"),
         "holes": K(list, None, "circular cavities [[xc, yc, r], ...]: elements with their centroid inside removed",
                    items="circle"),
+        "order": K(int, None, "element order: 1 (3-node triangles) or 2 (6-node triangles, a midside node on every "
+                   "edge, three integration points each); default 1 for a generated mesh, the file's own order for "
+                   "a file mesh (2 turns a 3-node file mesh into 6-node)", choices=(1, 2)),
         "max_elements": K(int, MAX_ELEMENTS, "refuse a mesh with more elements than this (2 nx ny for a rectangle, "
                           "6 n_rings^2 for a disk, checked before the mesh is made)", positive=True),
         "max_memory_gb": K(NUM, None, "refuse a run whose estimated memory exceeds this (GB); default "
@@ -198,7 +201,7 @@ SCHEMA = {
 MESH_KEYS = {"rectangle": ("x_min", "x_max", "y_min", "y_max", "nx", "ny"), "disk": ("radius", "n_rings", "x0", "y0"),
              "file": ("file",)}
 MESH_NEEDS = {"rectangle": ("x_max", "y_max", "nx", "ny"), "disk": ("radius", "n_rings"), "file": ("file",)}
-MESH_COMMON = ("holes", "max_elements", "max_memory_gb")
+MESH_COMMON = ("holes", "order", "max_elements", "max_memory_gb")
 
 SETS_ENTRY = {
     "x_min": K(NUM, None, "box bound"), "x_max": K(NUM, None, "box bound"),
@@ -578,17 +581,22 @@ def generated_size(m):
     a rectangle has (nx + 1)(ny + 1) nodes and 2 nx ny triangles; a disk 1 + 3 n (n + 1) nodes
     (ring k has 6 k) and 6 n^2 triangles (a Delaunay triangulation: 2 nodes - 2 - hull nodes)."""
     if m["kind"] == "rectangle":
-        return (m["nx"] + 1) * (m["ny"] + 1), 2 * m["nx"] * m["ny"]
-    if m["kind"] == "disk":
+        nodes, elements = (m["nx"] + 1) * (m["ny"] + 1), 2 * m["nx"] * m["ny"]
+    elif m["kind"] == "disk":
         n = m["n_rings"]
-        return 1 + 3 * n * (n + 1), 6 * n * n
-    return None
+        nodes, elements = 1 + 3 * n * (n + 1), 6 * n * n
+    else:
+        return None
+    if m.get("order") == 2:
+        nodes += nodes + elements - 1      # one midside node per edge: E = V + F - 1 (Euler, one body)
+    return nodes, elements
 
 
 def memory_estimate(c, n_elements):
     """Bytes a run needs: BASE_BYTES + n_el (ELEMENT_BYTES + BIN_BYTES n_theta for the granular law)."""
     mat = c["material"]
-    per = ELEMENT_BYTES + (BIN_BYTES * mat["n_theta"] if mat["model"] == "granular" else 0)
+    points = 3 if c["mesh"].get("order") == 2 else 1      # 6-node triangles: the law at three points
+    per = points * (ELEMENT_BYTES + (BIN_BYTES * mat["n_theta"] if mat["model"] == "granular" else 0))
     return BASE_BYTES + n_elements * per
 
 

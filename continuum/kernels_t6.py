@@ -102,12 +102,14 @@ def element_areas(G6):
     return G6[:, 12:ROW - 1:13].sum(axis=1)
 
 
-def hrz_mass(X, tri, rho, n_nodes):
+def hrz_mass(X, tri, rho, n_nodes, nodes=None):
     """HRZ lumped mass (Hinton, Rock & Zienkiewicz 1976) of T6 elements: the diagonal of the
     consistent mass, rho int N_a^2 dA (the degree-4 rule, isoparametric), scaled per element so
     that it sums to the element mass rho int dA.  A straight-sided element gets 3/57 of rho A at
     each corner and 16/57 at each midside node; the row-sum lumping would give the corners 0
-    (int N_a dA = 0 for a corner function), which has no explicit dynamics.  rho: (n_el,)."""
+    (int N_a dA = 0 for a corner function), which has no explicit dynamics.  rho: (n_el,); nodes
+    (default tri): the nodes the element masses go to (a periodic mesh's merged nodes; the
+    geometry is always that of tri's own nodes)."""
     tri = np.asarray(tri, dtype=np.int64)
     diag = np.zeros((tri.shape[0], 6))
     area = np.zeros(tri.shape[0])
@@ -118,7 +120,7 @@ def hrz_mass(X, tri, rho, n_nodes):
         area += w
     m_el = diag * (np.asarray(rho) * area / diag.sum(axis=1))[:, None]
     m = np.zeros(n_nodes)
-    np.add.at(m, tri.ravel(), m_el.ravel())
+    np.add.at(m, (tri if nodes is None else np.asarray(nodes)).ravel(), m_el.ravel())
     return m
 
 

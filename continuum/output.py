@@ -32,7 +32,7 @@ def cell_fields(sim):
     direction and the effective moduli (C11, C22, C33, C12, C13, C23 of [S] = C [E, 2E12])."""
     s = sim.cauchy_stress()
     s11, s22, s12 = s[:, 0], s[:, 1], s[:, 2]
-    dmg, ddir, moduli = sim.material.fields(sim.n_el)
+    dmg, ddir, moduli = sim.material_fields()
     return {
         "stress_xx": s11, "stress_yy": s22, "stress_xy": s12,
         "pressure": -0.5 * (s11 + s22),
@@ -105,11 +105,14 @@ def remove_previous(out_dir):
 
 
 def triangle_grid(X, tri):
-    """A pyvista UnstructuredGrid of the reference mesh (z = 0)."""
+    """A pyvista UnstructuredGrid of the reference mesh (z = 0): linear triangles, or quadratic
+    ones (VTK_QUADRATIC_TRIANGLE, the mesh's node order) for 6-node elements."""
     import pyvista as pv
     pts = np.hstack([X, np.zeros((X.shape[0], 1))])
-    cells = np.hstack([np.full((tri.shape[0], 1), 3, dtype=np.int64), tri.astype(np.int64)]).ravel()
-    return pv.UnstructuredGrid(cells, np.full(tri.shape[0], pv.CellType.TRIANGLE, dtype=np.uint8), pts)
+    k = tri.shape[1]
+    cells = np.hstack([np.full((tri.shape[0], 1), k, dtype=np.int64), tri.astype(np.int64)]).ravel()
+    kind = pv.CellType.QUADRATIC_TRIANGLE if k == 6 else pv.CellType.TRIANGLE
+    return pv.UnstructuredGrid(cells, np.full(tri.shape[0], kind, dtype=np.uint8), pts)
 
 
 def fill_grid(grid, cells, points):

@@ -53,6 +53,11 @@ def build_mesh(c):
             msh = mesh_mod.cut_holes(msh, m["holes"])
         except mesh_mod.MeshError as exc:
             raise CaseError(f"{c['_file']}: [mesh] key 'holes': {exc}") from None
+    if m.get("order") == 1 and msh.order == 2:
+        raise CaseError(f"{c['_file']}: [mesh] key 'order': the mesh file has 6-node triangles; expected order = 2 "
+                        "(or no order key) for it")
+    if m.get("order") == 2:
+        msh = mesh_mod.to_quadratic(msh)
     return msh
 
 
@@ -86,12 +91,14 @@ def build_material(c, msh):
     n_theta = mat["n_theta"]
     pat = materials.damage_pattern(mat["damage"])
     _, bb = pat.bins(n_theta)
-    beta = np.tile(bb, (msh.n_elements, 1))
+    points = 3 if msh.order == 2 else 1          # the law's points: one per element, or per integration point
+    beta = np.tile(bb, (points * msh.n_elements, 1))
     for i, r in enumerate(mat.get("damage_region", [])):
         els = _set(c, msh, r["set"], f"material.damage_region.{i}", "element")
-        beta[els] = materials.damage_pattern(r["damage"]).bins(n_theta)[1]
+        beta[(points * np.asarray(els)[:, None] + np.arange(points)).ravel()] = \
+            materials.damage_pattern(r["damage"]).bins(n_theta)[1]
     try:
-        law_obj = materials.granular_from_spec(mat, msh.n_elements, beta)
+        law_obj = materials.granular_from_spec(mat, points * msh.n_elements, beta)
     except ValueError as exc:
         raise CaseError(f"{c['_file']}: [material] {exc}") from None
     return materials.Granular(law_obj, mat["density"])
@@ -318,7 +325,7 @@ def run(c, out_dir=None, progress=True):
     width = _contact_length(sim)
     if width > 0:
         summary["contact_stress_theory_Pa"] = impact_stress_theory(c, sim)
-    damage0 = np.array(sim.material.fields(sim.n_el)[0], dtype=np.float64)
+    damage0 = np.array(sim.material_fields()[0], dtype=np.float64)
 
     def history_row(energies=True):
         e = sim.energies() if energies else None
@@ -330,7 +337,7 @@ def run(c, out_dir=None, progress=True):
             # the probes' own nodes and elements only: a row's cost does not grow with the mesh
             vn = sim.velocity_now(rec["probe_nodes"])
             sig = sim.cauchy_stress(rec["probe_elems"])
-            dmg = sim.material.damage(rec["probe_elems"])
+            dmg = sim.element_damage(rec["probe_elems"])
             for k in range(len(rec["probe_nodes"])):
                 row += [vn[k, 0], vn[k, 1], sig[k, 0], sig[k, 1], sig[k, 2], float(dmg[k])]
         out.history([x if x == "" else float(x) for x in row])
@@ -449,7 +456,7 @@ def summarise(c, sim, rec, summary, status, damage0, width, max_contact, contact
         ch = np.array(contact_hist)
         # median over the history rows with the interface closed: the plateau rho c v / 2
         summary["contact_stress_median_Pa"] = float(np.median(ch[ch > 0])) if np.any(ch > 0) else 0.0
-    dmg = np.asarray(sim.material.fields(sim.n_el)[0], dtype=np.float64)
+    dmg = np.asarray(sim.material_fields()[0], dtype=np.float64)
     summary["max_damage"] = float(np.max(dmg)) if dmg.size else 0.0
     griffith = c["material"]["model"] == "granular" and c["material"]["griffith"] != "off"
     grown = dmg - damage0
@@ -505,7 +512,7 @@ def impact_stress_theory(c, sim):
     n = sim._ct[2].mean(axis=0)
     n /= np.linalg.norm(n)
     mat = sim.material
-    C = mat.C if mat.kind == 0 else materials.law.voigt_array(mat.law)[sim.mesh.elem_sets[body][0]]
+    C = mat.C if mat.kind == 0 else materials.law.voigt_array(mat.law)[sim.law_points([sim.mesh.elem_sets[body][0]])[0, 0]]
     Mp, _ = materials.wave_moduli(C, math.atan2(n[1], n[0]))
     rho = mat.density
     return float(rho * math.sqrt(Mp / rho) * abs(v @ n) / 2)

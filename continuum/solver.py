@@ -129,7 +129,7 @@ class Solver:
         rho = material.density
         if self.order == 2:
             # HRZ: the consistent mass's diagonal scaled to the element mass (row sums give the corners 0)
-            self.mass = kernels_t6.hrz_mass(X, tri, np.full(self.n_el, rho), self.n_nodes)
+            self.mass = kernels_t6.hrz_mass(X, mesh.tri, np.full(self.n_el, rho), self.n_nodes, nodes=tri)
             self.ptr, self.idx = np.zeros(1, np.int64), np.zeros(0, np.int32)
         else:
             self.mass = kernels.lumped_mass(tri, area, np.full(self.n_el, rho), self.n_nodes)
