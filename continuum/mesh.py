@@ -406,7 +406,7 @@ def add_set(mesh, name, spec, where):
     bnd = mesh.boundary_edges()
     inside = np.zeros(mesh.n_nodes, dtype=bool)
     inside[nodes] = True
-    edges = bnd[inside[bnd].all(axis=1)]
+    edges = bnd[inside[bnd[:, 0]] & inside[bnd[:, 1]]]       # by the corners (a 6-node edge keeps its mid)
     if nodes.size == 0 and elems.size == 0:
         raise MeshError(f"{where}: set {name!r} selects no node and no element")
     mesh.node_sets[name] = nodes

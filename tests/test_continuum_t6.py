@@ -152,3 +152,231 @@ def test_hrz_masses_positive_and_sum_to_rho_a(mat):
     sim = solver.Solver(m, mat)
     assert sim.mass.min() > 0
     assert np.isclose(sim.mass.sum(), RHO * 1.0, rtol=1e-12)
+
+
+# --- energy -----------------------------------------------------------------------------------------
+
+def test_energy_conserved_free_body(mat):
+    """Free elastic T6 body, smooth initial velocity, no viscosity: the central difference
+    conserves exactly (for a linear system) I_n = sum m v^{n-1/2} . v^{n+1/2} / 2 + U(u^n), with
+    U the strain energy over the integration points; its relative drift over 3000 steps stays
+    below 1e-6 (the amplitude keeps the strain near 1e-7, so St Venant-Kirchhoff's geometric
+    terms change I by less than that), while the energy moves between kinetic and strain."""
+    m = distorted_t6(n=5, amp=0.05, seed=4)
+    sim = solver.Solver(m, mat)
+    x, y = m.X[:, 0], m.X[:, 1]
+    sim.v[:, 0] = 1e-3 * np.sin(np.pi * x) * np.cos(np.pi * y)
+    sim.v[:, 1] = -5e-4 * np.cos(np.pi * x) * np.sin(2 * np.pi * y)
+    sim._prepare()
+
+    def invariant():
+        v_next = sim.v + sim.dt * sim.minv[:, None] * sim.fT.sum(axis=0)
+        return 0.5 * np.sum(sim.mass[:, None] * sim.v * v_next) + sim.energies()["internal"]
+
+    i0 = invariant()
+    drift, share = [], []
+    for _ in range(30):
+        sim.advance(100)
+        drift.append(invariant() / i0 - 1)
+        share.append(sim.energies()["internal"] / i0)
+    assert max(share) > 0.3
+    assert np.abs(drift).max() < 1e-6
+
+
+# --- critical step --------------------------------------------------------------------------------
+
+def critical_step_of_operator(sim):
+    """2 / sqrt(lambda_max(M^-1 K)) of the assembled lumped system, lambda_max by Lanczos
+    iteration (scipy eigsh) on M^-1/2 K M^-1/2 with K u from the solver's internal forces at a
+    small displacement (linear regime)."""
+    import scipy.sparse.linalg as sla
+    sim._prepare()
+    live = sim.mass > 0
+    s = 1.0 / np.sqrt(sim.mass[live])
+    amp = 1e-9
+
+    def matvec(x):
+        sim.u[:] = 0.0
+        sim.u[live] = amp * x.reshape(-1, 2) * s[:, None]
+        sim._run(0)
+        return (-sim.fT.sum(axis=0)[live] * s[:, None] / amp).ravel()
+
+    n = 2 * int(live.sum())
+    lam = sla.eigsh(sla.LinearOperator((n, n), matvec=matvec, dtype=float), k=1, which="LA", tol=1e-8,
+                    return_eigenvectors=False)[0]
+    sim.u[:] = 0.0
+    return 2.0 / np.sqrt(lam)
+
+
+@pytest.mark.parametrize("shape, low", [("structured", 0.78), ("disk", 0.70), ("perturbed", 0.50),
+                                        ("distorted", 0.35)])
+def test_time_step_below_the_true_critical_step(shape, low):
+    """dt at safety 1 (T6_FACTOR h / c) is at most the assembled system's critical step, and not
+    far below it: >= 78 % of it on the structured mesh, 70 % on the near-equilateral disk, 50 % and
+    35 % on meshes whose corners were moved by up to 16 % and 40 % of the element size (the
+    smallest corner height of a skewed element falls faster than its eigenvalue rises)."""
+    m = {"structured": lambda: mesh.to_quadratic(mesh.rectangle(0, 1, 0, 1, 6, 6)),
+         "disk": lambda: mesh.to_quadratic(mesh.disk(1.0, 5)),
+         "perturbed": lambda: distorted_t6(n=6, amp=0.04, seed=5),
+         "distorted": lambda: distorted_t6(n=6, amp=0.1, seed=6)}[shape]()
+    for nu in (0.25, 0.45):
+        sim = solver.Solver(m, materials.Elastic(E, nu, RHO), safety=1.0)
+        ratio = sim.dt / critical_step_of_operator(sim)
+        assert low <= ratio <= 1.0, (nu, ratio)
+
+
+# --- dispersion -------------------------------------------------------------------------------------
+
+def lagrange_element(Xe, C):
+    """Stiffness (2 n x 2 n, dofs (u0x, u0y, u1x, ...)) of a straight triangle with n = 3 or 6
+    nodes, from the monomial basis (1, x, y[, x^2, xy, y^2]) fitted to its nodes and integrated
+    by the edge-midpoint rule (exact to degree 2): an element written apart from kernels_t6."""
+    n = len(Xe)
+
+    def mono(p):
+        return np.array([1, p[0], p[1], p[0] ** 2, p[0] * p[1], p[1] ** 2][:n])
+
+    coef = np.linalg.inv(np.array([mono(p) for p in Xe]))
+
+    def grad(p):
+        return np.array([[0, 1, 0, 2 * p[0], p[1], 0][:n], [0, 0, 1, 0, p[0], 2 * p[1]][:n]]) @ coef
+
+    e1, e2 = Xe[1] - Xe[0], Xe[2] - Xe[0]
+    area = 0.5 * abs(e1[0] * e2[1] - e1[1] * e2[0])
+    K = np.zeros((2 * n, 2 * n))
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        g = grad(0.5 * (Xe[a] + Xe[b]))
+        B = np.zeros((3, 2 * n))
+        B[0, 0::2], B[1, 1::2], B[2, 0::2], B[2, 1::2] = g[0], g[1], g[1], g[0]
+        K += area / 3 * B.T @ C @ B
+    return K, area
+
+
+def node_class(X, h):
+    """Nodes of the square lattice of spacing h: corner 0, bottom-edge mid 1, left-edge mid 2,
+    square-centre mid 3 (positions mod h)."""
+    fx, fy = np.round(2 * X[:, 0] / h).astype(int) % 2, np.round(2 * X[:, 1] / h).astype(int) % 2
+    return fx + 2 * fy
+
+
+def bloch_modes(order, h, C, k):
+    """Eigen-pairs of the lumped-mass unit cell (one square of two triangles, periodic in x with
+    the Bloch phase exp(i k h) and in y with phase 1): the dense 8 x 8 (T6) or 2 x 2 (P1)
+    problem K(k) phi = omega^2 M phi; lumped masses rho A / 3 (P1), 3/57 and 16/57 rho A (T6).
+    Returns omega^2 (ascending), the modes (classes, 2) and their x-polarisation."""
+    cell = mesh.rectangle(0, h, 0, h, 1, 1)
+    if order == 2:
+        cell = mesh.to_quadratic(cell)
+    n_cls = 4 if order == 2 else 1
+    K = np.zeros((2 * n_cls, 2 * n_cls), complex)
+    M = np.zeros(2 * n_cls)
+    w = np.array([3, 3, 3, 16, 16, 16]) / 57 if order == 2 else np.full(3, 1 / 3)
+    for t in cell.tri:
+        Xe = cell.X[t]
+        Ke, area = lagrange_element(Xe, C)
+        cls = node_class(Xe, h)
+        P = np.zeros((2 * len(t), 2 * n_cls), complex)
+        for a in range(len(t)):
+            for d in range(2):
+                P[2 * a + d, 2 * cls[a] + d] = np.exp(1j * k * h * np.floor(Xe[a, 0] / h + 1e-9))
+            M[2 * cls[a]:2 * cls[a] + 2] += w[a] * RHO * area
+        K += P.conj().T @ Ke @ P
+    s = 1 / np.sqrt(M)
+    lam, vec = np.linalg.eigh(s[:, None] * K * s[None, :])
+    vec = s[:, None] * vec
+    px = np.sum(np.abs(vec[0::2]) ** 2, axis=0) / np.sum(np.abs(vec) ** 2, axis=0)
+    return lam, vec.T.reshape(-1, n_cls, 2), px
+
+
+@pytest.mark.parametrize("wave", ["p", "s"])
+@pytest.mark.parametrize("order", [1, 2])
+def test_dispersion_against_the_bloch_unit_cell(mat, order, wave):
+    """A plane wave along x on a periodic strip: the acoustic Bloch mode of the unit cell (built
+    here from an independent element) laid on the strip's nodes is an eigenvector of the
+    solver's M^-1 K in the interior, and the solver's Rayleigh quotient u.Ku / u.Mu equals the
+    cell's omega^2 (to 1e-7): the phase speed omega / k per elements per wavelength.  Measured:
+    T6 p 0.9899 / 0.9970 / 0.9992 c at 4 / 8 / 16 elements per wavelength, s 0.9952 / 0.9989 /
+    0.9997 c_s; P1 the known c sin(kh/2)/(kh/2): 0.9003 / 0.9745 / 0.9936 (p and s alike)."""
+    h = 1e-3
+    n = 16
+    m = mesh.rectangle(0, n * h, 0, 4 * h, n, 4)
+    if order == 2:
+        m = mesh.to_quadratic(m)
+    sim = solver.Solver(m, mat, periodic=True)
+    sim._prepare()
+    live = sim.mass > 0
+    inner = live & (m.X[:, 1] > 0.6 * h) & (m.X[:, 1] < 3.4 * h)
+    cls = node_class(m.X, h)
+    c = np.sqrt((mat.C[0, 0] if wave == "p" else mat.C[2, 2]) / RHO)
+    # strains of 6e-6 (p) and 6e-8 (s): the geometric terms (relative ~ strain^2 for p in the
+    # quotient, ~ strain for s) and the round-off of E = (F^T F - I)/2 (1e-16 / strain) stay below 1e-7
+    amp = 1e-9 if wave == "p" else 1e-11
+    speeds = {}
+    for per_wavelength in (4, 8, 16):
+        k = 2 * np.pi / (per_wavelength * h)
+        lam, modes, px = bloch_modes(order, h, mat.C, k)
+        j = [i for i in np.argsort(lam) if (px[i] > 0.5) == (wave == "p")][0]    # the acoustic branch
+        phi = modes[j] / modes[j][0, 0 if wave == "p" else 1]
+        u = amp * np.real(phi[cls] * np.exp(1j * k * h * np.floor(m.X[:, 0] / h + 1e-9))[:, None])
+        sim.u[:] = u
+        sim._run(0)
+        Ku = -sim.fT.sum(axis=0)
+        rq = np.sum(Ku[live] * u[live]) / np.sum(sim.mass[live, None] * u[live] ** 2)
+        assert rq / lam[j] - 1 == pytest.approx(0.0, abs=1e-7)
+        res = Ku - lam[j] * sim.mass[:, None] * u
+        assert np.abs(res[inner]).max() < 1e-5 * np.abs(Ku[live]).max()
+        speeds[per_wavelength] = np.sqrt(rq) / k / c
+    sim.u[:] = 0.0
+    if order == 1:
+        for p, s in speeds.items():
+            x = np.pi / p
+            assert s == pytest.approx(np.sin(x) / x, rel=1e-6)
+    else:
+        assert speeds[4] > 0.985 and speeds[16] > 0.999
+        # second order in h (the HRZ lumping): the error falls ~ 4x per halving
+        assert 3.0 < (1 - speeds[8]) / (1 - speeds[16]) < 4.5
+
+
+# --- convergence ------------------------------------------------------------------------------------
+
+def standing_wave_l2_error(mat, order, ny):
+    """u_y = A sin(pi y / L) sin(w t) in a column (fixed ends, x fixed): the relative L2 error of
+    the displacement over the domain (6-point rule) after a quarter period."""
+    L = 0.1
+    h = L / ny
+    m = mesh.rectangle(0, 2 * h, 0, L, 2, ny)
+    if order == 2:
+        m = mesh.to_quadratic(m)
+    sim = solver.Solver(m, mat, periodic=True, safety=0.5)
+    ends = np.nonzero((m.X[:, 1] < 1e-9) | (m.X[:, 1] > L * (1 - 1e-9)))[0]
+    sim.fixed(ends, "y")
+    sim.fixed(np.arange(m.n_nodes), "x")
+    w = np.pi * np.sqrt(mat.C[1, 1] / RHO) / L
+    V = 1e-3
+    sim.v[:, 1] = V * np.sin(np.pi * m.X[:, 1] / L) * np.cos(-0.5 * sim.dt * w)
+    sim.run(0.25 * 2 * np.pi / w, every=50)
+    err = ref = 0.0
+    Xe = m.X[m.tri]
+    p = Xe[:, :3]
+    area = 0.5 * np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                        - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    for (xi, eta), wq in zip(kernels_t6.MASS_POINTS, kernels_t6.MASS_WEIGHTS):
+        N = kernels_t6.shape_functions(xi, eta) if order == 2 else np.array([1 - xi - eta, xi, eta])
+        y = np.einsum("a,ea->e", N, Xe[:, :, 1])
+        uh = np.einsum("a,ea->e", N, sim.u[sim.tri, 1])
+        ue = V / w * np.sin(np.pi * y / L) * np.sin(w * sim.t)
+        err += np.sum(wq * area * (uh - ue) ** 2)
+        ref += np.sum(wq * area * ue ** 2)
+    return np.sqrt(err / ref)
+
+
+def test_convergence_order_of_a_standing_wave(mat):
+    """L2 error of a smooth transient against the exact solution, ny = 5, 10, 20: P1 converges
+    at order 2.0 and T6 at order ~1.9-2.0 (the HRZ mass's O(h^2) dispersion; 3.0-3.8x smaller
+    than P1 on the same elements: 6.6e-3, 1.8e-3, 4.7e-4 against 2.1e-2, 5.1e-3, 1.4e-3)."""
+    p1 = np.array([standing_wave_l2_error(mat, 1, n) for n in (5, 10, 20)])
+    t6 = np.array([standing_wave_l2_error(mat, 2, n) for n in (5, 10, 20)])
+    r1, r2 = np.log2(p1[:-1] / p1[1:]), np.log2(t6[:-1] / t6[1:])
+    assert np.all((r1 > 1.8) & (r1 < 2.2)), r1
+    assert np.all((r2 > 1.75) & (r2 < 2.3)), r2
+    assert np.all(t6 < p1 / 2.5), (t6, p1)
