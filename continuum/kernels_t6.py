@@ -124,6 +124,26 @@ def hrz_mass(X, tri, rho, n_nodes, nodes=None):
     return m
 
 
+def point_positions(X, tri):
+    """Reference positions of the integration points, (3 n_el, 2), point q of element e at row
+    3 e + q (e.g. for an initial stress that varies with depth)."""
+    N = np.array([shape_functions(*p) for p in GAUSS_POINTS])
+    return np.einsum("qa,eai->eqi", N, X[np.asarray(tri)]).reshape(-1, 2)
+
+
+def consistent_nodal_weights(X, tri, nodes=None):
+    """int N_a dA per node (the consistent load of a unit body force): 0 at the corners and A/3 at
+    the midside nodes of a straight element (the 3-point rule is exact for N_a); nodes as in
+    hrz_mass."""
+    tri = np.asarray(tri, dtype=np.int64)
+    w = np.zeros((tri.shape[0], 6))
+    for xi, eta in GAUSS_POINTS:
+        w += (_jacobians(X, tri, xi, eta)[2] / 6.0)[:, None] * shape_functions(xi, eta)[None, :]
+    out = np.zeros(X.shape[0])
+    np.add.at(out, (tri if nodes is None else np.asarray(nodes)).ravel(), w.ravel())
+    return out
+
+
 def edge_weights():
     """int N dl / length of the three nodes (a, b, mid) of a straight T6 edge: 1/6, 1/6, 2/3
     (the consistent nodal load of a uniform traction)."""
@@ -191,9 +211,9 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
         if released:
             w_frac += wq * kernels.fracture_work((F11, F12, F21, F22), Fd, dt, Sb11, Sb22, Sb12, S11, S22, S12)
         if has_s0:
-            S11 += S0[e, 0]
-            S22 += S0[e, 1]
-            S12 += S0[e, 2]
+            S11 += S0[k, 0]
+            S22 += S0[k, 1]
+            S12 += S0[k, 2]
         if store:
             S_out[k, 0] = S11
             S_out[k, 1] = S22
@@ -222,7 +242,7 @@ def element_stage_scatter(tri, G6, u, v, fT, kind, voigt, beta, gvoigt, bound, p
     bad_dt = 0
     p_visc = 0.0
     w_frac = 0.0
-    has_s0, visc, closure = kernels.stage_switches(n, S0, b1, b2, kind, params)
+    has_s0, visc, closure = kernels.stage_switches(N_POINTS * n, S0, b1, b2, kind, params)   # S0 per point
     for t in prange(n_chunks):
         lo = (t * n) // n_chunks
         hi = ((t + 1) * n) // n_chunks

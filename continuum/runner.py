@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import case as case_mod
-from . import materials, mesh as mesh_mod, picking, probes
+from . import kernels_t6, materials, mesh as mesh_mod, picking, probes
 from .case import CaseError
 from .output import HISTORY_ENERGIES, Output
 from .solver import InstabilityError, Solver
@@ -111,7 +111,9 @@ def initial_stress(c, msh, rho):
     if s["kind"] == "uniform":
         return np.tile(np.asarray(s["stress"], dtype=np.float64), (msh.n_elements, 1))
     g = np.asarray(c["solver"]["gravity"], dtype=np.float64)
-    depth = np.maximum(s["surface_y"] - msh.centroids()[:, 1], 0.0)
+    # at the law's points: the element centroids, or the integration points of 6-node triangles
+    y = kernels_t6.point_positions(msh.X, msh.tri)[:, 1] if msh.order == 2 else msh.centroids()[:, 1]
+    depth = np.maximum(s["surface_y"] - y, 0.0)
     syy = -rho * abs(g[1]) * depth           # compression negative; equilibrates gravity g_y < 0
     return np.column_stack([s["k0"] * syy, syy, np.zeros_like(syy)])
 

@@ -143,8 +143,11 @@ class Solver:
         self.vold = np.zeros((self.n_nodes, 2))
         self.gravity = np.array(gravity, dtype=np.float64)
         self.S0 = np.zeros((0, 3)) if initial_stress is None else np.ascontiguousarray(initial_stress, dtype=np.float64)
-        if self.S0.shape[0] not in (0, self.n_el):
-            raise ValueError(f"initial stress must have shape ({self.n_el}, 3)")
+        if self.S0.shape[0] not in (0, self.n_el, self.n_points * self.n_el):
+            raise ValueError(f"initial stress must have shape ({self.n_el}, 3)"
+                             + (f" or ({self.n_points * self.n_el}, 3) (per integration point)" if self.order == 2 else ""))
+        if self.order == 2 and self.S0.shape[0] == self.n_el:
+            self.S0 = np.repeat(self.S0, self.n_points, axis=0)      # the element's value at its three points
         self.b1, self.b2 = float(bulk_viscosity[0]), float(bulk_viscosity[1])
         self.safety = float(safety)
         # numba threads: at most NUMBA_NUM_THREADS; small meshes run on one thread, since a parallel
@@ -169,6 +172,8 @@ class Solver:
         self._tr, self._dp, self._vb = [], [], []
         self._ct = None
         self._prepared = False
+        if self.order == 2 and np.any(self.gravity):
+            self._consistent_gravity(mesh.tri, tri)
         # steps between re-evaluations of the critical step of the deformed mesh (kernels.critical_length);
         # between them every element still checks its own critical step every step
         self.dt_check_every = 200
@@ -251,6 +256,17 @@ class Solver:
             return nodes
         return np.unique(self._to_master[nodes])
 
+    def _consistent_gravity(self, tri_geometry, tri_nodes):
+        """T6 gravity: the node stage accelerates every node by g (force m_a g with the HRZ mass);
+        the consistent body force is rho g int N_a dA (corners 0, midside nodes rho g A / 3 for a
+        straight element).  Their difference, which sums to zero (the same total weight), is
+        added as dead nodal loads, so that a geostatic stress (linear in depth, at the
+        integration points) is in equilibrium with the weight."""
+        w = kernels_t6.consistent_nodal_weights(self.mesh.X, tri_geometry, nodes=tri_nodes)
+        d = self.material.density * w - self.mass
+        nodes = np.flatnonzero(np.abs(d) > 1e-14 * self.mass.max())
+        self.nodal_loads(nodes, d[nodes, None] * self.gravity[None, :], ([0.0], [1.0]))
+
     def velocity_bc(self, nodes, component, table):
         """Prescribed velocity component ('x' or 'y', 0 or 1) of nodes with a time table (t, v)."""
         d = {"x": 0, "y": 1, 0: 0, 1: 1}[component]
@@ -264,8 +280,9 @@ class Solver:
     def nodal_loads(self, nodes, vectors, table):
         """Dead nodal loads vectors (k, 2) (N per m thickness) scaled by the time table."""
         k = self.tables.add(table)
-        for i, f in zip(np.asarray(nodes), np.asarray(vectors)):
-            self._tr.append((self._master([i])[0], f[0], f[1], k))
+        nodes = self._to_master[np.asarray(nodes, dtype=np.int64)]     # periodic slaves act through their masters
+        f = np.asarray(vectors, dtype=np.float64).reshape(-1, 2)
+        self._tr.extend(zip(nodes.tolist(), f[:, 0].tolist(), f[:, 1].tolist(), [k] * len(nodes)))
 
     def traction(self, edges, vector, table):
         """Traction (Pa) on boundary edges, lumped half to each end node (T6 edges (a, b, mid):

@@ -380,3 +380,184 @@ def test_convergence_order_of_a_standing_wave(mat):
     assert np.all((r1 > 1.8) & (r1 < 2.2)), r1
     assert np.all((r2 > 1.75) & (r2 < 2.3)), r2
     assert np.all(t6 < p1 / 2.5), (t6, p1)
+
+
+# --- boundary conditions -----------------------------------------------------------------------------
+
+def test_traction_consistent_edge_loads_and_impulse(mat):
+    """A uniform traction on a T6 edge set: each edge gives 1/6, 1/6, 2/3 of t l to (a, b, mid)
+    (so a corner between two edges gets 1/3); on a free body the momentum grows by t L per
+    second (the total force, Newton; the loads sum to it)."""
+    m = mesh.to_quadratic(mesh.rectangle(0, 0.04, 0, 0.01, 4, 1))
+    sim = solver.Solver(m, mat)
+    bnd = m.boundary_edges()
+    top = bnd[np.all(m.X[bnd][:, :, 1] > 0.01 - 1e-9, axis=1)]
+    t = np.array([1e5, -2e5])
+    sim.traction(top, t, ([0.0], [1.0]))
+    node, fx, fy = (np.array([r[i] for r in sim._tr]) for i in range(3))
+    per_node = {}
+    for i, f in zip(node, np.column_stack([fx, fy])):
+        per_node[int(i)] = per_node.get(int(i), 0) + f
+    l = 0.01
+    x = {i: m.X[i, 0] for i in per_node}
+    for i, f in per_node.items():
+        on_grid = abs(x[i] / l - round(x[i] / l)) < 1e-9
+        ends = abs(x[i]) < 1e-9 or abs(x[i] - 0.04) < 1e-9
+        share = (1 / 6 if ends else 1 / 3) if on_grid else 2 / 3
+        assert np.allclose(f, share * t * l, rtol=1e-12)
+    sim.run(2e-5, every=50)
+    # the half-step velocities after n steps carry n impulses dt F of the constant load
+    p = np.sum(sim.mass[:, None] * sim.v, axis=0)
+    assert sim.step > 10 and np.allclose(p, t * 0.04 * sim.t, rtol=1e-10)
+
+
+def test_dashpots_absorb_a_p_pulse(mat):
+    """A p-pulse in a periodic T6 column meets the consistent dashpots (1/6, 2/3, 1/6 of l Z) at
+    the top: less than 2 % comes back (a free top returns it whole)."""
+    from continuum import bcs
+
+    def reflected(dashpots):
+        h, ny = 1e-3, 60
+        m = mesh.to_quadratic(mesh.rectangle(0, 2 * h, 0, ny * h, 2, ny))
+        sim = solver.Solver(m, mat, periodic=True)
+        c = np.sqrt(mat.C[1, 1] / RHO)
+        rise = 8 * h / c
+        base = np.flatnonzero(m.X[:, 1] < 1e-9)
+        sim.velocity_bc(base, "y", bcs.pulse(0.01, 4 * rise, rise))
+        sim.fixed(base, "x")
+        if dashpots:
+            bnd = m.boundary_edges()
+            sim.dashpots(bnd[np.all(m.X[bnd][:, :, 1] > (ny - 1e-6) * h, axis=1)])
+        probe = np.flatnonzero(np.abs(m.X[:, 1] - 0.4 * ny * h) < 1e-6 * h)
+        ts, vs = [], []
+
+        def rec(s):
+            ts.append(s.t)
+            vs.append(s.velocity_now(probe)[:, 1].mean())
+
+        sim.run(2.0 * ny * h / c, every=4, callback=rec)
+        ts, vs = np.array(ts), np.array(vs)
+        t_back = 1.6 * ny * h / c
+        return np.abs(vs[ts > t_back - 4 * rise]).max() / np.abs(vs[ts < 0.9 * t_back]).max()
+
+    assert reflected(False) > 0.9
+    assert reflected(True) < 0.02
+
+
+def test_geostatic_t6_column_stays_at_rest():
+    """Gravity with the geostatic stress at the integration points on a T6 column (fixed base,
+    roller sides): at rest, with the exact s_yy = -rho g depth (the stress is linear in depth,
+    in the T6 space; the weight enters as the consistent body force)."""
+    import tomllib
+
+    from continuum import case as case_mod, runner
+    text = """
+[mesh]
+kind = "rectangle"
+x_max = 0.2
+y_max = 1.0
+nx = 2
+ny = 10
+order = 2
+[sets.base]
+y_max = 0.0
+[sets.sides]
+expr = "(x < 1e-9) or (x > 0.2 - 1e-9)"
+[material]
+model = "elastic"
+density = 2000.0
+E = 1e9
+nu = 0.25
+[solver]
+t_end = 2e-3
+b1 = 0.0
+b2 = 0.0
+gravity = [0.0, -9.81]
+[initial_stress]
+kind = "geostatic"
+surface_y = 1.0
+k0 = 0.3333333333333333
+[[bc]]
+set = "base"
+type = "fixed"
+[[bc]]
+set = "sides"
+type = "fixed"
+component = "x"
+"""
+    sim, _ = runner.build(case_mod.from_dict(tomllib.loads(text), name="geostatic.toml"))
+    sim.run(2e-3, every=200)
+    assert np.abs(sim.v).max() < 1e-9 * 9.81 * 2e-3
+    y = kernels_t6.point_positions(sim.mesh.X, sim.mesh.tri)[:, 1]
+    assert np.allclose(sim.S[:, 1], -2000 * 9.81 * (1.0 - y), rtol=1e-9, atol=1e-6)
+
+
+# --- the shipped cases at order 2, output, case keys ------------------------------------------------
+
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+
+
+def run_case(name, tmp_path, *overrides):
+    from continuum import case, runner
+    c = case.load(ROOT / "cases" / name, ["mesh.order=2", "output.png=false", *overrides])
+    return runner.run(c, tmp_path / name, progress=False)
+
+
+@pytest.mark.parametrize("name", ["plane_wave_p", "plane_wave_s"])
+def test_plane_wave_cases_at_order_2(tmp_path, name):
+    """The shipped wave cases on T6: the picked speed within 1 % of the Eq. 8 theory (measured
+    0.9996 p and 0.9998 s at the shipped size), and the VTU has quadratic cells that pyvista and
+    meshio read back (triangle6), with the element fields."""
+    import meshio
+    import pyvista as pv
+    s = run_case(name, tmp_path)
+    assert s["status"] == "ok"
+    assert s["measured_over_theory"] == pytest.approx(1.0, abs=0.01)
+    f = sorted((tmp_path / name / "vtu").glob("*.vtu"))[-1]
+    g = pv.read(f)
+    assert g.n_cells == s["n_elements"] and set(g.celltypes) == {pv.CellType.QUADRATIC_TRIANGLE}
+    assert g.n_points == s["n_nodes"]
+    m = meshio.read(f)
+    assert [b.type for b in m.cells] == ["triangle6"] and len(m.cell_data["damage"][0]) == s["n_elements"]
+    d = m.cell_data["damage"][0]
+    assert d.min() > 0 and np.ptp(d) < 1e-12       # the case-1 pattern, the same at every point (linear regime)
+
+
+def test_plate_impact_case_at_order_2(tmp_path):
+    """T6 flyer and target (contact pairs include the midside nodes): the contact stress is
+    rho c v / 2 within 1 %, the spall band straddles the flyer's thickness, energy closes."""
+    s = run_case("plate_impact", tmp_path, "mesh.ny=200", "mesh.nx=4")
+    assert s["status"] == "ok"
+    assert s["contact_stress_median_Pa"] / s["contact_stress_theory_Pa"] == pytest.approx(1, abs=0.01)
+    assert s["spall_band_m"][0] < s["spall_theory_m"] < s["spall_band_m"][1]
+    assert abs(s["energy_balance_error"]) < 2e-3
+
+
+def test_disk_and_buried_source_cases_at_order_2(tmp_path):
+    """The Brazilian disk (coarse, short) and the buried source (coarse, short) run on T6: the
+    disk's centre is in tension sxx and compression syy (the split's stress state) and its energy
+    balance closes; the source cracks the rock around the cavity."""
+    import csv
+    s = run_case("brazilian_disk", tmp_path, "mesh.n_rings=12", "solver.t_end=6e-5", "output.every=6e-5")
+    assert s["status"] == "ok" and abs(s["energy_balance_error"]) < 1e-3
+    row = list(csv.DictReader(open(tmp_path / "brazilian_disk" / "history.csv")))[-1]
+    assert float(row["p0_sxx"]) > 0 > float(row["p0_syy"])
+    s = run_case("buried_source", tmp_path, "mesh.nx=100", "mesh.ny=50", "mesh.holes=[[0.0, -0.5, 0.1]]",
+                 "sets.borehole.expr='hypot(x, y + 0.5) < 0.13'", "solver.t_end=6e-5", "output.every=6e-5")
+    assert s["status"] == "ok" and s["damaged_elements"] > 0
+
+
+def test_order_key_is_checked(tmp_path):
+    """[mesh] order: 1 or 2 (else the key is named); a 6-node file mesh with order = 1 is refused."""
+    from continuum import case, runner
+    from continuum.case import CaseError
+    with pytest.raises(CaseError, match=r"\[mesh\] key 'order'.*one of \[1, 2\]"):
+        case.load(ROOT / "cases" / "plane_wave_p", ["mesh.order=3"])
+    import meshio
+    m = mesh.to_quadratic(mesh.rectangle(0, 1, 0, 1, 2, 2))
+    meshio.write(tmp_path / "q.vtu", meshio.Mesh(np.column_stack([m.X, np.zeros(m.n_nodes)]), [("triangle6", m.tri)]))
+    (tmp_path / "case.toml").write_text('[mesh]\nkind = "file"\nfile = "q.vtu"\norder = 1\n'
+                                        '[material]\nmodel = "elastic"\ndensity = 2000.0\nE = 1e9\nnu = 0.25\n'
+                                        '[solver]\nt_end = 1e-6\n')
+    with pytest.raises(CaseError, match=r"key 'order': the mesh file has 6-node triangles"):
+        runner.build(case.load(tmp_path))
