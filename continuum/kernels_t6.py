@@ -189,6 +189,7 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
     bad_dt = 0
     p_visc = 0.0
     w_frac = 0.0
+    PA = PB = PC = (0.0, 0.0, 0.0, 0.0)          # w_q P at the three points
     for q in range(N_POINTS):
         k = N_POINTS * e + q
         wq = G6[e, 13 * q + 12]
@@ -221,12 +222,20 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
         P11, P12, P21, P22, pv = kernels.piola_stress(F11, F12, F21, F22, S11, S22, S12, J, visc, Fd, rho, c, L,
                                                       b1, b2)
         p_visc += wq * pv
-        o = 13 * q
-        for b in range(6):
-            i = tri[e, b]
-            gx, gy = wq * G6[e, o + b], wq * G6[e, o + 6 + b]
-            f[i, 0] -= P11 * gx + P12 * gy
-            f[i, 1] -= P21 * gx + P22 * gy
+        Pw = (wq * P11, wq * P12, wq * P21, wq * P22)
+        if q == 0:
+            PA = Pw
+        elif q == 1:
+            PB = Pw
+        else:
+            PC = Pw
+    # the nodal forces -sum_q w_q P_q grad N_a(q), added once per node
+    for b in range(6):
+        i = tri[e, b]
+        gax, gay, gbx, gby = G6[e, b], G6[e, 6 + b], G6[e, 13 + b], G6[e, 19 + b]
+        gcx, gcy = G6[e, 26 + b], G6[e, 32 + b]
+        f[i, 0] -= PA[0] * gax + PA[1] * gay + PB[0] * gbx + PB[1] * gby + PC[0] * gcx + PC[1] * gcy
+        f[i, 1] -= PA[2] * gax + PA[3] * gay + PB[2] * gbx + PB[3] * gby + PC[2] * gcx + PC[3] * gcy
     return bad_finite, min(bad_dt, 1), p_visc, w_frac
 
 
