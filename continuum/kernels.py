@@ -255,6 +255,21 @@ def point_stress(k, E11, E22, G12, dt, kind, voigt, beta, gvoigt, bound, params,
     return S11, S22, S12, released, Sb11, Sb22, Sb12
 
 
+@njit(cache=True, inline="always")
+def stored_stress(k, S11, S22, S12, S0, has_s0, S_out, store):
+    """S plus the initial stress S0[k] (has_s0), kept in S_out[k] when store: the stress of law
+    point k the forces and the output use."""
+    if has_s0:
+        S11 += S0[k, 0]
+        S22 += S0[k, 1]
+        S12 += S0[k, 2]
+    if store:
+        S_out[k, 0] = S11
+        S_out[k, 1] = S22
+        S_out[k, 2] = S12
+    return S11, S22, S12
+
+
 @njit(cache=True, inline="always", fastmath={"contract"})
 def piola_stress(F11, F12, F21, F22, S11, S22, S12, J, visc, Fd, rho, c, L, b1, b2):
     """First Piola-Kirchhoff stress P = F S, with the bulk-viscosity pressure q pulled back
@@ -310,14 +325,7 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
         Fd = nodal_gradient(e, tri, g, v)
     if released:
         wfrac = area * fracture_work((F11, F12, F21, F22), Fd, dt, Sb11, Sb22, Sb12, S11, S22, S12)
-    if has_s0:
-        S11 += S0[e, 0]
-        S22 += S0[e, 1]
-        S12 += S0[e, 2]
-    if store:
-        S_out[e, 0] = S11
-        S_out[e, 1] = S22
-        S_out[e, 2] = S12
+    S11, S22, S12 = stored_stress(e, S11, S22, S12, S0, has_s0, S_out, store)
     L = 1.0 / math.sqrt(hinv2) if visc else 0.0
     P11, P12, P21, P22, pv = piola_stress(F11, F12, F21, F22, S11, S22, S12, J, visc, Fd, rho, c, L, b1, b2)
     pv *= area

@@ -211,14 +211,7 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
             Fd = point_gradient(e, q, tri, G6, v)
         if released:
             w_frac += wq * kernels.fracture_work((F11, F12, F21, F22), Fd, dt, Sb11, Sb22, Sb12, S11, S22, S12)
-        if has_s0:
-            S11 += S0[k, 0]
-            S22 += S0[k, 1]
-            S12 += S0[k, 2]
-        if store:
-            S_out[k, 0] = S11
-            S_out[k, 1] = S22
-            S_out[k, 2] = S12
+        S11, S22, S12 = kernels.stored_stress(k, S11, S22, S12, S0, has_s0, S_out, store)
         P11, P12, P21, P22, pv = kernels.piola_stress(F11, F12, F21, F22, S11, S22, S12, J, visc, Fd, rho, c, L,
                                                       b1, b2)
         p_visc += wq * pv
@@ -246,17 +239,14 @@ def element_stage_scatter(tri, G6, u, v, fT, kind, voigt, beta, gvoigt, bound, p
     contiguous chunk of elements per thread, each adding into its own nodal array fT[t].
     Returns (status, viscous power, fracture energy released)."""
     n = tri.shape[0]
-    n_chunks = fT.shape[0]
+    has_s0, visc, closure = kernels.stage_switches(N_POINTS * n, S0, b1, b2, kind, params)   # S0 per point
     bad_finite = 0
     bad_dt = 0
     p_visc = 0.0
     w_frac = 0.0
-    has_s0, visc, closure = kernels.stage_switches(N_POINTS * n, S0, b1, b2, kind, params)   # S0 per point
-    for t in prange(n_chunks):
-        lo = (t * n) // n_chunks
-        hi = ((t + 1) * n) // n_chunks
+    for t in prange(fT.shape[0]):
         f = fT[t]
-        for e in range(lo, hi):
+        for e in range((t * n) // fT.shape[0], ((t + 1) * n) // fT.shape[0]):
             bf, bd, pv, wf = element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn,
                                             w, S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv,
                                             S_out, store)

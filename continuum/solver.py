@@ -16,6 +16,11 @@ viscosity (Abaqus/Explicit).  Every step each element checks dt against its curr
 (h_e shrinks at most by sigma_min(F)); at each callback dt is lowered if deformation needs it.
 Threads: one contiguous chunk of elements per thread, each adding into its own nodal force
 array (kernels.element_stage_scatter).
+
+6-node triangles (a mesh whose tri has 6 columns, mesh.to_quadratic): the same solver with the
+T6 element stage (kernels_t6: three integration points, the law at each, law point 3 e + q),
+HRZ lumped mass, the step factor T6_FACTOR, consistent edge loads and dashpot weights
+(1/6, 1/6, 2/3) and consistent gravity; S, stab and the law's arrays are per integration point.
 """
 import functools
 import math
@@ -74,7 +79,8 @@ class Solver:
     central difference): the paper's cycle stress divergence -> velocity -> strain -> constitutive
     update, compiled for many steps per call.
 
-    Arguments: mesh (continuum.mesh.Mesh: X (n, 2) m, tri (m, 3)); material
+    Arguments: mesh (continuum.mesh.Mesh: X (n, 2) m, tri (m, 3), or (m, 6) for 6-node triangles,
+    whose law points are the 3 m integration points); material
     (materials.Elastic or materials.Granular); periodic (left and right sides tied, plane-wave
     conditions); bulk_viscosity (b1, b2), the linear and quadratic coefficients; safety, the
     fraction of the critical step taken; gravity (gx, gy) in m/s^2; initial_stress (n_el, 3)

@@ -448,44 +448,14 @@ def test_geostatic_t6_column_stays_at_rest():
     """Gravity with the geostatic stress at the integration points on a T6 column (fixed base,
     roller sides): at rest, with the exact s_yy = -rho g depth (the stress is linear in depth,
     in the T6 space; the weight enters as the consistent body force)."""
-    import tomllib
-
     from continuum import case as case_mod, runner
-    text = """
-[mesh]
-kind = "rectangle"
-x_max = 0.2
-y_max = 1.0
-nx = 2
-ny = 10
-order = 2
-[sets.base]
-y_max = 0.0
-[sets.sides]
-expr = "(x < 1e-9) or (x > 0.2 - 1e-9)"
-[material]
-model = "elastic"
-density = 2000.0
-E = 1e9
-nu = 0.25
-[solver]
-t_end = 2e-3
-b1 = 0.0
-b2 = 0.0
-gravity = [0.0, -9.81]
-[initial_stress]
-kind = "geostatic"
-surface_y = 1.0
-k0 = 0.3333333333333333
-[[bc]]
-set = "base"
-type = "fixed"
-[[bc]]
-set = "sides"
-type = "fixed"
-component = "x"
-"""
-    sim, _ = runner.build(case_mod.from_dict(tomllib.loads(text), name="geostatic.toml"))
+    raw = {"mesh": {"kind": "rectangle", "x_max": 0.2, "y_max": 1.0, "nx": 2, "ny": 10, "order": 2},
+           "sets": {"base": {"y_max": 0.0}, "sides": {"expr": "(x < 1e-9) or (x > 0.2 - 1e-9)"}},
+           "material": {"model": "elastic", "density": 2000.0, "E": 1e9, "nu": 0.25},
+           "solver": {"t_end": 2e-3, "b1": 0.0, "b2": 0.0, "gravity": [0.0, -9.81]},
+           "initial_stress": {"kind": "geostatic", "surface_y": 1.0, "k0": 1 / 3},
+           "bc": [{"set": "base", "type": "fixed"}, {"set": "sides", "type": "fixed", "component": "x"}]}
+    sim, _ = runner.build(case_mod.from_dict(raw, name="geostatic.toml"))
     sim.run(2e-3, every=200)
     assert np.abs(sim.v).max() < 1e-9 * 9.81 * 2e-3
     y = kernels_t6.point_positions(sim.mesh.X, sim.mesh.tri)[:, 1]
@@ -561,3 +531,24 @@ def test_order_key_is_checked(tmp_path):
                                         '[solver]\nt_end = 1e-6\n')
     with pytest.raises(CaseError, match=r"key 'order': the mesh file has 6-node triangles"):
         runner.build(case.load(tmp_path))
+
+
+def test_unstable_t6_run_stops_with_message(mat):
+    """Twice the element bound's step: the per-point check (or a non-finite state) stops the run
+    with the step and time named, not a silent blow-up."""
+    m = mesh.to_quadratic(mesh.rectangle(0, 0.01, 0, 0.01, 6, 6))
+    sim = solver.Solver(m, mat, safety=2.5)
+    sim.set_velocity(np.arange(m.n_nodes), (0.0, 0.0))
+    sim.v[:] = np.random.default_rng(7).standard_normal(sim.v.shape)
+    with pytest.raises(solver.InstabilityError, match=r"unstable at step \d+, t = "):
+        sim.run(1e-3, every=20)
+
+
+def test_mixed_triangle_orders_in_a_file_are_refused(tmp_path):
+    import meshio
+    m = mesh.to_quadratic(mesh.rectangle(0, 1, 0, 1, 1, 1))
+    f = tmp_path / "mixed.vtu"
+    meshio.write(f, meshio.Mesh(np.column_stack([m.X, np.zeros(m.n_nodes)]),
+                                [("triangle6", m.tri[:1]), ("triangle", m.tri[1:, :3])]))
+    with pytest.raises(mesh.MeshError, match="both 3-node and 6-node triangles"):
+        mesh.read(f)
