@@ -552,3 +552,23 @@ def test_mixed_triangle_orders_in_a_file_are_refused(tmp_path):
                                 [("triangle6", m.tri[:1]), ("triangle", m.tri[1:, :3])]))
     with pytest.raises(mesh.MeshError, match="both 3-node and 6-node triangles"):
         mesh.read(f)
+
+
+@pytest.mark.parametrize("kind", ["case1", "case2"])
+def test_time_step_below_the_true_critical_step_under_anisotropic_damage(kind):
+    """The granular law at the T6 points with the two damage cones of test_continuum_trust
+    turned by 0, 45, 90, 135 degrees (the step factor s per point from the damaged moduli): the
+    step at safety 1 stays below the assembled system's critical step (measured: 0.55-0.78 of it
+    for case 1, 0.45-0.81 for case 2), and above 0.4 of it (not timid)."""
+    from test_continuum_trust import GRANULAR, cone
+
+    from continuum import case, runner
+    ratios = []
+    for psi in (0, 45, 90, 135):
+        raw = {"case": {"name": "block"},
+               "mesh": {"kind": "rectangle", "x_max": 6e-3, "y_max": 6e-3, "nx": 6, "ny": 6, "order": 2},
+               "material": dict(GRANULAR, damage=cone(kind, psi), shear=True),
+               "solver": {"t_end": 1e-5, "b1": 0.0, "b2": 0.0, "safety": 1.0}, "output": {"vtu": False}}
+        sim = runner.build(case.from_dict(raw, base_dir="."))[0]
+        ratios.append(sim.dt / critical_step_of_operator(sim))
+    assert max(ratios) <= 1.0 and min(ratios) > 0.4, ratios
