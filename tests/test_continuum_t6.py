@@ -372,8 +372,8 @@ def standing_wave_l2_error(mat, order, ny):
 
 def test_convergence_order_of_a_standing_wave(mat):
     """L2 error of a smooth transient against the exact solution, ny = 5, 10, 20: P1 converges
-    at order 2.0 and T6 at order ~1.9-2.0 (the HRZ mass's O(h^2) dispersion; 3.0-3.8x smaller
-    than P1 on the same elements: 6.6e-3, 1.8e-3, 4.7e-4 against 2.1e-2, 5.1e-3, 1.4e-3)."""
+    at order 1.9-2.0 and T6 at order 1.8-2.0 (the HRZ mass's O(h^2) dispersion), 3.0-3.2x smaller
+    than P1 on the same elements: 6.5e-3, 1.8e-3, 4.6e-4 against 2.1e-2, 5.5e-3, 1.4e-3."""
     p1 = np.array([standing_wave_l2_error(mat, 1, n) for n in (5, 10, 20)])
     t6 = np.array([standing_wave_l2_error(mat, 2, n) for n in (5, 10, 20)])
     r1, r2 = np.log2(p1[:-1] / p1[1:]), np.log2(t6[:-1] / t6[1:])
@@ -572,3 +572,49 @@ def test_time_step_below_the_true_critical_step_under_anisotropic_damage(kind):
         sim = runner.build(case.from_dict(raw, base_dir="."))[0]
         ratios.append(sim.dt / critical_step_of_operator(sim))
     assert max(ratios) <= 1.0 and min(ratios) > 0.4, ratios
+
+
+def test_one_and_two_chunk_t6_runs_agree(mat):
+    """T6 with one element chunk and with two (two force arrays summed by the node stage, where
+    numba has two threads), bulk viscosity and a velocity condition on: the same run to 1e-9."""
+    from continuum import bcs
+    m = mesh.to_quadratic(mesh.rectangle(0, 0.02, 0, 0.02, 10, 10))
+    out = []
+    for threads in (1, 2):
+        sim = solver.Solver(m, mat, threads=threads, bulk_viscosity=(0.06, 1.2))
+        sim.v[:, 0] = 3.0 * np.sin(np.pi * m.X[:, 1] / 0.02)
+        sim.velocity_bc(np.flatnonzero(m.X[:, 1] < 1e-9), "y", bcs.ramp(-1.0, 2e-6))
+        sim.run(4e-6, every=7)
+        out.append((sim.u.copy(), sim.energies()))
+    assert np.allclose(out[0][0], out[1][0], rtol=1e-9, atol=1e-9 * np.abs(out[0][0]).max())
+    for k in ("kinetic", "internal", "viscous", "external"):
+        assert out[0][1][k] == pytest.approx(out[1][1][k], rel=1e-9)
+    assert out[0][1]["viscous"] > 0
+
+
+def print_dispersion_and_convergence():
+    """The figures of docs/continuum.md (6-node triangles): Bloch phase speeds per elements per
+    wavelength, and the standing wave's L2 errors and orders."""
+    mat = materials.Elastic(E, NU, RHO)
+    h = 1e-3
+    print("phase speed / c, plane waves along x (lumped-mass unit cell, Bloch)")
+    print("elements per wavelength      2       4       8      16")
+    for order in (1, 2):
+        for wave in "ps":
+            c = np.sqrt((mat.C[0, 0] if wave == "p" else mat.C[2, 2]) / RHO)
+            row = []
+            for per_wavelength in (2, 4, 8, 16):
+                k = 2 * np.pi / (per_wavelength * h)
+                lam, _, px = bloch_modes(order, h, mat.C, k)
+                j = [i for i in np.argsort(lam) if (px[i] > 0.5) == (wave == "p")][0]
+                row.append(np.sqrt(lam[j]) / k / c)
+            print(f"{'P1' if order == 1 else 'T6'} {wave}                   " + "  ".join(f"{x:.4f}" for x in row))
+    print("standing p-wave, relative L2 error after a quarter period (ny = 5, 10, 20, 40) and orders")
+    for order in (1, 2):
+        e = np.array([standing_wave_l2_error(mat, order, n) for n in (5, 10, 20, 40)])
+        print(f"{'P1' if order == 1 else 'T6'}", " ".join(f"{x:.3g}" for x in e), "orders",
+              " ".join(f"{x:.2f}" for x in np.log2(e[:-1] / e[1:])))
+
+
+if __name__ == "__main__":
+    print_dispersion_and_convergence()
