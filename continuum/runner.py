@@ -47,15 +47,16 @@ def build_mesh(c):
             raise CaseError(f"{where}: {exc}") from None
         for w in msh.warnings:
             print(f"warning: {c['_file']}: [mesh] {w}", file=sys.stderr)
+        if m.get("order") == 1 and msh.order == 2:
+            raise CaseError(f"{c['_file']}: [mesh] key 'order': the mesh file has 6-node triangles; expected "
+                            "order = 2 (or no order key) for it")
+        m["order"] = m.get("order") or msh.order      # the file's own order (the memory estimate counts its points)
         case_mod.check_size(c, msh.n_nodes, msh.n_elements, c["_file"])
     if m.get("holes"):
         try:
             msh = mesh_mod.cut_holes(msh, m["holes"])
         except mesh_mod.MeshError as exc:
             raise CaseError(f"{c['_file']}: [mesh] key 'holes': {exc}") from None
-    if m.get("order") == 1 and msh.order == 2:
-        raise CaseError(f"{c['_file']}: [mesh] key 'order': the mesh file has 6-node triangles; expected order = 2 "
-                        "(or no order key) for it")
     if m.get("order") == 2:
         msh = mesh_mod.to_quadratic(msh)
     return msh
