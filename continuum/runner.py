@@ -515,7 +515,8 @@ def impact_stress_theory(c, sim):
     n = sim._ct[2].mean(axis=0)
     n /= np.linalg.norm(n)
     mat = sim.material
-    C = mat.C if mat.kind == 0 else materials.law.voigt_array(mat.law)[sim.law_points([sim.mesh.elem_sets[body][0]])[0, 0]]
+    first = sim.law_points([sim.mesh.elem_sets[body][0]])[0, 0]      # the body's first law point
+    C = mat.C if mat.kind == 0 else materials.law.voigt_array(mat.law)[first]
     Mp, _ = materials.wave_moduli(C, math.atan2(n[1], n[0]))
     rho = mat.density
     return float(rho * math.sqrt(Mp / rho) * abs(v @ n) / 2)

@@ -38,11 +38,11 @@ from .bcs import TableSet
 # nu = 0.25) gives 0.981 h/c; 0.95 keeps a margin for less regular meshes.
 CST_FACTOR = 0.95
 # The same for the 6-node triangle with HRZ lumped mass, h the smallest height of its corner
-# triangle: the element bound 2 / sqrt(lambda_max(M_e^-1 K_e)) over h / c is 0.388 (right
-# isosceles), 0.365 (equilateral), 0.351 (an obtuse 1 : 0.3 element) at nu = 0.25 and falls to
+# triangle: the element bound 2 / sqrt(lambda_max(M_e^-1 K_e)) over h / c is 0.383 (right
+# isosceles), 0.365 (equilateral), 0.351 (a slender right triangle, legs 3 : 1) at nu = 0.25,
 # 0.366 / 0.330 / 0.347 at nu = 0.49; the element bound is below the assembled mesh's critical
 # step (the largest element eigenvalue bounds the assembled one), so 0.32 is safe for these
-# shapes (docs/continuum.md, "6-node triangles").
+# shapes (docs/continuum.md, "6-node triangles"; tests/test_continuum_t6.py).
 T6_FACTOR = 0.32
 PARALLEL_MIN_ELEMENTS = 25_000     # elements per thread below which extra threads do not pay
 
@@ -150,8 +150,8 @@ class Solver:
         self.gravity = np.array(gravity, dtype=np.float64)
         self.S0 = np.zeros((0, 3)) if initial_stress is None else np.ascontiguousarray(initial_stress, dtype=np.float64)
         if self.S0.shape[0] not in (0, self.n_el, self.n_points * self.n_el):
-            raise ValueError(f"initial stress must have shape ({self.n_el}, 3)"
-                             + (f" or ({self.n_points * self.n_el}, 3) (per integration point)" if self.order == 2 else ""))
+            per_point = f" or ({self.n_points * self.n_el}, 3) (per integration point)" if self.order == 2 else ""
+            raise ValueError(f"initial stress must have shape ({self.n_el}, 3){per_point}")
         if self.order == 2 and self.S0.shape[0] == self.n_el:
             self.S0 = np.repeat(self.S0, self.n_points, axis=0)      # the element's value at its three points
         self.b1, self.b2 = float(bulk_viscosity[0]), float(bulk_viscosity[1])

@@ -503,18 +503,33 @@ def test_plate_impact_case_at_order_2(tmp_path):
     assert abs(s["energy_balance_error"]) < 2e-3
 
 
-def test_disk_and_buried_source_cases_at_order_2(tmp_path):
-    """The Brazilian disk (coarse, short) and the buried source (coarse, short) run on T6: the
-    disk's centre is in tension sxx and compression syy (the split's stress state) and its energy
-    balance closes; the source cracks the rock around the cavity."""
+def test_brazilian_disk_at_order_2_splits_along_the_loaded_diameter(tmp_path):
+    """The shipped Brazilian disk on T6 (30 rings): the damage (element means over the points)
+    lies along the loaded diameter, over most of it, and nowhere near the sides (measured: 276
+    cracked elements within abs(x) < 0.09 R over 1.62 R); the centre is in tension sxx and
+    compression syy before it splits; the energy balance closes (1.3e-6)."""
     import csv
-    s = run_case("brazilian_disk", tmp_path, "mesh.n_rings=12", "solver.t_end=6e-5", "output.every=6e-5")
+
+    import meshio
+    s = run_case("brazilian_disk", tmp_path, "mesh.n_rings=30", "output.every=1.1e-4")
     assert s["status"] == "ok" and abs(s["energy_balance_error"]) < 1e-3
-    row = list(csv.DictReader(open(tmp_path / "brazilian_disk" / "history.csv")))[-1]
-    assert float(row["p0_sxx"]) > 0 > float(row["p0_syy"])
+    m = meshio.read(sorted((tmp_path / "brazilian_disk" / "vtu").glob("*.vtu"))[-1])
+    d = m.cell_data["damage"][0]
+    xy = m.points[m.cells[0].data[:, :3]].mean(axis=1)
+    cracked = d > d.min() + 0.1
+    R = 0.025
+    assert cracked.sum() > 20
+    assert np.all(np.abs(xy[cracked, 0]) < 0.2 * R) and np.ptp(xy[cracked, 1]) > 1.0 * R
+    rows = list(csv.DictReader(open(tmp_path / "brazilian_disk" / "history.csv")))
+    early = rows[len(rows) // 4]
+    assert float(early["p0_sxx"]) > 0 > float(early["p0_syy"])
+
+
+def test_buried_source_case_at_order_2(tmp_path):
+    """The buried source on a coarse T6 mesh, a short run: the pulse cracks the rock."""
     s = run_case("buried_source", tmp_path, "mesh.nx=100", "mesh.ny=50", "mesh.holes=[[0.0, -0.5, 0.1]]",
                  "sets.borehole.expr='hypot(x, y + 0.5) < 0.13'", "solver.t_end=6e-5", "output.every=6e-5")
-    assert s["status"] == "ok" and s["damaged_elements"] > 0
+    assert s["status"] == "ok" and s["damaged_elements"] > 0 and abs(s["energy_balance_error"]) < 0.05
 
 
 def test_order_key_is_checked(tmp_path):
@@ -618,3 +633,25 @@ def print_dispersion_and_convergence():
 
 if __name__ == "__main__":
     print_dispersion_and_convergence()
+
+
+@pytest.mark.parametrize("corners, expected", [
+    ([[0, 0], [1, 0], [0, 1]], (0.3832, 0.3664)),                      # the rectangle's right isosceles
+    ([[0, 0], [1, 0], [0.5, np.sqrt(3) / 2]], (0.3649, 0.3300)),        # the disk's near-equilateral
+    ([[0, 0], [1, 0], [0.9, 0.3]], (0.3506, 0.3465))])                  # a slender right triangle (3 : 1)
+def test_t6_factor_is_below_the_element_bound(corners, expected):
+    """The element bound of the lumped T6, 2 / sqrt(lambda_max(M_e^-1 K_e)) over h / c (h the
+    smallest corner height, c the p-wave speed), from the independent element of the dispersion
+    test and the HRZ masses 3/57, 16/57: the figures quoted by solver.T6_FACTOR's comment at
+    nu = 0.25 and 0.49, all above T6_FACTOR = 0.32."""
+    Xc = np.array(corners, dtype=float)
+    Xe = np.vstack([Xc, 0.5 * (Xc + Xc[[1, 2, 0]])])
+    for nu, want in zip((0.25, 0.49), expected):
+        C = materials.Elastic(E, nu, RHO).C
+        K, area = lagrange_element(Xe, C)
+        m = np.repeat(np.array([3, 3, 3, 16, 16, 16]) / 57 * RHO * area, 2)
+        lam = np.linalg.eigvalsh(K / np.sqrt(np.outer(m, m))).max()
+        longest = max(np.linalg.norm(Xc[(i + 1) % 3] - Xc[i]) for i in range(3))
+        ratio = 2 / np.sqrt(lam) / ((2 * area / longest) / np.sqrt(C[0, 0] / RHO))
+        assert ratio == pytest.approx(want, abs=1e-4)
+        assert ratio > solver.T6_FACTOR
