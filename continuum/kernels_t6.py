@@ -89,6 +89,20 @@ def reference_geometry(X, tri):
     return G6
 
 
+# where a curved (isoparametric) element must keep a positive Jacobian: the corners, the
+# midside nodes and the integration points
+CHECK_POINTS = ((0.0, 0.0), (1.0, 0.0), (0.0, 1.0), (0.5, 0.0), (0.5, 0.5), (0.0, 0.5)) + GAUSS_POINTS
+
+
+def inverted_elements(X, tri):
+    """The elements whose isoparametric map has det J <= 0 at a corner, a midside node or an
+    integration point (a midside node placed outside its edge's reach folds the element)."""
+    bad = np.zeros(np.shape(tri)[0], dtype=bool)
+    for xi, eta in CHECK_POINTS:
+        bad |= ~(_jacobians(X, np.asarray(tri, dtype=np.int64), xi, eta)[2] > 0)
+    return np.flatnonzero(bad)
+
+
 def corner_heights(X, tri):
     """The smallest height 2 A / (longest edge) of each element's corner triangle."""
     p = X[np.asarray(tri)[:, :3]]

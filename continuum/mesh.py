@@ -248,6 +248,13 @@ def read(path):
     if not tris:
         raise MeshError(f"{path}: no triangles in the mesh (only 3- and 6-node triangles are supported)")
     mesh = Mesh(points, np.concatenate(tris))
+    if mesh.order == 2:
+        from .kernels_t6 import inverted_elements
+        bad = inverted_elements(mesh.X, mesh.tri)
+        if bad.size:
+            raise MeshError(f"{path}: {bad.size} 6-node triangles fold over (the map from the reference triangle has a "
+                            f"non-positive Jacobian), the first element {int(bad[0])}; expected midside nodes between "
+                            "their corners")
     for (dim, tag), nm in sorted(names.items()):
         if (dim, tag) not in used_tags:
             mesh.warnings.append(f"{path}: physical group {nm!r} (dimension {dim}, tag {tag}) has no cells")

@@ -655,3 +655,18 @@ def test_t6_factor_is_below_the_element_bound(corners, expected):
         ratio = 2 / np.sqrt(lam) / ((2 * area / longest) / np.sqrt(C[0, 0] / RHO))
         assert ratio == pytest.approx(want, abs=1e-4)
         assert ratio > solver.T6_FACTOR
+
+
+def test_folded_triangle6_in_a_file_is_refused(tmp_path):
+    """A midside node moved across its element folds the quadratic map: the file is refused with
+    its name and the element, not run."""
+    import meshio
+    m = mesh.to_quadratic(mesh.rectangle(0, 1, 0, 1, 2, 2))
+    X = m.X.copy()
+    e = 3
+    a, b, mid = m.tri[e, 0], m.tri[e, 1], m.tri[e, 3]
+    X[mid] = 0.5 * (X[a] + X[b]) + 0.9 * (X[m.tri[e, 2]] - 0.5 * (X[a] + X[b]))    # next to the opposite corner
+    f = tmp_path / "folded.vtu"
+    meshio.write(f, meshio.Mesh(np.column_stack([X, np.zeros(len(X))]), [("triangle6", m.tri)]))
+    with pytest.raises(mesh.MeshError, match=r"folded\.vtu: .* fold over .*first element"):
+        mesh.read(f)
