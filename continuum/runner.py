@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import case as case_mod
-from . import materials, mesh as mesh_mod, picking, probes, restart as restart_mod
+from . import kernels_t6, materials, mesh as mesh_mod, picking, probes, restart as restart_mod
 from .case import CaseError
 from .output import HISTORY_ENERGIES, Output, history_columns
 from .solver import InstabilityError, Solver
@@ -47,12 +47,18 @@ def build_mesh(c):
             raise CaseError(f"{where}: {exc}") from None
         for w in msh.warnings:
             print(f"warning: {c['_file']}: [mesh] {w}", file=sys.stderr)
+        if m.get("order") == 1 and msh.order == 2:
+            raise CaseError(f"{c['_file']}: [mesh] key 'order': the mesh file has 6-node triangles; expected "
+                            "order = 2 (or no order key) for it")
+        m["order"] = m.get("order") or msh.order      # the file's own order (the memory estimate counts its points)
         case_mod.check_size(c, msh.n_nodes, msh.n_elements, c["_file"])
     if m.get("holes"):
         try:
             msh = mesh_mod.cut_holes(msh, m["holes"])
         except mesh_mod.MeshError as exc:
             raise CaseError(f"{c['_file']}: [mesh] key 'holes': {exc}") from None
+    if m.get("order") == 2:
+        msh = mesh_mod.to_quadratic(msh)
     return msh
 
 
@@ -86,12 +92,14 @@ def build_material(c, msh):
     n_theta = mat["n_theta"]
     pat = materials.damage_pattern(mat["damage"])
     _, bb = pat.bins(n_theta)
-    beta = np.tile(bb, (msh.n_elements, 1))
+    points = 3 if msh.order == 2 else 1          # the law's points: one per element, or per integration point
+    beta = np.tile(bb, (points * msh.n_elements, 1))
     for i, r in enumerate(mat.get("damage_region", [])):
         els = _set(c, msh, r["set"], f"material.damage_region.{i}", "element")
-        beta[els] = materials.damage_pattern(r["damage"]).bins(n_theta)[1]
+        beta[(points * np.asarray(els)[:, None] + np.arange(points)).ravel()] = \
+            materials.damage_pattern(r["damage"]).bins(n_theta)[1]
     try:
-        law_obj = materials.granular_from_spec(mat, msh.n_elements, beta)
+        law_obj = materials.granular_from_spec(mat, points * msh.n_elements, beta)
     except ValueError as exc:
         raise CaseError(f"{c['_file']}: [material] {exc}") from None
     return materials.Granular(law_obj, mat["density"])
@@ -104,7 +112,9 @@ def initial_stress(c, msh, rho):
     if s["kind"] == "uniform":
         return np.tile(np.asarray(s["stress"], dtype=np.float64), (msh.n_elements, 1))
     g = np.asarray(c["solver"]["gravity"], dtype=np.float64)
-    depth = np.maximum(s["surface_y"] - msh.centroids()[:, 1], 0.0)
+    # at the law's points: the element centroids, or the integration points of 6-node triangles
+    y = kernels_t6.point_positions(msh.X, msh.tri)[:, 1] if msh.order == 2 else msh.centroids()[:, 1]
+    depth = np.maximum(s["surface_y"] - y, 0.0)
     syy = -rho * abs(g[1]) * depth           # compression negative; equilibrates gravity g_y < 0
     return np.column_stack([s["k0"] * syy, syy, np.zeros_like(syy)])
 
@@ -334,7 +344,7 @@ def run(c, out_dir=None, progress=True, restart=None, builder=None):
     width = _contact_length(sim)
     if width > 0:
         summary["contact_stress_theory_Pa"] = impact_stress_theory(c, sim)
-    damage0 = resumed["damage0"] if resumed else np.array(sim.material.fields(sim.n_el)[0], dtype=np.float64)
+    damage0 = resumed["damage0"] if resumed else np.array(sim.material_fields()[0], dtype=np.float64)
 
     def history_row(energies=True):
         e = sim.energies() if energies else None
@@ -346,7 +356,7 @@ def run(c, out_dir=None, progress=True, restart=None, builder=None):
             # the probes' own nodes and elements only: a row's cost does not grow with the mesh
             vn = sim.velocity_now(rec["probe_nodes"])
             sig = sim.cauchy_stress(rec["probe_elems"])
-            dmg = sim.material.damage(rec["probe_elems"])
+            dmg = sim.element_damage(rec["probe_elems"])
             for k in range(len(rec["probe_nodes"])):
                 row += [vn[k, 0], vn[k, 1], sig[k, 0], sig[k, 1], sig[k, 2], float(dmg[k])]
         out.history([x if x == "" else float(x) for x in row])
@@ -483,7 +493,7 @@ def summarise(c, sim, rec, summary, status, damage0, width, max_contact, contact
         ch = np.array(contact_hist)
         # median over the history rows with the interface closed: the plateau rho c v / 2
         summary["contact_stress_median_Pa"] = float(np.median(ch[ch > 0])) if np.any(ch > 0) else 0.0
-    dmg = np.asarray(sim.material.fields(sim.n_el)[0], dtype=np.float64)
+    dmg = np.asarray(sim.material_fields()[0], dtype=np.float64)
     summary["max_damage"] = float(np.max(dmg)) if dmg.size else 0.0
     griffith = c["material"]["model"] == "granular" and c["material"]["griffith"] != "off"
     grown = dmg - damage0
@@ -539,7 +549,8 @@ def impact_stress_theory(c, sim):
     n = sim._ct[2].mean(axis=0)
     n /= np.linalg.norm(n)
     mat = sim.material
-    C = mat.C if mat.kind == 0 else materials.law.voigt_array(mat.law)[sim.mesh.elem_sets[body][0]]
+    first = sim.law_points([sim.mesh.elem_sets[body][0]])[0, 0]      # the body's first law point
+    C = mat.C if mat.kind == 0 else materials.law.voigt_array(mat.law)[first]
     Mp, _ = materials.wave_moduli(C, math.atan2(n[1], n[0]))
     rho = mat.density
     return float(rho * math.sqrt(Mp / rho) * abs(v @ n) / 2)
