@@ -1,8 +1,8 @@
 """Time to accuracy on Lamb's problem (cases/lamb_line_load against continuum.lamb's exact
 solution): wall time against the relative L2 error of the surface velocities.
 
-    python bench/bench_accuracy.py [--orders 1 2] [--sizes 260 390 520] [--repeats 3] [--peer]
-                                   [--peer-sizes-1 390 520] [--peer-sizes-2 65 130 195]
+    python bench/bench_accuracy.py [--orders 1 2] [--sizes 260 390 520] [--sizes-2 65 130 195]
+                                   [--repeats 3] [--peer] [--peer-sizes-1 390 520] [--peer-sizes-2 65 130 195]
 
 For each element order (2 only where continuum.mesh.to_quadratic exists, `[mesh] order = 2`;
 otherwise it says so and skips it) and each mesh (NX x NX*5/13 squares of the case's 130 x 50
@@ -110,7 +110,8 @@ def series(label, sizes, run_one):
 def main(argv=None):
     ap = argparse.ArgumentParser(description="time to 2 % L2 on Lamb's problem")
     ap.add_argument("--orders", type=int, nargs="+", default=[1, 2], choices=(1, 2))
-    ap.add_argument("--sizes", type=int, nargs="+", default=[260, 390, 520], help="NX of this code's meshes")
+    ap.add_argument("--sizes", type=int, nargs="+", default=[260, 390, 520], help="NX of this code's P1 meshes")
+    ap.add_argument("--sizes-2", type=int, nargs="+", default=[65, 130, 195], help="NX of this code's T6 meshes")
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--peer", action="store_true", help="also run the Akantu harness")
     ap.add_argument("--peer-sizes-1", type=int, nargs="+", default=[390, 520])
@@ -118,7 +119,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     if a.repeats < 3:
         raise SystemExit("bench_accuracy: --repeats must be >= 3 (a median of at least 3 timed runs)")
-    for nx in a.sizes + a.peer_sizes_1 + a.peer_sizes_2:
+    for nx in a.sizes + a.sizes_2 + a.peer_sizes_1 + a.peer_sizes_2:
         ny_of(nx)
     if a.peer and not PEER_PY.exists():
         raise SystemExit(f"bench_accuracy: no Akantu venv at {PEER_PY}: run the shared peer script "
@@ -139,7 +140,7 @@ def main(argv=None):
                 if first:
                     ours(order, nx, 1, tmp)                 # warm-up: compile or load the kernels
                 return ours(order, nx, a.repeats, tmp)
-            results[label] = series(label, a.sizes, run_one)
+            results[label] = series(label, a.sizes if order == 1 else a.sizes_2, run_one)
         if a.peer:
             for order, sizes in ((1, a.peer_sizes_1), (2, a.peer_sizes_2)):
                 label = f"akantu _triangle_{3 * order}"
@@ -152,6 +153,10 @@ def main(argv=None):
     for label, t in results.items():
         if label != "continuum P1" and t and base:
             print(f"ratio {label} / continuum P1: {t / base:.2f}")
+    peer6 = results.get("akantu _triangle_6")
+    for label in ("continuum P1", "continuum P2"):
+        if results.get(label) and peer6:
+            print(f"ratio {label} / akantu _triangle_6: {results[label] / peer6:.2f}")
     return 0
 
 

@@ -132,3 +132,53 @@ def bench_run(ctx):
     path = ctx.root / "docs" / f"benchmarks-{date}.txt"
     path.write_text("\n".join(lines))
     return {"file": str(path.relative_to(ctx.root))}
+
+
+ACCURACY_COMMAND = "python bench/bench_accuracy.py --peer"
+ACC_ROW_RE = re.compile(r"^(continuum P[12]|akantu _triangle_[36])\s+(\d+)\s+([\d.]+)\s+(\d+)\s+(\d+)\s+(\d+)\s+"
+                        r"([\d.]+)\s+([\d.]+)\s", re.M)
+ACC_TIME_RE = re.compile(r"^time to 2 % L2, (continuum P[12]|akantu _triangle_[36]): ([\d.]+) s", re.M)
+ACC_LOAD_RE = re.compile(r"^load average (before|after): ([\d.]+)", re.M)
+
+
+def latest_accuracy_file(root):
+    files = sorted((root / "docs").glob("accuracy-*.txt"))
+    if not files:
+        raise FileNotFoundError("no docs/accuracy-*.txt: run python docs/regenerate.py --only accuracy_run")
+    return files[-1]
+
+
+def parse_accuracy(text):
+    """Rows (code, NX, h, elements, nodes, steps, wall, L2 %) and the times to 2 % of one raw file."""
+    rows = [{"code": m[0], "nx": int(m[1]), "h_mm": float(m[2]), "elements": int(m[3]), "nodes": int(m[4]),
+             "steps": int(m[5]), "wall_s": float(m[6]), "error_pct": float(m[7])} for m in ACC_ROW_RE.findall(text)]
+    times = {m[0]: float(m[1]) for m in ACC_TIME_RE.findall(text)}
+    load = {m[0]: float(m[1]) for m in ACC_LOAD_RE.findall(text)}
+    if not rows or "continuum P1" not in times:
+        raise ValueError(f"accuracy file: expected rows and the time to 2 % of continuum P1, found {len(rows)} rows, "
+                         f"times {sorted(times)}")
+    return {"rows": rows, "time_to_2pct_s": times, "load": load}
+
+
+@producer("accuracy", "parse docs/accuracy-DATE.txt (raw output of " + ACCURACY_COMMAND + ")", retest=True,
+          volatile=())
+def accuracy(ctx):
+    """Time to 2 % L2 on Lamb's problem for both orders and Akantu's 3- and 6-node triangles."""
+    path = latest_accuracy_file(ctx.root)
+    v = parse_accuracy(path.read_text())
+    v["file"] = str(path.relative_to(ctx.root))
+    print(f"  {v['file']}: {len(v['rows'])} rows, times to 2 %: {v['time_to_2pct_s']}")
+    return v
+
+
+@producer("accuracy_run", ACCURACY_COMMAND + " > docs/accuracy-DATE.txt", expensive=True, after=("accuracy",))
+def accuracy_run(ctx):
+    """Run the time-to-accuracy benchmark (about 10 minutes; the Akantu peer must be installed)."""
+    date = datetime.date.today().isoformat()
+    r = subprocess.run([sys.executable] + ACCURACY_COMMAND.split()[1:], cwd=ctx.root, env=ctx.env(threads=1),
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"`{ACCURACY_COMMAND}` exited {r.returncode}: {r.stderr[-2000:]}")
+    path = ctx.root / "docs" / f"accuracy-{date}.txt"
+    path.write_text(f"$ {ACCURACY_COMMAND}\n{r.stdout}")
+    return {"file": str(path.relative_to(ctx.root))}

@@ -138,3 +138,22 @@ def case_buried_source(ctx):
     t = v["timing"]
     print(f"  {v['n_elements']} elements, {v['steps']} steps, {t['wall_s']:.1f} s wall on {t['threads']} threads")
     return v
+
+
+@producer("case_lamb_line_load", "python -m continuum run cases/lamb_line_load [--set mesh.order=2] && "
+          "python -m continuum.lamb RESULTS")
+def case_lamb_line_load(ctx):
+    """Lamb's problem at the shipped mesh, P1 and T6: the relative L2 error of the surface
+    velocities against the exact solution (continuum.lamb.compare), all receivers and each."""
+    from continuum import lamb
+    v = {}
+    for order in (1, 2):
+        s, out = run_case(ctx, "lamb_line_load", [f"mesh.order={order}", "output.vtu=false"],
+                          tag=f"lamb_line_load_p{order}")
+        setup, t, v_run, v_ex, e = lamb.compare(out)
+        each = [100 * lamb.l2_error(t, v_run[k:k + 1], v_ex[k:k + 1]) for k in range(len(setup["x"]))]
+        v[f"p{order}"] = {"n_elements": s["n_elements"], "n_nodes": s["n_nodes"], "steps": s["steps"],
+                          "error_pct": 100 * e, "receivers_mm": [1e3 * x for x in setup["x"]],
+                          "receiver_error_pct": each, "window_end_us": 1e6 * float(t[-1])}
+        print(f"  P{order}: {s['n_elements']} elements, L2 error {100 * e:.3f} %")
+    return v

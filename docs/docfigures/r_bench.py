@@ -131,3 +131,28 @@ def bench_output_line(e):
             f"against {o['quiet_s']:.2f} s with one row at the end, an overhead of {o['overhead_pct']:.1f} % "
             f"(aim: at most {AIM_OUTPUT_PCT:g} %, {met(o['overhead_pct'] <= AIM_OUTPUT_PCT)}; medians of "
             f"{o['repeats']} runs on a shared machine, so a negative figure is noise).\n")
+
+
+AIM_T6_OVER_AKANTU_T6 = 0.25   # time to 2 % L2 of our T6 over Akantu's _triangle_6, at most
+
+
+@block("accuracy_table", "accuracy")
+def accuracy_table(e):
+    v = e["values"]
+    rows = [(r["code"], r["nx"], f"{r['h_mm']:.3f}", thousands(r["elements"]), thousands(r["nodes"]), r["steps"],
+             f"{r['wall_s']:.3f}", f"{r['error_pct']:.3f}") for r in v["rows"]]
+    t = v["time_to_2pct_s"]
+    times = "; ".join(f"{k} {x:.2f} s" for k, x in t.items())
+    out = (f"\n**Time to 2 % L2 on Lamb's problem** (`python bench/bench_accuracy.py --peer`, one core each, "
+           f"medians of 3 timed runs; load average {v['load'].get('before', float('nan')):.2f} before, "
+           f"{v['load'].get('after', float('nan')):.2f} after; {src(e)}):\n\n"
+           + table(("code / element", "NX", "h (mm)", "elements", "nodes", "steps", "wall (s)", "L2 error (%)"), rows)
+           + f"\n\nTime to reach 2 % (log-log between the bracketing meshes): {times}.")
+    if "continuum P2" in t and "akantu _triangle_6" in t:
+        r = t["continuum P2"] / t["akantu _triangle_6"]
+        out += (f" Our 6-node triangles take **{r:.2f}x** Akantu's 6-node time (aim: at most "
+                f"{AIM_T6_OVER_AKANTU_T6:g}x, {met(r <= AIM_T6_OVER_AKANTU_T6)})")
+        if "continuum P1" in t:
+            out += f"; our 3-node triangles {t['continuum P1'] / t['akantu _triangle_6']:.2f}x"
+        out += "."
+    return out + "\n"

@@ -86,3 +86,16 @@ def continuum_cases_table(p, d, s, pi, bd, bs):
     ]
     return ("\n" + table(("case", "what", "measured"), rows) + "\n\nMeasured by "
             + provenance(p, d, s, pi, bd, bs) + " (`--quiet`, `NUMBA_NUM_THREADS=1` except where stated).\n")
+
+
+@block("lamb_case", "case_lamb_line_load")
+def lamb_case(e):
+    v = e["values"]
+    lines = []
+    for order, name in (("p1", "3-node (P1)"), ("p2", "6-node (T6, `--set mesh.order=2`)")):
+        r = v[order]
+        each = ", ".join(f"{x:+.0f} mm {err:.2f} %" for x, err in zip(r["receivers_mm"], r["receiver_error_pct"]))
+        lines.append(f"- {name}: {thousands(r['n_elements'])} elements, {thousands(r['n_nodes'])} nodes, "
+                     f"{r['steps']} steps: relative L2 error **{r['error_pct']:.3f} %** over the window to "
+                     f"{r['window_end_us']:.2f} us (receivers: {each})")
+    return f"\nThe shipped mesh ({provenance(e)}):\n\n" + "\n".join(lines) + "\n"
