@@ -268,3 +268,16 @@ def test_an_unstable_run_stops_every_rank_at_the_serial_step(tmp_path):
     ss, sp = (json.loads((tmp_path / d / "summary.json").read_text()) for d in "sp")
     assert sp["status"] == ss["status"] == "unstable" and sp["steps"] == ss["steps"]
     assert sp["message"] == ss["message"]
+
+
+@needs_mpi
+def test_two_ranks_equal_the_serial_run_with_6_node_triangles(tmp_path):
+    """The law's state lives per integration point (three per 6-node element): the pieces carry
+    their elements' points, and a cracking run at order 2 equals the serial one."""
+    sets = CASES["plate_impact"] + ["mesh.order=2"]
+    serial, par = tmp_path / "serial", tmp_path / "mpi"
+    assert _run("plate_impact", serial, sets).returncode == 0
+    r = _run("plate_impact", par, sets, ranks=2)
+    assert r.returncode == 0, r.stderr
+    ss, sp = _compare(serial, par)
+    assert ss["damaged_elements"] > 0 and sp["damaged_elements"] == ss["damaged_elements"]

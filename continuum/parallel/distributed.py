@@ -31,7 +31,8 @@ from ..solver import InstabilityError, Solver
 from . import partition
 from .exchange import Halo
 
-STATE = ("u", "v", "S", "fT", "vold", "fe", "energy", "ct_force", "ct_open", "stab", "bc")   # on the ranks only
+STATE = ("u", "v", "S", "fT", "vold", "fe", "energy", "ct_force", "ct_open", "stab", "bc",   # on the ranks only
+         "state_arrays", "state_scalars", "load_state")
 ENERGY_ORDER = ("kinetic", "internal", "external", "viscous", "fracture", "absorbed", "contact")
 
 
@@ -75,9 +76,12 @@ def payload(c, g, piece):
         a, b, n = g._ct
         keep = (g2l[a] >= 0) & (g2l[b] >= 0)
         ct = (g2l[a[keep]], g2l[b[keep]], n[keep])
-    beta = g.material.law.beta[els] if g.material.kind == 1 else None
+    # the law's state and the initial stress live per integration point: one per P1 element,
+    # three per 6-node element (point q of element e is row 3 e + q)
+    rows = els if g.tri.shape[1] == 3 else (3 * np.asarray(els)[:, None] + np.arange(3)).ravel()
+    beta = g.material.law.beta[rows] if g.material.kind == 1 else None
     return dict(piece, X=g.mesh.X[nodes], mass=g.mass[nodes], minv=g.minv[nodes], v=g.v[nodes], dt=g.dt,
-                S0=g.S0[els] if g.S0.shape[0] else None, beta=beta, tables=list(g.tables._tabs),
+                S0=g.S0[rows] if g.S0.shape[0] else None, beta=beta, tables=list(g.tables._tabs),
                 vb=vb, tr=tr, dp=dp, ct=ct)
 
 
@@ -209,13 +213,14 @@ class Rank:
         return self._gather(ids, mine, self.sim.cauchy_stress(pos[mine]) if mine.any() else np.zeros((0, 3)))
 
     def damage(self, elements):
+        """Solver.element_damage of the given (global) elements, on rank 0."""
         ids, pos, mine = self._mine(elements, self.elements)
-        vals = self.sim.material.damage(pos[mine]) if mine.any() else np.zeros(0)
+        vals = self.sim.element_damage(pos[mine]) if mine.any() else np.zeros(0)
         return self._gather(ids, mine, np.asarray(vals, dtype=np.float64))
 
     def fields(self, _=None):
-        """The material's cell fields (damage, direction, moduli) of every element, on rank 0."""
-        dmg, ddir, moduli = self.sim.material.fields(self.sim.n_el)
+        """Solver.material_fields (damage, direction, moduli per element) of every element, on rank 0."""
+        dmg, ddir, moduli = self.sim.material_fields()
         everyone = self.comm.gather((self.elements, np.asarray(dmg, np.float64), np.asarray(ddir, np.float64),
                                      np.asarray(moduli, np.float64)), root=0)
         if self.rank != 0:
@@ -336,6 +341,12 @@ class Distributed:
         return self.command("cauchy_stress", np.arange(self.g.n_el) if elements is None
                             else np.asarray(elements, dtype=np.int64))
 
+    def material_fields(self):
+        return self.command("fields")
+
+    def element_damage(self, elements):
+        return self.command("damage", np.asarray(elements, dtype=np.int64))
+
     def write_pieces(self, out_dir, names):
         """Every rank writes its piece (names[r], relative to out_dir); returns rank 0's grid."""
         return self.command("write_piece", (out_dir, names))
@@ -375,6 +386,9 @@ def main(a, report):
 
     try:
         c = case_mod.load(a.case_dir, a.overrides)
+        if c["output"].get("restart_every"):
+            raise CaseError(f"{c['_file']}: [output] key 'restart_every': checkpoints of a distributed (mpiexec) "
+                            "run are not supported yet; run it serially, or drop the key")
         s = runner.run(c, a.out, progress=not a.quiet, builder=builder)
     except CaseError as exc:
         print(f"error: {exc}", file=sys.stderr)
