@@ -16,13 +16,15 @@ import math
 
 import numpy as np
 
-from constitutive import theory
+from constitutive import damage, theory
 from constitutive.bond import pair_stiffnesses_array
+from constitutive.nonaffine import (NonAffineTensors, orientation_bins, relative_stiffness,
+                                    strain_concentration_tensors)
 
 from .dem import stiffness_distance
 from .materials import Material
-from .sample import sample_statistics, sample_window
-from .statics import BondNetwork, relaxed_moduli
+from .sample import bond_geometry, sample_statistics, sample_window
+from .statics import BondNetwork, bond_operators, relaxed_moduli
 from .waves import WaveSettings
 
 
@@ -69,3 +71,143 @@ def lattice_moduli(kn, ks):
     C33 = sqrt3/4 (kn + ks), independent of the spacing."""
     q = math.sqrt(3.0) / 4.0
     return q * np.array([[3 * kn + ks, kn - ks, 0.0], [kn - ks, 3 * kn + ks, 0.0], [0.0, 0.0, kn + ks]])
+
+
+# --- a DEM sample's relaxed tensor --------------------------------------------------------------
+
+def sample_area(smp):
+    """The area the sample's moduli are averaged over (its bulk area, sample_statistics)."""
+    return float(smp.info.get("area") or sample_statistics(smp)["area"])
+
+
+def bulk_density(smp, material):
+    """Mass per area of the sample's bulk: grain density x solid fraction (as waves.wave_run)."""
+    return material.rho_grain * float(np.sum(np.pi * smp.rad ** 2)) / sample_area(smp)
+
+
+def damaged_network(smp, material, beta_bonds):
+    """The sample's bonds with crack half-widths beta_bonds (one per bond) as a BondNetwork
+    of its intact bonds, their angles, and the intact mask over the sample's bonds."""
+    dem = smp.to_dem(material)
+    dem.set_beta(beta_bonds)
+    return BondNetwork.from_dem(dem, sample_area(smp)), dem.bond_angles()[dem.intact], dem.intact
+
+
+def held_layers(smp, ws: WaveSettings = WaveSettings()):
+    """(held, window) of a DEM sample: the wave runs' driven bottom layer and a top layer of two
+    mean radii, held at the affine displacement; the window (y_lo, y_hi) is the picking's
+    interior band (ws.interior of the height between the driven layer and the surface)."""
+    r0 = float(np.mean(smp.rad))
+    _, _, surface = sample_window(smp)
+    lo = ws.drive_layer * r0
+    y = smp.pos[1]
+    held = (y < lo) | (y > surface - 2.0 * r0)
+    return held, (lo + ws.interior[0] * (surface - lo), lo + ws.interior[1] * (surface - lo))
+
+
+def sample_reference(smp, material, pattern, ws: WaveSettings = WaveSettings()):
+    """The relaxed moduli of the sample with beta_b = pattern(theta_b): `statics.relaxed_moduli`
+    with `held_layers` (dict: 'relaxed'/'affine' over the whole sample, 'window_relaxed'/
+    'window_affine' and 'virial' over the window), plus 'network', 'theta' and 'intact'."""
+    net, theta, intact = damaged_network(smp, material, pattern(bond_geometry(smp)[0]))
+    held, window = held_layers(smp, ws)
+    out = relaxed_moduli(net, held=held, window=window)
+    out.update(network=net, theta=theta, intact=intact)
+    return out
+
+
+def vertical_speeds(C, rho):
+    """(c_qp, c_qs) for vertical propagation from Voigt moduli (Christoffel matrix
+    [[C33, C23], [C23, C22]] for the direction (0, 1))."""
+    lam = np.linalg.eigvalsh(np.array([[C[2, 2], C[1, 2]], [C[1, 2], C[1, 1]]]))
+    return float(math.sqrt(lam[1] / rho)), float(math.sqrt(max(lam[0], 0.0) / rho))
+
+
+def eq8_moduli(smp, material, pattern, n_bins):
+    """Affine Eq. 8 for the sample (theory.moduli_tensor: exact Eq.-1 stiffness, bond shear,
+    the sample's orientation weights) as Voigt moduli."""
+    from .tables import theory_variants
+    fab = theory_variants(smp, material, n_bins)["eq8_exact_shear_fabric"]
+    return theory.voigt(theory.moduli_tensor(fab, pattern.bins(n_bins)[1]))
+
+
+# --- the non-affine law's tensors, measured on a sample --------------------------------------------
+
+def bin_pattern(values, name="bins"):
+    """A damage pattern constant on each of len(values) equal bins of (-pi/2, pi/2]."""
+    v = np.asarray(values, dtype=np.float64)
+    n = v.size
+    return damage.DamagePattern(lambda t: v[orientation_bins(t, n)], name,
+                                {"kind": "bins", "beta": v.tolist()}, tuple(damage.bin_edges(n)[1:-1]))
+
+
+def random_patterns(seed, count, n_bins, alpha=0.5, c2_max=0.25, c4_max=0.1):
+    """`count` seeded random damage patterns, constant per bin: beta = c0 + c2 cos 2(theta - p2)
+    + c4 cos 4(theta - p4) at the bin centres, c0 in U(0.05, 0.35), c2 in U(0, c2_max), c4 in
+    U(0, c4_max), clipped to [0, 0.9 alpha]: isotropic to strongly anisotropic damage."""
+    rng = np.random.default_rng(seed)
+    t = damage.bin_centres(n_bins)
+    out = []
+    for k in range(count):
+        c0, c2, c4 = rng.uniform(0.05, 0.35), rng.uniform(0.0, c2_max), rng.uniform(0.0, c4_max)
+        p2, p4 = rng.uniform(0.0, np.pi, 2)
+        beta = np.clip(c0 + c2 * np.cos(2 * (t - p2)) + c4 * np.cos(4 * (t - p4)), 0.0, 0.9 * alpha)
+        out.append(bin_pattern(beta, f"random {seed}/{k}"))
+    return out
+
+
+def delta_classes(smp, material, n_classes=3):
+    """(class of each bond, the classes' half-gaps): Eq. 1's stiffness falls with beta at a rate
+    set by the half-gap (s(0.4) is 0.13 at delta = 0.1 and 0.18 at 0.5), so the law groups the
+    bonds by it.  Class 0 holds the bonds at the stiffness floor (delta <= delta_min, stiffness
+    at delta_min: most bonds of a settled sample); the others are split at quantiles of delta
+    into n_classes - 1 classes, each represented by its mean half-gap."""
+    de = np.maximum(bond_geometry(smp)[2], material.delta_min)
+    floor = de <= material.delta_min * (1.0 + 1e-9)
+    cls = np.zeros(de.size, np.int64)
+    reps = [material.delta_min]
+    rest = de[~floor]
+    if n_classes > 1 and rest.size:
+        edges = np.quantile(rest, np.linspace(0.0, 1.0, n_classes)[1:-1])
+        cls[~floor] = 1 + np.searchsorted(edges, rest, side="right")
+        reps += [float(rest[cls[~floor] == c].mean()) if np.any(cls[~floor] == c) else float(rest.mean())
+                 for c in range(1, n_classes)]
+    return cls, np.array(reps)
+
+
+def tensors_at(ref, beta_bins, material, classes, deltas, n_bins):
+    """T (n_bins, n_classes, 3, 3, 3) from a `sample_reference` result whose damage is
+    beta_bins per bin; classes, deltas from `delta_classes`."""
+    net, theta = ref["network"], ref["theta"]
+    cls = classes[ref["intact"]]
+    s_all = relative_stiffness(np.asarray(beta_bins)[None, :], material.alpha, deltas[:, None], material.stiffness)
+    s = s_all[:, cls, orientation_bins(theta, n_bins)]
+    return strain_concentration_tensors(theta, cls, ref["deformations"], net.k, s, net.area, n_bins, deltas.size)
+
+
+def measure_tensors(smp, material, references, n_bins=36, n_classes=3, seed=None, ws: WaveSettings = WaveSettings()):
+    """The non-affine law's tensors of a sample: one tangent per reference pattern (each
+    constant per bin, e.g. `random_patterns`), measured by statics (`sample_reference`)."""
+    classes, deltas = delta_classes(smp, material, n_classes)
+    T, B = [], []
+    for pat in references:
+        beta_bins = pat.bins(n_bins)[1]
+        T.append(tensors_at(sample_reference(smp, material, pat, ws), beta_bins, material, classes, deltas, n_bins))
+        B.append(beta_bins)
+    info = {"sample": {k: smp.settings.get(k) for k in ("n", "width_diameters", "delta_max", "seed")},
+            "particles": int(smp.n), "bonds": int(smp.n_bonds), "area": sample_area(smp),
+            "references": [p.name for p in references], "material": material.to_dict()}
+    return NonAffineTensors(np.array(T), np.array(B), material.alpha, deltas, material.stiffness,
+                            int(smp.settings.get("seed", -1) if seed is None else seed), info)
+
+
+def affine_tensors(smp, material, n_bins=36, n_classes=3):
+    """The affine counterpart of `measure_tensors` (every bond follows the mean strain): the
+    sample's own bonds in the law's bin form, for comparison on the same footing."""
+    net, theta, intact = damaged_network(smp, material, 0.0)
+    _, D = bond_operators(net)
+    ref = {"network": net, "theta": theta, "intact": intact, "deformations": D}
+    classes, deltas = delta_classes(smp, material, n_classes)
+    T = tensors_at(ref, np.zeros(n_bins), material, classes, deltas, n_bins)
+    return NonAffineTensors(T[None], np.zeros((1, n_bins)), material.alpha, deltas, material.stiffness,
+                            int(smp.settings.get("seed", -1)), {"affine": True})

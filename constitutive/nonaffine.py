@@ -1,0 +1,199 @@
+"""A non-affine moduli law built from a DEM sample's relaxed strain-concentration tensors
+(docs/dem.md section 10).
+
+Eq. 8 sums, per orientation bin, the bin's bond stiffness times affine direction tensors:
+every bond is assumed to follow the mean strain.  Here the direction tensors are replaced by
+ones measured on a relaxed DEM sample.  The relaxed Voigt moduli of a bonded network are
+
+    C_IJ(k) = (1/A) min over the disks' fluctuations of sum_b k_b u_b^I u_b^J,
+
+a minimum of functions linear in the bond stiffnesses k_b (normal, shear, bending), hence
+concave in them, and stationary in the internal dofs, so (Hellmann-Feynman)
+
+    dC_IJ / dk_b = (1/A) u_b^I u_b^J           (u_b^I: bond b's relaxed deformation, unit strain I).
+
+Collecting these per orientation bin, bond class and stiffness kind, with each bond's
+stiffness written as its intact stiffness times the relative stiffness s(beta) = k(beta)/k(0)
+of its class's representative bond (Eq. 1's drop with beta depends on the half-gap delta, so
+bonds are grouped by it), gives Voigt 3x3 tensors T[bin, class, kind] and the law
+
+    C(beta) = sum_bins sum_classes sum_kinds s_kind(beta_bin, delta_class) T[bin, class, kind]
+
+(`nonaffine_moduli`), at Eq. 8's cost per element and class.  At the reference damage the
+tensors were measured at it equals the relaxed moduli exactly; elsewhere it is the tangent of
+a concave function, so it bounds the relaxed moduli from above (on the energy, e.C e for every
+strain e; exactly so when every bond's stiffness scales like its class's, e.g. the "linear"
+model) and is tighter than the affine sum.  Several reference states may be stored;
+`NonAffineTensors.moduli` takes, of their tangents, the one of least trace (each is an upper
+bound).
+
+The sample file (npz, `save_tensors` / `load_tensors`) is versioned and holds the tensors,
+each reference's beta per bin, the classes' half-gaps, alpha and the stiffness model, and the
+sample's seed and description.  This module does not depend on the DEM: the DEM side
+(dem_validation.longwave) measures the deformations and calls `strain_concentration_tensors`.
+"""
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .bond import STIFFNESS_MODELS, pair_stiffnesses_array
+from .damage import bin_edges, wrap_angle
+
+KINDS = ("normal", "shear", "bending")
+FILE_KIND = "nonaffine-strain-concentration-tensors"
+FILE_VERSION = 1
+
+
+class NonAffineFileError(ValueError):
+    """A sample file of non-affine tensors that cannot be used (the message names the file and key)."""
+
+
+def relative_stiffness(beta, alpha, delta, stiffness="exact"):
+    """s_kind(beta) = k_kind(beta) / k_kind(0), shape (3,) + broadcast(beta, delta).shape for
+    (normal, shear, bending), of an equal-radius bond with half-gap delta over R under a
+    stiffness model of `bond.model_stiffnesses` (R, E_b and nu_b cancel in the ratios)."""
+    beta, delta = np.broadcast_arrays(np.asarray(beta, dtype=np.float64), np.asarray(delta, dtype=np.float64))
+    d = 2.0 * (1.0 + delta)
+    k = np.stack(pair_stiffnesses_array(alpha, beta, 1.0, 1.0, d, 1.0, 0.25, stiffness))
+    k0 = np.stack(pair_stiffnesses_array(alpha, np.zeros_like(beta), 1.0, 1.0, d, 1.0, 0.25, stiffness))
+    return k / k0
+
+
+def orientation_bins(theta, n_bins):
+    """Bin index (0..n_bins-1) of each bond angle on the n_bins equal bins of (-pi/2, pi/2]."""
+    t = wrap_angle(theta)
+    return np.clip(np.searchsorted(bin_edges(n_bins), t, side="left") - 1, 0, n_bins - 1)
+
+
+def strain_concentration_tensors(theta, classes, deformations, k, s_bonds, area, n_bins, n_classes):
+    """T[bin, class, kind] (n_bins, n_classes, 3, 3, 3): the Hellmann-Feynman derivatives of
+    the relaxed Voigt moduli in the bonds' stiffnesses, collected per orientation bin, bond
+    class (bonds of similar half-gap, whose stiffness follows one s(beta)) and stiffness kind,
+
+        T[bin, class, kind]_IJ = (1/A) sum_{b in bin, class} (k_b,kind / s_b,kind) u_b,kind^I u_b,kind^J.
+
+    theta (n_bonds,) bond angles; classes (n_bonds,) class index; deformations (3 kinds,
+    n_bonds, 3 unit strains) relaxed (or, for the affine law, affine) bond deformations;
+    k (3, n_bonds) the bonds' stiffnesses at the reference damage; s_bonds (3, n_bonds) the
+    relative stiffness `relative_stiffness` of each bond's bin and class at that damage (so
+    k / s is the bond's intact stiffness in the law's model)."""
+    b = orientation_bins(theta, n_bins)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        w = np.where(s_bonds > 0, k / s_bonds, 0.0) / area
+    T = np.zeros((n_bins, n_classes, 3, 3, 3))
+    per_bond = np.einsum("kn,knI,knJ->nkIJ", w, deformations, deformations)
+    np.add.at(T, (b, np.asarray(classes)), per_bond)
+    return T
+
+
+def nonaffine_moduli(T, s):
+    """The law: C(beta) = sum_bins sum_classes sum_kinds s_kind(beta_bin, delta_class)
+    T[bin, class, kind] (Voigt 3x3), with s (3, n_classes, n_bins) the relative stiffnesses."""
+    return np.einsum("kcb,bckIJ->IJ", s, T)
+
+
+@dataclass(frozen=True)
+class NonAffineTensors:
+    """Tensors of one sample: tensors (n_refs, n_bins, n_classes, 3 kinds, 3, 3) in Pa,
+    beta_ref (n_refs, n_bins) the reference damage of each, the bond classes' half-gaps delta
+    (n_classes,), alpha and the stiffness model, the sample's seed and a description (a dict,
+    JSON in the file)."""
+    tensors: np.ndarray
+    beta_ref: np.ndarray
+    alpha: float
+    delta: np.ndarray
+    stiffness: str
+    seed: int
+    info: dict = field(default_factory=dict)
+
+    @property
+    def n_bins(self):
+        return self.tensors.shape[1]
+
+    def relative_stiffness(self, beta_bins):
+        """s (3, n_classes, n_bins) of every class at beta per bin."""
+        return relative_stiffness(np.asarray(beta_bins)[None, :], self.alpha, np.asarray(self.delta)[:, None],
+                                  self.stiffness)
+
+    def moduli(self, beta_bins):
+        """The law's Voigt moduli for beta on the file's bins: each reference's tangent
+        C_r(beta) = sum s(beta) T_r, and of these the one of least trace."""
+        beta_bins = np.asarray(beta_bins, dtype=np.float64)
+        if beta_bins.shape != (self.n_bins,):
+            raise ValueError(f"non-affine tensors have {self.n_bins} bins, beta has shape {beta_bins.shape}")
+        s = self.relative_stiffness(beta_bins)
+        cands = [nonaffine_moduli(T, s) for T in self.tensors]
+        return min(cands, key=np.trace)
+
+
+def save_tensors(path, t: NonAffineTensors):
+    """Write the sample file (npz), to a temporary name and renamed: never half-written."""
+    path = Path(path)
+    part = path.with_name(path.name + ".part")
+    with open(part, "wb") as fh:
+        np.savez(fh, kind=FILE_KIND, version=FILE_VERSION, tensors=t.tensors, beta_ref=t.beta_ref,
+                 alpha=t.alpha, delta=t.delta, stiffness=t.stiffness, seed=t.seed, kinds=json.dumps(KINDS),
+                 info=json.dumps(t.info))
+    part.replace(path)
+    return path
+
+
+def _scalar(path, z, key, kind):
+    try:
+        v = z[key]
+        if v.shape != ():
+            raise ValueError
+        return kind(v.item() if kind is not str else str(v))
+    except (KeyError, ValueError, TypeError):
+        raise NonAffineFileError(f"{path}: key {key!r}: expected a {kind.__name__} scalar") from None
+
+
+def load_tensors(path):
+    """Read and validate a sample file; NonAffineFileError naming the file, the key and what
+    was expected for anything missing, of the wrong version, shape or value."""
+    path = Path(path)
+    try:
+        z = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
+        raise NonAffineFileError(f"{path}: not a readable npz file ({exc})") from None
+    with z:
+        missing = sorted({"kind", "version", "tensors", "beta_ref", "alpha", "delta", "stiffness", "seed",
+                          "info"} - set(z.files))
+        if missing:
+            raise NonAffineFileError(f"{path}: key(s) {missing} missing: expected a non-affine tensor file "
+                                     f"(written by save_tensors)")
+        if _scalar(path, z, "kind", str) != FILE_KIND:
+            raise NonAffineFileError(f"{path}: key 'kind': expected {FILE_KIND!r}, got {str(z['kind'])!r}")
+        version = _scalar(path, z, "version", int)
+        if version != FILE_VERSION:
+            raise NonAffineFileError(f"{path}: key 'version': expected {FILE_VERSION}, got {version}")
+        tensors, beta_ref = z["tensors"], z["beta_ref"]
+        alpha, delta = _scalar(path, z, "alpha", float), np.asarray(z["delta"], dtype=np.float64)
+        stiffness, seed = _scalar(path, z, "stiffness", str), _scalar(path, z, "seed", int)
+        try:
+            info = json.loads(str(z["info"]))
+        except ValueError:
+            raise NonAffineFileError(f"{path}: key 'info': expected a JSON object") from None
+    if tensors.ndim != 6 or tensors.shape[3:] != (3, 3, 3) or min(tensors.shape[:3]) < 1 or tensors.shape[1] < 4:
+        raise NonAffineFileError(f"{path}: key 'tensors': expected shape (n_refs >= 1, n_bins >= 4, n_classes >= 1, "
+                                 f"3, 3, 3), got {tensors.shape}")
+    if not np.all(np.isfinite(tensors)) or not np.allclose(tensors, np.swapaxes(tensors, -1, -2),
+                                                           rtol=0, atol=1e-9 * np.abs(tensors).max()):
+        raise NonAffineFileError(f"{path}: key 'tensors': expected finite tensors symmetric in their last two axes")
+    if beta_ref.shape != tensors.shape[:2]:
+        raise NonAffineFileError(f"{path}: key 'beta_ref': expected shape {tensors.shape[:2]}, got {beta_ref.shape}")
+    if not 0.0 < alpha < 1.0:
+        raise NonAffineFileError(f"{path}: key 'alpha': expected 0 < alpha < 1, got {alpha}")
+    if not (np.all(np.isfinite(beta_ref)) and np.all((beta_ref >= 0) & (beta_ref < alpha))):
+        raise NonAffineFileError(f"{path}: key 'beta_ref': expected values in [0, alpha = {alpha})")
+    if delta.shape != (tensors.shape[2],) or not np.all(np.isfinite(delta) & (delta > 0.0)):
+        raise NonAffineFileError(f"{path}: key 'delta': expected {tensors.shape[2]} half-gaps > 0 (one per bond "
+                                 f"class), got {delta.tolist()}")
+    if stiffness not in STIFFNESS_MODELS:
+        raise NonAffineFileError(f"{path}: key 'stiffness': expected one of {sorted(STIFFNESS_MODELS)}, "
+                                 f"got {stiffness!r}")
+    if not isinstance(info, dict):
+        raise NonAffineFileError(f"{path}: key 'info': expected a JSON object, got {type(info).__name__}")
+    return NonAffineTensors(tensors, beta_ref, alpha, delta, stiffness, seed, info)
