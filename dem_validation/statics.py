@@ -159,8 +159,9 @@ def bond_operators(net: BondNetwork):
     return B, D
 
 
-def relax(net: BondNetwork, held=None):
-    """Relaxed bond deformations (3 kinds, n_bonds, 3 unit strains) and the affine ones.
+def relaxed_fluctuations(net: BondNetwork, held=None):
+    """(v, B, D): the relaxed fluctuation field v (3n dofs x, y, w per disk; 3 unit strains)
+    and the operators of `bond_operators`.
 
     Disks in `held` (boolean per disk) keep the affine displacement (v = w = 0); with no held
     disk (a network periodic in every direction) disk 0's translation is fixed, which only
@@ -178,8 +179,30 @@ def relax(net: BondNetwork, held=None):
     Kff = Kmat[free][:, free] + diags(1e-12 * diag[free])
     v = np.zeros((3 * net.n, 3))
     v[free] = splu(Kff.tocsc()).solve(np.ascontiguousarray(rhs[free]))
-    relaxed = np.stack([D[k] + B[k] @ v for k in range(3)])
-    return relaxed, D
+    return v, B, D
+
+
+def relax(net: BondNetwork, held=None):
+    """Relaxed bond deformations (3 kinds, n_bonds, 3 unit strains) and the affine ones
+    (`relaxed_fluctuations` for the held disks and the gauge)."""
+    v, B, D = relaxed_fluctuations(net, held)
+    return np.stack([D[k] + B[k] @ v for k in range(3)]), D
+
+
+def window_strain(net: BondNetwork, v, window):
+    """Mean Voigt strain (e11, e22, 2 e12) in the band y_lo..y_hi under each unit strain: the
+    least-squares displacement gradient of the disks in the band (u = E x + v), (3, 3) with
+    column J the strain of load J.  It differs from the imposed strain where the layers between
+    the band and the held disks are softer or stiffer than the band."""
+    y = net.pos[1]
+    inb = (y >= window[0]) & (y <= window[1])
+    X = np.stack([np.ones(inb.sum()), net.pos[0, inb], y[inb]], axis=1)
+    out = np.zeros((3, 3))
+    for J in range(3):
+        u = UNIT_STRAINS[J] @ net.pos[:, inb] + np.stack([v[0::3, J][inb], v[1::3, J][inb]])
+        G = np.linalg.lstsq(X, u.T, rcond=None)[0][1:].T        # G[a, b] = du_a / dx_b
+        out[:, J] = G[0, 0], G[1, 1], G[0, 1] + G[1, 0]
+    return out
 
 
 def window_weights(net: BondNetwork, y_lo, y_hi):
@@ -229,15 +252,22 @@ def relaxed_moduli(net: BondNetwork, held=None, window=None):
             exclude the held layers and the bonds they perturb.
     Returns a dict: 'relaxed', 'affine' (energy forms over every bond and net.area: the
     functional the relaxation minimises), 'virial' and 'virial_asym' (bond-force form, over the
-    window if given), and with a window 'window_relaxed', 'window_affine'; 'deformations'
-    (3 kinds, n_bonds, 3 strains) of the relaxed field."""
-    dr, da = relax(net, held)
-    out = {"relaxed": energy_tensor(net, dr), "affine": energy_tensor(net, da), "deformations": dr}
+    window if given), and with a window 'window_relaxed', 'window_affine' (energy per imposed
+    unit strain), 'window_strain' (`window_strain`) and 'window_secant' (the window's virial
+    stress over its own mean strain, virial @ inv(window_strain): the band's moduli whatever
+    share of the imposed strain it takes); 'deformations' (3 kinds, n_bonds, 3 strains) of the
+    relaxed field."""
+    v, B, D = relaxed_fluctuations(net, held)
+    dr = np.stack([D[k] + B[k] @ v for k in range(3)])
+    out = {"relaxed": energy_tensor(net, dr), "affine": energy_tensor(net, D), "deformations": dr}
     w, A = None, None
     if window is not None:
         w = window_weights(net, *window)
         A = net.width * (window[1] - window[0])
         out["window_relaxed"] = energy_tensor(net, dr, w, A)
-        out["window_affine"] = energy_tensor(net, da, w, A)
+        out["window_affine"] = energy_tensor(net, D, w, A)
     out["virial"], out["virial_asym"] = virial_tensor(net, dr, w, A)
+    if window is not None:
+        out["window_strain"] = window_strain(net, v, window)
+        out["window_secant"] = out["virial"] @ np.linalg.inv(out["window_strain"])
     return out
