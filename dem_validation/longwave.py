@@ -289,13 +289,16 @@ def law_errors(smp, material, laws, sets, n_bins=36, ws: WaveSettings = WaveSett
     """For each named law (dict name -> function beta_bins -> Voigt C, or the string "eq8"),
     c_law / c_relaxed (vertical p or s, relaxed = `sample_reference`'s whole-sample relaxed
     moduli, the functional the tangents approximate) over each named set of (pattern, wave)
-    pairs; also against the long-wave reference.  Returns {set: {law: stats}}."""
+    pairs, also against the long-wave reference, and the bound's slack: the least eigenvalue of
+    C_law - C_relaxed over C22 over the set's patterns (>= 0 for an upper bound).
+    Returns {set: {law: stats}}."""
     rho = bulk_density(smp, material)
     cache = {}
     out = {}
     for set_name, pairs in sets.items():
         ratios = {name: [] for name in laws}
         lw_ratios = {name: [] for name in laws}
+        slack = {name: np.inf for name in laws}
         for pat, wave in pairs:
             if pat.name not in cache:
                 ref = sample_reference(smp, material, pat, ws)
@@ -309,7 +312,8 @@ def law_errors(smp, material, laws, sets, n_bins=36, ws: WaveSettings = WaveSett
                 c = vertical_speeds(Cl[name], rho)[w]
                 ratios[name].append(c / vertical_speeds(C, rho)[w])
                 lw_ratios[name].append(c / vertical_speeds(Clw, rho)[w])
-        out[set_name] = {name: {**ratio_stats(ratios[name]),
+                slack[name] = min(slack[name], float(np.linalg.eigvalsh(Cl[name] - C).min() / C[1, 1]))
+        out[set_name] = {name: {**ratio_stats(ratios[name]), "bound_slack": slack[name],
                                 "vs_long_wave": ratio_stats(lw_ratios[name])} for name in laws}
     return out
 
@@ -409,6 +413,20 @@ def law_study(smp, material, n_refs, ref_seed, seed, ws, path, n_bins=36):
                                                                           "random_unseen": unseen}, n_bins, ws)}
 
 
+def pulse_rows(rep):
+    """The pulse study by sample, pattern and wave: (sample, pattern, wave, [(measured / static,
+    clean) per pulse], the sub-window ratios of the longest clean pulse)."""
+    out = []
+    for name, rows in rep["pulses_by_sample"].items():
+        for pat in dict.fromkeys(r["pattern"] for r in rows):
+            for wave in ("p", "s"):
+                sel = [r for r in rows if r["pattern"] == pat and r["wave"] == wave]
+                clean = [r for r in sel if r["clean"]] or sel[:1]
+                out.append((name, pat, wave, [(r["over_static"], r["clean"]) for r in sel],
+                            list(clean[-1]["over_static_windows"].values())))
+    return out
+
+
 def print_report(rep):
     """The study's figures as the tables of docs/dem.md section 10."""
     print("samples (seed %d): particles, bonds, height / width in mean diameters, build wall time" % rep["seed"])
@@ -430,15 +448,9 @@ def print_report(rep):
     pulses = rep["pulses"]
     print("measured speed / long-wave static speed, pulse t0 (grain transit times) = "
           + ", ".join(f"{p:g}" for p in pulses) + "   [sub-windows 0.2-0.5 | 0.5-0.8 at the longest clean pulse]")
-    for name, rows in rep["pulses_by_sample"].items():
-        for pat in dict.fromkeys(r["pattern"] for r in rows):
-            for wave in ("p", "s"):
-                sel = [r for r in rows if r["pattern"] == pat and r["wave"] == wave]
-                clean = [r for r in sel if r["clean"]] or sel[:1]
-                sub = clean[-1]["over_static_windows"]
-                print(f"  {name:6s} {pat:38s} {wave}  "
-                      + " ".join(f"{r['over_static']:.3f}" + (" " if r["clean"] else "*") for r in sel)
-                      + "   [" + " | ".join(f"{x:.3f}" for x in sub.values()) + "]")
+    for name, pat, wave, ratios, sub in pulse_rows(rep):
+        print(f"  {name:6s} {pat:38s} {wave}  " + " ".join(f"{x:.3f}" + (" " if ok else "*") for x, ok in ratios)
+              + "   [" + " | ".join(f"{x:.3f}" for x in sub) + "]")
     print("  (* the free top's reflection reaches the fit window before the pulse's plateau ends)")
     for sample, law in rep["law"].items():
         print(f"non-affine law on sample {sample}: {law['n_refs']} random reference patterns (seed {law['ref_seed']}), "
@@ -449,8 +461,8 @@ def print_report(rep):
             for name, st in laws.items():
                 lwr = st["vs_long_wave"]
                 print(f"  {set_name:14s} {name:14s} {st['mean']:.4f} {st['mae_percent']:6.2f} "
-                      f"{st['spread_percent']:6.2f} {st['max_percent']:6.2f}   ({lwr['mae_percent']:.2f}, "
-                      f"{lwr['spread_percent']:.2f})")
+                      f"{st['spread_percent']:6.2f} {st['max_percent']:6.2f}  slack {st['bound_slack']:+.4f}  "
+                      f"({lwr['mae_percent']:.2f}, {lwr['spread_percent']:.2f})")
 
 
 def _int_list(lo, hi):
@@ -494,12 +506,9 @@ def main(argv=None):
         out = prepare_out(args.out)
         rep = run_study(out, args.seed, args.heights, args.width, args.pulses, args.refs, args.ref_seed)
         (out / "longwave.json").write_text(json.dumps(rep, indent=1, default=_jsonable))
-    except DEMInputError as exc:
+    except (DEMInputError, UnstableRunError) as exc:      # a bad option or file: 2; a run went unstable: 3
         print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except UnstableRunError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 3
+        return 2 if isinstance(exc, DEMInputError) else 3
     print_report(rep)
     print(f"wrote {out}/longwave.json, nonaffine_tensors_*.npz")
     return 0

@@ -7,8 +7,12 @@ import numpy as np
 import pytest
 
 from constitutive import damage
+from dem_validation import longwave as lw
 from dem_validation.longwave import lattice_moduli, lattice_network
+from dem_validation.materials import Material
+from dem_validation.sample import Sample, sample_statistics
 from dem_validation.statics import relax, relaxed_moduli
+from dem_validation.waves import WaveSettings, wave_run
 
 
 @pytest.mark.parametrize("beta", [0.0, 0.1, 0.3])
@@ -47,6 +51,8 @@ def test_perfect_lattice_strip_with_held_rows_measures_the_analytic_moduli_in_it
     np.testing.assert_allclose(out["window_relaxed"], expected, rtol=1e-10, atol=1e-10 * kn)
     np.testing.assert_allclose(out["window_affine"], expected, rtol=1e-10, atol=1e-10 * kn)
     np.testing.assert_allclose(out["virial"], expected, rtol=1e-10, atol=1e-10 * kn)
+    np.testing.assert_allclose(out["window_strain"], np.eye(3), rtol=0, atol=1e-10)
+    np.testing.assert_allclose(out["window_secant"], expected, rtol=1e-10, atol=1e-10 * kn)
 
 
 @pytest.mark.parametrize("seed", [3, 4])
@@ -97,3 +103,77 @@ def test_relaxed_moduli_converge_with_cell_size():
     assert abs(m16 - m32) < 3.0 * math.hypot(e16, e32)
     assert abs(m8 - m32) < 3.0 * math.hypot(e8, e32)
     assert 0.95 < m32 < 0.97
+
+
+def lattice_column(jitter, nx=12, ny=80, seed=2):
+    """A triangular-lattice strip (periodic in x, 80 rows, ~70 disk diameters tall) as a DEM
+    sample, bottom row one radius above y = 0."""
+    net = lattice_network(nx, ny, jitter=jitter, seed=seed, periodic_y=False)
+    pos = net.pos.copy()
+    pos[0] = np.mod(pos[0], net.width)
+    pos[1] += 1.2e-3
+    bonds = np.stack([np.minimum(net.i, net.j), np.maximum(net.i, net.j)])
+    smp = Sample(pos, np.full(net.n, 1.0e-3), net.width, bonds, {}, {})
+    smp.info.update(sample_statistics(smp))
+    return smp
+
+
+@pytest.mark.parametrize("wave", ["p", "s"])
+def test_dynamic_speed_follows_the_relaxed_not_the_affine_static_limit(wave):
+    """The wave experiment (waves.wave_run, t0 = 20 transits) on lattice columns against the
+    static limits sqrt(C/rho) from the statics.  Perfect lattice (relaxed = affine): the pick
+    sits at r0 = 0.991 (p) / 0.993 (s) of the static speed (the lattice's dispersion at the
+    half-peak pick).  Jitter 0.1 lowers the relaxed modulus by 2 % below affine (speeds 0.981
+    / 0.980 of affine); the measured speed keeps r0 against the relaxed limit (measured 0.987 /
+    0.990) and falls against the affine one (0.968 / 0.970): it follows the relaxed limit, with
+    its deviation from r0 under half of the affine one's."""
+    mat, pat = Material(), damage.isotropic(0.05)
+    w = 0 if wave == "p" else 1
+    ratios = []
+    for jitter in (0.0, 0.1):
+        smp = lattice_column(jitter)
+        st = lw.static_speeds(lw.sample_reference(smp, mat, pat), lw.bulk_density(smp, mat))
+        speed = wave_run(smp, mat, pat, wave, WaveSettings(pulse_transits=20.0))["speed"]
+        ratios.append((speed / st["relaxed"][w], speed / st["affine"][w], st["relaxed"][w] / st["affine"][w]))
+    (r0, a0, q0), (rj, aj, qj) = ratios
+    assert q0 == pytest.approx(1.0, abs=1e-9) and r0 == pytest.approx(a0, rel=1e-9)
+    assert 0.98 < r0 < 1.0 and qj < 0.99
+    assert abs(rj - r0) < 0.5 * abs(aj - r0)
+
+
+def test_damped_dem_relaxation_reaches_the_statics_energy():
+    """The statics against the DEM's own kernel: a 200-disk sample (case 2, phi = 60, the most
+    non-affine of the paper's patterns) is given the affine e22 field in one step (velocities
+    E x / dt, so the incremental shear springs see it too), put at rest (translations and
+    rotations), then relaxes under local damping with the statics' layers held.  Its bond
+    energy falls from the affine value to the relaxed one: relaxed/affine of the DEM is the
+    statics' (measured 0.7438 against 0.7435; asserted within 2e-3, against a drop of 26 %),
+    and it has stopped changing.  (e11 and e12 would need a change of the periodic width.)"""
+    from dem_validation.sample import SampleSettings, build_sample
+    from dem_validation.statics import UNIT_STRAINS
+    mat, pat = Material(), damage.case2(0.05, 0.4, 60.0)
+    smp = build_sample(SampleSettings(n=200, width_diameters=14.0, seed=5))
+    ref = lw.sample_reference(smp, mat, pat)
+    static = ref["relaxed"][1, 1] / ref["affine"][1, 1]
+    dem = smp.to_dem(mat)
+    dem.set_beta(pat(dem.bond_angles()))
+    dem.set_gravity(0.0)
+    dem.set_wall(False)
+    dem.set_damping(0.0)
+    dem.set_griffith(False)
+    dt = dem.set_time_step()
+    dem.vel[:] = (UNIT_STRAINS[1] * 1e-7) @ dem.pos / dt
+    dem.run(1)
+    dem.vel[:] = 0.0
+    dem.omg[:] = 0.0
+    e_affine = dem.potential_energy()
+    dem.set_damping(0.7)
+    dem.drive(lw.held_layers(smp)[0], (0.0, 0.0), 1e9)
+    energies = []
+    for _ in range(2):
+        dem.run(40000)
+        energies.append(dem.potential_energy() / e_affine)
+    assert dem.kinetic_energy() < 1e-12 * e_affine
+    assert static < 0.95
+    assert energies[-1] == pytest.approx(energies[-2], abs=1e-6)
+    assert energies[-1] == pytest.approx(static, abs=2e-3)
