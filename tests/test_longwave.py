@@ -10,7 +10,7 @@ from constitutive import damage
 from dem_validation import longwave as lw
 from dem_validation.longwave import lattice_moduli, lattice_network
 from dem_validation.materials import Material
-from dem_validation.sample import Sample, sample_statistics
+from dem_validation.sample import Sample
 from dem_validation.statics import relax, relaxed_moduli
 from dem_validation.waves import WaveSettings, wave_run
 
@@ -105,33 +105,20 @@ def test_relaxed_moduli_converge_with_cell_size():
     assert 0.95 < m32 < 0.97
 
 
-def lattice_column(jitter, nx=12, ny=80, seed=2):
-    """A triangular-lattice strip (periodic in x, 80 rows, ~70 disk diameters tall) as a DEM
-    sample, bottom row one radius above y = 0."""
-    net = lattice_network(nx, ny, jitter=jitter, seed=seed, periodic_y=False)
-    pos = net.pos.copy()
-    pos[0] = np.mod(pos[0], net.width)
-    pos[1] += 1.2e-3
-    bonds = np.stack([np.minimum(net.i, net.j), np.maximum(net.i, net.j)])
-    smp = Sample(pos, np.full(net.n, 1.0e-3), net.width, bonds, {}, {})
-    smp.info.update(sample_statistics(smp))
-    return smp
-
-
 @pytest.mark.parametrize("wave", ["p", "s"])
 def test_dynamic_speed_follows_the_relaxed_not_the_affine_static_limit(wave):
     """The wave experiment (waves.wave_run, t0 = 20 transits) on lattice columns against the
     static limits sqrt(C/rho) from the statics.  Perfect lattice (relaxed = affine): the pick
-    sits at r0 = 0.991 (p) / 0.993 (s) of the static speed (the lattice's dispersion at the
-    half-peak pick).  Jitter 0.1 lowers the relaxed modulus by 2 % below affine (speeds 0.981
-    / 0.980 of affine); the measured speed keeps r0 against the relaxed limit (measured 0.987 /
-    0.990) and falls against the affine one (0.968 / 0.970): it follows the relaxed limit, with
-    its deviation from r0 under half of the affine one's."""
+    sits at r0 = 0.991 (p and s) of the static speed (the lattice's dispersion at the half-peak
+    pick).  Jitter 0.1 lowers the relaxed modulus 2 % below affine (speeds 0.981 / 0.980 of
+    affine); the measured speed keeps r0 against the relaxed limit (measured 0.989 / 0.990) and
+    falls against the affine one (0.970 / 0.970): it follows the relaxed limit, with its
+    deviation from r0 under half of the affine one's."""
     mat, pat = Material(), damage.isotropic(0.05)
     w = 0 if wave == "p" else 1
     ratios = []
     for jitter in (0.0, 0.1):
-        smp = lattice_column(jitter)
+        smp = lw.lattice_sample(jitter)
         st = lw.static_speeds(lw.sample_reference(smp, mat, pat), lw.bulk_density(smp, mat))
         speed = wave_run(smp, mat, pat, wave, WaveSettings(pulse_transits=20.0))["speed"]
         ratios.append((speed / st["relaxed"][w], speed / st["affine"][w], st["relaxed"][w] / st["affine"][w]))
@@ -177,3 +164,30 @@ def test_damped_dem_relaxation_reaches_the_statics_energy():
     assert static < 0.95
     assert energies[-1] == pytest.approx(energies[-2], abs=1e-6)
     assert energies[-1] == pytest.approx(static, abs=2e-3)
+
+
+@pytest.mark.parametrize("argv, expected", [
+    (["--heights", "5"], "--heights: expected distinct integers from 40 to 400"),
+    (["--pulses", "10,x"], "--pulses: expected comma-separated integers"),
+    (["--refs", "0"], "--refs: expected an integer from 1 to 256"),
+])
+def test_study_command_refuses_bad_options_in_one_line(argv, expected, capsys):
+    from dem_validation.longwave_study import main
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    err = capsys.readouterr().err
+    assert exc.value.code == 2 and expected in err and len(err.strip().splitlines()) == 1
+
+
+def test_study_command_refuses_an_out_that_is_a_file_and_a_mismatched_sample(tmp_path, capsys):
+    from dem_validation.longwave_study import main
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert main(["--out", str(f)]) == 2
+    assert "expected a directory" in capsys.readouterr().err
+    d = tmp_path / "out"
+    d.mkdir()
+    Sample(np.zeros((2, 10)), np.ones(10), 1.0, np.zeros((2, 0), np.int64), {"n": 10, "seed": 1}, {}).save(
+        d / "sample_1042.npz")
+    assert main(["--out", str(d)]) == 2
+    assert "sample_1042.npz: sample has n = 10" in capsys.readouterr().err

@@ -67,9 +67,10 @@ def test_tangent_law_bounds_the_relaxed_moduli_from_above(smp, material):
     tangent at a reference bounds it from above at any other damage: law - relaxed is
     positive semi-definite on 6 random patterns (other seed than the references).  With the
     "linear" stiffness every bond scales as its class: a theorem, asserted to round-off.  With
-    Eq. 1 ("exact") bonds of one class differ slightly in delta and radii; measured smallest
-    eigenvalue of law - relaxed over C22: +2.9e-4 on this sample, asserted >= -2e-3 (the
-    largest violation seen on the 1042 sample with 64 references was -2.0e-3)."""
+    Eq. 1 ("exact") bonds of one class differ slightly in delta and radii: the smallest
+    eigenvalue of law - relaxed over C22 is measured at +2.9e-4 here (4 references), asserted
+    >= -2e-3.  (With 16-64 references the least-trace choice finds such class errors more
+    often: the study's "bound slack", docs/dem.md section 10, reaches about -1e-2.)"""
     T = lw.measure_tensors(smp, material, lw.random_patterns(11, 4, N_BINS), N_BINS)
     tol = 1e-10 if material.stiffness == "linear" else 2e-3
     gaps = []

@@ -388,8 +388,10 @@ def dem_relaxed_term(t, st):
             f"{da['min']:.2f}..{da['max']:.2f} over all). Predicting each row's speed from the relaxed modulus leaves "
             f"**{rel['std_percent']:.1f} %** spread. The DEM speeds stay {100 * (rel['mean_ratio'] - 1):.0f} % "
             f"{compare(rel['mean_ratio'], 1.0)} the static relaxed value (mean ratio {rel['mean_ratio']:.3f}; "
-            f"{len(st['values']['1042']['seeds'])} seeds {pm(m, s, 3)}), likely because the picked front carries "
-            "finite wavelengths, which relax less than the static limit (not verified further).\n\n"
+            f"{len(st['values']['1042']['seeds'])} seeds {pm(m, s, 3)}): the bias of this static reading, energy per "
+            "imposed strain in a window of a short sample, whose band takes less than the imposed strain "
+            "(section 10 measures the band's own secant moduli, which the speeds match to about 2 % on this sample "
+            "and 1 % on taller ones).\n\n"
             f"So with this DEM the spread of the paper's form factor is {verdict}. A constitutive law that wants "
             "speeds within a few per cent needs a non-affine correction that depends on the damage pattern.")
 
@@ -413,5 +415,5 @@ def dem_limits(t):
             f"- c_p/c_s = {span(r.values())} against the paper's larger ratios (section 2).\n"
             "- Waves are measured with a free top and a driven bottom layer; the relaxed-modulus analysis holds "
             f"both boundary layers. Speeds from the picking are {100 * (rel - 1):.0f} % "
-            f"{compare(rel, 1.0)} the static relaxed value (section 5).\n"
+            f"{compare(rel, 1.0)} the static relaxed value (section 5), a bias of that static reading (section 10).\n"
             "- Crack closure under compression is off (constitutive's default, as in the paper).")

@@ -41,7 +41,7 @@ def longwave_tensors(e):
 
 @block("dem_longwave_pulses", "dem_longwave")
 def longwave_pulses(e):
-    from dem_validation.longwave import pulse_rows
+    from dem_validation.longwave_study import pulse_rows
     pulses = e["values"]["pulses"]
     rows = [(name, pat, wave, *(f"{x:.3f}" + ("" if ok else "*") for x, ok in ratios), " / ".join(f"{x:.3f}" for x in sub))
             for name, pat, wave, ratios, sub in pulse_rows(e["values"])]
@@ -75,7 +75,7 @@ def longwave_law(e):
 def longwave_findings(e):
     """The pulse table read out: ranges at the shortest and the longest clean pulse per sample,
     the sub-windows' trend, and what the energy per imposed strain would have said."""
-    from dem_validation.longwave import pulse_rows
+    from dem_validation.longwave_study import pulse_rows
     v = e["values"]
     rows = pulse_rows(v)
     parts = []
@@ -99,8 +99,14 @@ def longwave_findings(e):
     runs = [r for r in v["pulses_by_sample"][short] if r["pulse_transits"] == t0]
     over_energy = [r["speed"] / r["static_relaxed_energy"] for r in runs]
     over_lw = [r["over_static"] for r in runs]
-    return ("Measured over long-wave static speed, all patterns and both waves: " + "; ".join(parts) + ". "
-            f"On sample {short} the band takes {min(share):.3f}-{max(share):.3f} of the imposed e22, and the "
+    lat = {j: {r["wave"]: r for r in rows_} for j, rows_ in v["lattice_columns"].items()}
+    perfect, jittered = lat["0.0"], lat["0.1"]
+    lattice = (f"Lattice columns (80 rows, t0 = 20): the perfect lattice, whose static limit is exact, picks at "
+               f"{perfect['p']['over_static']:.3f} (p) / {perfect['s']['over_static']:.3f} (s) of it; with jitter 0.1 "
+               f"at {jittered['p']['over_static']:.3f} / {jittered['s']['over_static']:.3f} of its relaxed limit and "
+               f"{jittered['p']['over_affine']:.3f} / {jittered['s']['over_affine']:.3f} of its affine one. ")
+    return ("Measured over long-wave static speed, all patterns and both waves: " + "; ".join(parts) + ". " + lattice
+            + f"On sample {short} the band takes {min(share):.3f}-{max(share):.3f} of the imposed e22, and the "
             f"energy per imposed strain puts the static p speed at "
             f"{min(energy_over_secant(short)):.3f}-{max(energy_over_secant(short)):.3f} of the long-wave one "
             f"({min(energy_over_secant(tall)):.3f}-{max(energy_over_secant(tall)):.3f} on sample {tall}); at the "
