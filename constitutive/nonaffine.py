@@ -12,24 +12,25 @@ concave in them, and stationary in the internal dofs, so (Hellmann-Feynman)
 
     dC_IJ / dk_b = (1/A) u_b^I u_b^J           (u_b^I: bond b's relaxed deformation, unit strain I).
 
-Collecting these per orientation bin, bond class and stiffness kind, with each bond's
-stiffness written as its intact stiffness times the relative stiffness s(beta) = k(beta)/k(0)
-of its class's representative bond (Eq. 1's drop with beta depends on the half-gap delta, so
-bonds are grouped by it), gives Voigt 3x3 tensors T[bin, class, kind] and the law
+Each bond's stiffness is written in a small basis, k_b(beta) ~ sum_c w_bc s_c(beta), with
+s_c = k(beta)/k(0) of a few representative bonds (Eq. 1's drop with beta depends on the
+half-gap delta and the radii, so one function does not fit all bonds); collecting the
+derivatives per orientation bin, basis function and stiffness kind gives Voigt 3x3 tensors
+T[bin, c, kind] and the law
 
-    C(beta) = sum_bins sum_classes sum_kinds s_kind(beta_bin, delta_class) T[bin, class, kind]
+    C(beta) = sum_bins sum_c sum_kinds s_kind(beta_bin; delta_c) T[bin, c, kind]
 
-(`nonaffine_moduli`), at Eq. 8's cost per element and class.  At the reference damage the
-tensors were measured at it equals the relaxed moduli exactly; elsewhere it is the tangent of
-a concave function, so it bounds the relaxed moduli from above (on the energy, e.C e for every
-strain e; exactly so when every bond's stiffness scales like its class's, e.g. the "linear"
-model) and is tighter than the affine sum.  Several reference states may be stored;
+(`nonaffine_moduli`), at Eq. 8's cost per element and basis function.  At the reference damage
+the tensors were measured at it equals the relaxed moduli exactly (the weights are scaled to be
+exact there); elsewhere it is the tangent of a concave function, so it bounds the relaxed
+moduli from above (on the energy, e.C e for every strain e), to the basis' fit, and is tighter
+than the affine sum.  Several reference states may be stored;
 `NonAffineTensors.moduli` takes, of their tangents, the one of least trace (each is an upper
 bound).
 
 The sample file (npz, `save_tensors` / `load_tensors`) is versioned and holds the tensors,
-each reference's beta per bin, the classes' half-gaps, alpha and the stiffness model, and the
-sample's seed and description.  This module does not depend on the DEM: the DEM side
+each reference's beta per bin, the basis bonds' half-gaps, alpha and the stiffness model, and
+the sample's seed and description.  This module does not depend on the DEM: the DEM side
 (dem_validation.longwave) measures the deformations and calls `strain_concentration_tensors`.
 """
 import json
@@ -67,39 +68,42 @@ def orientation_bins(theta, n_bins):
     return np.clip(np.searchsorted(bin_edges(n_bins), t, side="left") - 1, 0, n_bins - 1)
 
 
-def strain_concentration_tensors(theta, classes, deformations, k, s_bonds, area, n_bins, n_classes):
-    """T[bin, class, kind] (n_bins, n_classes, 3, 3, 3): the Hellmann-Feynman derivatives of
-    the relaxed Voigt moduli in the bonds' stiffnesses, collected per orientation bin, bond
-    class (bonds of similar half-gap, whose stiffness follows one s(beta)) and stiffness kind,
+def basis_coefficients(s_bonds, basis):
+    """Each bond's relative stiffness s_b(beta) as a combination of the basis bonds' ones:
+    coefficients c (3 kinds, n_bonds, n_basis) minimising sum_beta (s_b - sum_c c_bc s_c)^2 over
+    a grid of beta; s_bonds (3, n_bonds, n_grid), basis (3, n_basis, n_grid) on the same grid."""
+    return np.stack([np.linalg.lstsq(basis[k].T, s_bonds[k].T, rcond=None)[0].T for k in range(3)])
 
-        T[bin, class, kind]_IJ = (1/A) sum_{b in bin, class} (k_b,kind / s_b,kind) u_b,kind^I u_b,kind^J.
 
-    theta (n_bonds,) bond angles; classes (n_bonds,) class index; deformations (3 kinds,
-    n_bonds, 3 unit strains) relaxed (or, for the affine law, affine) bond deformations;
-    k (3, n_bonds) the bonds' stiffnesses at the reference damage; s_bonds (3, n_bonds) the
-    relative stiffness `relative_stiffness` of each bond's bin and class at that damage (so
-    k / s is the bond's intact stiffness in the law's model)."""
+def strain_concentration_tensors(theta, deformations, weights, area, n_bins):
+    """T[bin, c, kind] (n_bins, n_basis, 3, 3, 3): the Hellmann-Feynman derivatives of the
+    relaxed Voigt moduli in the bonds' stiffnesses, dC_IJ/dk_b = (1/A) u_b^I u_b^J, collected per
+    orientation bin, basis function and stiffness kind:
+
+        T[bin, c, kind]_IJ = (1/A) sum_{b in bin} w_b,kind,c u_b,kind^I u_b,kind^J,
+
+    theta (n_bonds,) bond angles; deformations (3 kinds, n_bonds, 3 unit strains) relaxed (or,
+    for the affine law, affine) bond deformations; weights (3 kinds, n_bonds, n_basis) each
+    bond's stiffness in the law's basis, k_b(beta) ~ sum_c w_bc s_c(beta)."""
     b = orientation_bins(theta, n_bins)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        w = np.where(s_bonds > 0, k / s_bonds, 0.0) / area
-    T = np.zeros((n_bins, n_classes, 3, 3, 3))
-    per_bond = np.einsum("kn,knI,knJ->nkIJ", w, deformations, deformations)
-    np.add.at(T, (b, np.asarray(classes)), per_bond)
+    T = np.zeros((n_bins, weights.shape[2], 3, 3, 3))
+    per_bond = np.einsum("knc,knI,knJ->nckIJ", weights / area, deformations, deformations)
+    np.add.at(T, b, per_bond)
     return T
 
 
 def nonaffine_moduli(T, s):
-    """The law: C(beta) = sum_bins sum_classes sum_kinds s_kind(beta_bin, delta_class)
-    T[bin, class, kind] (Voigt 3x3), with s (3, n_classes, n_bins) the relative stiffnesses."""
+    """The law: C(beta) = sum_bins sum_c sum_kinds s_kind(beta_bin; delta_c) T[bin, c, kind]
+    (Voigt 3x3), with s (3, n_basis, n_bins) the basis bonds' relative stiffnesses."""
     return np.einsum("kcb,bckIJ->IJ", s, T)
 
 
 @dataclass(frozen=True)
 class NonAffineTensors:
-    """Tensors of one sample: tensors (n_refs, n_bins, n_classes, 3 kinds, 3, 3) in Pa,
-    beta_ref (n_refs, n_bins) the reference damage of each, the bond classes' half-gaps delta
-    (n_classes,), alpha and the stiffness model, the sample's seed and a description (a dict,
-    JSON in the file)."""
+    """Tensors of one sample: tensors (n_refs, n_bins, n_basis, 3 kinds, 3, 3) in Pa, beta_ref
+    (n_refs, n_bins) the reference damage of each, the basis bonds' half-gaps delta (n_basis,),
+    alpha and the stiffness model, the sample's seed and a description (a dict, JSON in the
+    file)."""
     tensors: np.ndarray
     beta_ref: np.ndarray
     alpha: float
@@ -113,7 +117,7 @@ class NonAffineTensors:
         return self.tensors.shape[1]
 
     def relative_stiffness(self, beta_bins):
-        """s (3, n_classes, n_bins) of every class at beta per bin."""
+        """s (3, n_basis, n_bins) of every basis bond at beta per bin."""
         return relative_stiffness(np.asarray(beta_bins)[None, :], self.alpha, np.asarray(self.delta)[:, None],
                                   self.stiffness)
 
@@ -177,7 +181,7 @@ def load_tensors(path):
         except ValueError:
             raise NonAffineFileError(f"{path}: key 'info': expected a JSON object") from None
     if tensors.ndim != 6 or tensors.shape[3:] != (3, 3, 3) or min(tensors.shape[:3]) < 1 or tensors.shape[1] < 4:
-        raise NonAffineFileError(f"{path}: key 'tensors': expected shape (n_refs >= 1, n_bins >= 4, n_classes >= 1, "
+        raise NonAffineFileError(f"{path}: key 'tensors': expected shape (n_refs >= 1, n_bins >= 4, n_basis >= 1, "
                                  f"3, 3, 3), got {tensors.shape}")
     if not np.all(np.isfinite(tensors)) or not np.allclose(tensors, np.swapaxes(tensors, -1, -2),
                                                            rtol=0, atol=1e-9 * np.abs(tensors).max()):
@@ -189,8 +193,8 @@ def load_tensors(path):
     if not (np.all(np.isfinite(beta_ref)) and np.all((beta_ref >= 0) & (beta_ref < alpha))):
         raise NonAffineFileError(f"{path}: key 'beta_ref': expected values in [0, alpha = {alpha})")
     if delta.shape != (tensors.shape[2],) or not np.all(np.isfinite(delta) & (delta > 0.0)):
-        raise NonAffineFileError(f"{path}: key 'delta': expected {tensors.shape[2]} half-gaps > 0 (one per bond "
-                                 f"class), got {delta.tolist()}")
+        raise NonAffineFileError(f"{path}: key 'delta': expected {tensors.shape[2]} half-gaps > 0 (one per basis "
+                                 f"bond), got {delta.tolist()}")
     if stiffness not in STIFFNESS_MODELS:
         raise NonAffineFileError(f"{path}: key 'stiffness': expected one of {sorted(STIFFNESS_MODELS)}, "
                                  f"got {stiffness!r}")

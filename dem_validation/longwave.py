@@ -22,7 +22,7 @@ import numpy as np
 
 from constitutive import damage, theory
 from constitutive.bond import pair_stiffnesses_array
-from constitutive.nonaffine import (NonAffineTensors, orientation_bins, relative_stiffness,
+from constitutive.nonaffine import (NonAffineTensors, basis_coefficients, orientation_bins, relative_stiffness,
                                     strain_concentration_tensors)
 from continuum.picking import measure_wave_speed
 
@@ -177,60 +177,69 @@ def random_patterns(seed, count, n_bins, alpha=0.5, c2_max=0.25, c4_max=0.1):
     return out
 
 
-def delta_classes(smp, material, n_classes=3):
-    """(class of each bond, the classes' half-gaps): Eq. 1's stiffness falls with beta at a rate
-    set by the half-gap (s(0.4) is 0.13 at delta = 0.1 and 0.18 at 0.5), so the law groups the
-    bonds by it.  Class 0 holds the bonds at the stiffness floor (delta <= delta_min, stiffness
-    at delta_min: most bonds of a settled sample); the others are split at quantiles of delta
-    into n_classes - 1 classes, each represented by its mean half-gap."""
-    de = np.maximum(bond_geometry(smp)[2], material.delta_min)
-    floor = de <= material.delta_min * (1.0 + 1e-9)
-    cls = np.zeros(de.size, np.int64)
-    reps = [material.delta_min]
-    rest = de[~floor]
-    if n_classes > 1 and rest.size:
-        edges = np.quantile(rest, np.linspace(0.0, 1.0, n_classes)[1:-1])
-        cls[~floor] = 1 + np.searchsorted(edges, rest, side="right")
-        reps += [float(rest[cls[~floor] == c].mean()) if np.any(cls[~floor] == c) else float(rest.mean())
-                 for c in range(1, n_classes)]
-    return cls, np.array(reps)
+def stiffness_basis(smp, material, n_basis=3, n_grid=24):
+    """The law's stiffness basis for a sample's bonds: (deltas, k0, coef).  Basis bonds: equal
+    radii at the stiffness floor delta_min (most bonds of a settled sample) and at the mean
+    half-gaps of n_basis - 1 quantile groups of the others; k0 (3, n_bonds) the bonds' intact
+    stiffnesses; coef (3, n_bonds, n_basis) their relative stiffness k_b(beta)/k_b(0) fitted on
+    the basis' (`nonaffine.basis_coefficients`, beta in 0..0.95 alpha; Eq. 1's drop with beta
+    depends on delta and the radii: k(0.4)/k(0) differs by over a third between delta = 0.1 and 0.5)."""
+    _, d, delta = bond_geometry(smp)
+    de = np.maximum(delta, material.delta_min)
+    rest = de[de > material.delta_min * (1.0 + 1e-9)]
+    deltas = [material.delta_min]
+    if n_basis > 1 and rest.size:
+        groups = np.array_split(np.sort(rest), n_basis - 1)
+        deltas += [float(g.mean()) for g in groups if g.size]
+    deltas = np.array(deltas)
+    i, j = smp.bonds
+    Ri, Rj = smp.rad[i][:, None], smp.rad[j][:, None]
+    d_eff = stiffness_distance(Ri, Rj, d[:, None], material.delta_min)
+    grid = np.linspace(0.0, 0.95 * material.alpha, n_grid)[None, :]
+    k = np.stack(pair_stiffnesses_array(material.alpha, grid, Ri, Rj, d_eff, material.E_b, material.nu_b,
+                                        material.stiffness))
+    basis = relative_stiffness(grid, material.alpha, deltas[:, None], material.stiffness)
+    return deltas, k[:, :, 0], basis_coefficients(k / k[:, :, :1], basis)
 
 
-def tensors_at(ref, beta_bins, material, classes, deltas, n_bins):
-    """T (n_bins, n_classes, 3, 3, 3) from a `sample_reference` result whose damage is
-    beta_bins per bin; classes, deltas from `delta_classes`."""
-    net, theta = ref["network"], ref["theta"]
-    cls = classes[ref["intact"]]
-    s_all = relative_stiffness(np.asarray(beta_bins)[None, :], material.alpha, deltas[:, None], material.stiffness)
-    s = s_all[:, cls, orientation_bins(theta, n_bins)]
-    return strain_concentration_tensors(theta, cls, ref["deformations"], net.k, s, net.area, n_bins, deltas.size)
+def tensors_at(ref, beta_bins, material, basis, n_bins):
+    """T (n_bins, n_basis, 3, 3, 3) from a `sample_reference` result whose damage is beta_bins
+    per bin, the weights of `stiffness_basis` scaled so that each bond's fitted stiffness is
+    exact at its reference damage (the law then equals the relaxed moduli there)."""
+    deltas, k0, coef = basis
+    net, theta, ok = ref["network"], ref["theta"], ref["intact"]
+    k0, coef = k0[:, ok], coef[:, ok]
+    s_basis = relative_stiffness(np.asarray(beta_bins)[None, :], material.alpha, deltas[:, None], material.stiffness)
+    s_fit = np.einsum("knc,kcn->kn", coef, s_basis[:, :, orientation_bins(theta, n_bins)])
+    w = k0[:, :, None] * coef * (net.k / (k0 * s_fit))[:, :, None]
+    return strain_concentration_tensors(theta, ref["deformations"], w, net.area, n_bins)
 
 
-def measure_tensors(smp, material, references, n_bins=36, n_classes=3, seed=None, ws: WaveSettings = WaveSettings()):
+def measure_tensors(smp, material, references, n_bins=36, n_basis=3, seed=None, ws: WaveSettings = WaveSettings()):
     """The non-affine law's tensors of a sample: one tangent per reference pattern (each
     constant per bin, e.g. `random_patterns`), measured by statics (`sample_reference`)."""
-    classes, deltas = delta_classes(smp, material, n_classes)
+    basis = stiffness_basis(smp, material, n_basis)
     T, B = [], []
     for pat in references:
         beta_bins = pat.bins(n_bins)[1]
-        T.append(tensors_at(sample_reference(smp, material, pat, ws), beta_bins, material, classes, deltas, n_bins))
+        T.append(tensors_at(sample_reference(smp, material, pat, ws), beta_bins, material, basis, n_bins))
         B.append(beta_bins)
     info = {"sample": {k: smp.settings.get(k) for k in ("n", "width_diameters", "delta_max", "seed")},
             "particles": int(smp.n), "bonds": int(smp.n_bonds), "area": sample_area(smp),
             "references": [p.name for p in references], "material": material.to_dict()}
-    return NonAffineTensors(np.array(T), np.array(B), material.alpha, deltas, material.stiffness,
+    return NonAffineTensors(np.array(T), np.array(B), material.alpha, basis[0], material.stiffness,
                             int(smp.settings.get("seed", -1) if seed is None else seed), info)
 
 
-def affine_tensors(smp, material, n_bins=36, n_classes=3):
+def affine_tensors(smp, material, n_bins=36, n_basis=3):
     """The affine counterpart of `measure_tensors` (every bond follows the mean strain): the
     sample's own bonds in the law's bin form, for comparison on the same footing."""
     net, theta, intact = damaged_network(smp, material, 0.0)
     _, D = bond_operators(net)
     ref = {"network": net, "theta": theta, "intact": intact, "deformations": D}
-    classes, deltas = delta_classes(smp, material, n_classes)
-    T = tensors_at(ref, np.zeros(n_bins), material, classes, deltas, n_bins)
-    return NonAffineTensors(T[None], np.zeros((1, n_bins)), material.alpha, deltas, material.stiffness,
+    basis = stiffness_basis(smp, material, n_basis)
+    T = tensors_at(ref, np.zeros(n_bins), material, basis, n_bins)
+    return NonAffineTensors(T[None], np.zeros((1, n_bins)), material.alpha, basis[0], material.stiffness,
                             int(smp.settings.get("seed", -1)), {"affine": True})
 
 

@@ -157,7 +157,7 @@ def law_study(smp, material, n_refs, ref_seed, seed, ws, path, n_bins=36):
             laws[f"nonaffine_{r}"] = replace(tensors, tensors=tensors.tensors[:r], beta_ref=tensors.beta_ref[:r]).moduli
     rows, named = held_out_patterns()
     unseen = [(p, w) for p in random_patterns(ref_seed + 1000, 8, n_bins, material.alpha) for w in ("p", "s")]
-    return {"n_refs": n_refs, "ref_seed": ref_seed, "n_bins": n_bins, "delta_classes": tensors.delta.tolist(),
+    return {"n_refs": n_refs, "ref_seed": ref_seed, "n_bins": n_bins, "basis_deltas": tensors.delta.tolist(),
             "file": str(path), "errors": law_errors(smp, material, laws, {"paper_rows": rows, "named": named,
                                                                           "random_unseen": unseen}, n_bins, ws)}
 
@@ -206,7 +206,7 @@ def print_report(rep):
             f"{r['wave']} {r['over_static']:.3f} (over affine {r['over_affine']:.3f})" for r in rows))
     for sample, law in rep["law"].items():
         print(f"non-affine law on sample {sample}: {law['n_refs']} random reference patterns (seed {law['ref_seed']}), "
-              f"{law['n_bins']} bins, half-gap classes {', '.join(f'{d:.3f}' for d in law['delta_classes'])}; "
+              f"{law['n_bins']} bins, stiffness basis at half-gaps {', '.join(f'{d:.3f}' for d in law['basis_deltas'])}; "
               f"c_law / c_relaxed: mean, mean |err| %, spread %, max |err| %  (mean |err| %, spread % against the "
               f"long-wave reference)")
         for set_name, laws in law["errors"].items():

@@ -24,13 +24,13 @@ def smp():
 
 
 def lattice_tensors(net, deformations, beta_bins, material):
-    """T of a lattice network (one bond class, the lattice's half-gap) at beta per bin."""
+    """T of a lattice network at beta per bin, with one basis bond, the lattice's own (every
+    bond's stiffness is k / s(beta) times s: weights (3, n_bonds, 1))."""
     theta = np.arctan2(net.r[1], net.r[0])
     delta = 0.5 * np.hypot(*net.r) / 1.0e-3 - 1.0
     s = relative_stiffness(np.asarray(beta_bins)[orientation_bins(theta, N_BINS)], material.alpha,
                            np.maximum(delta, material.delta_min), material.stiffness)
-    return strain_concentration_tensors(theta, np.zeros(theta.size, int), deformations, net.k, s, net.area,
-                                        N_BINS, 1)
+    return strain_concentration_tensors(theta, deformations, (net.k / s)[:, :, None], net.area, N_BINS)
 
 
 @pytest.mark.parametrize("beta", [0.0, 0.2])
@@ -66,19 +66,41 @@ def test_tangent_law_bounds_the_relaxed_moduli_from_above(smp, material):
     """The relaxed energy is a minimum of functions linear in the bond stiffnesses, so the
     tangent at a reference bounds it from above at any other damage: law - relaxed is
     positive semi-definite on 6 random patterns (other seed than the references).  With the
-    "linear" stiffness every bond scales as its class: a theorem, asserted to round-off.  With
-    Eq. 1 ("exact") bonds of one class differ slightly in delta and radii: the smallest
-    eigenvalue of law - relaxed over C22 is measured at +2.9e-4 here (4 references), asserted
-    >= -2e-3.  (With 16-64 references the least-trace choice finds such class errors more
-    often: the study's "bound slack", docs/dem.md section 10, reaches about -1e-2.)"""
+    "linear" stiffness every bond's k(beta)/k(0) is the basis' own: a theorem, asserted to
+    round-off.  With Eq. 1 ("exact") it holds to the basis' fit of each bond's stiffness
+    (next test): measured smallest eigenvalue of law - relaxed over C22 +2.5e-3 here, asserted
+    >= -1e-4."""
     T = lw.measure_tensors(smp, material, lw.random_patterns(11, 4, N_BINS), N_BINS)
-    tol = 1e-10 if material.stiffness == "linear" else 2e-3
+    tol = 1e-10 if material.stiffness == "linear" else 1e-4
     gaps = []
     for pat in lw.random_patterns(99, 6, N_BINS):
         C = lw.sample_reference(smp, material, pat)["relaxed"]
         gaps.append(np.linalg.eigvalsh(T.moduli(pat.bins(N_BINS)[1]) - C).min() / C[1, 1])
     assert min(gaps) >= -tol
     assert max(gaps) > 1e-3          # not trivially equal: the tangent is above, somewhere
+
+
+def test_stiffness_basis_fits_every_bonds_eq1_stiffness(smp):
+    """Each bond's k_b(beta)/k_b(0) (Eq. 1 by the fibre integrals at its own radii and half-gap,
+    `pair_stiffnesses_array`) against its fit on the three basis bonds, beta in 0..0.95 alpha:
+    measured within 5.6e-5 here (5.4e-5 on the 1042 sample), asserted within 1e-3; the stiffness
+    floor's basis bond alone misses by 0.08 (asserted > 1e-2), which is why the law has three."""
+    from constitutive.bond import pair_stiffnesses_array
+    from dem_validation.dem import stiffness_distance
+    from dem_validation.sample import bond_geometry
+    deltas, k0, coef = lw.stiffness_basis(smp, MAT)
+    _, d, _ = bond_geometry(smp)
+    i, j = smp.bonds
+    Ri, Rj = smp.rad[i][:, None], smp.rad[j][:, None]
+    grid = np.linspace(0.0, 0.95 * MAT.alpha, 11)[None, :]
+    k = np.stack(pair_stiffnesses_array(MAT.alpha, grid, Ri, Rj, stiffness_distance(Ri, Rj, d[:, None], MAT.delta_min),
+                                        MAT.E_b, MAT.nu_b, MAT.stiffness))
+    s_true = k / k[:, :, :1]
+    basis = relative_stiffness(grid, MAT.alpha, deltas[:, None], MAT.stiffness)
+    fit = np.einsum("knc,kcg->kng", coef, basis)
+    assert deltas.size == 3 and np.abs(fit - s_true).max() < 1e-3
+    assert np.abs(s_true - basis[:, :1]).max() > 1e-2
+    np.testing.assert_allclose(k0, k[:, :, 0], rtol=1e-12)
 
 
 def speed_ratios(smp, law, affine):

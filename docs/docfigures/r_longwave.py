@@ -64,8 +64,8 @@ def longwave_law(e):
                              f"{st['max_percent']:.1f} %", f"{st['bound_slack']:+.4f}",
                              f"{lw['mae_percent']:.2f} % / {lw['spread_percent']:.2f} %"))
         out.append(f"Sample {sample}: {law['n_refs']} random reference patterns (seed {law['ref_seed']}), "
-                   f"{law['n_bins']} bins, bond classes of half-gap "
-                   + ", ".join(f"{d:.3f}" for d in law["delta_classes"]) + ":\n\n"
+                   f"{law['n_bins']} bins, stiffness basis at half-gaps "
+                   + ", ".join(f"{d:.3f}" for d in law["basis_deltas"]) + ":\n\n"
                    + table(("set", "law", "mean c/c_relaxed", "mean abs err", "spread", "max err",
                             "bound slack", "vs long-wave: err / spread"), rows))
     return "\n\n".join(out) + f"\n\n({provenance(e)}.)"
