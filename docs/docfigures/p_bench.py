@@ -182,3 +182,53 @@ def accuracy_run(ctx):
     path = ctx.root / "docs" / f"accuracy-{date}.txt"
     path.write_text(f"$ {ACCURACY_COMMAND}\n{r.stdout}")
     return {"file": str(path.relative_to(ctx.root))}
+
+
+MPI_COMMAND = "python bench/bench_mpi.py --sizes 100000 1000000 --steps 20"
+MPI_ROW_RE = re.compile(r"^(\w+)\s+([\d,]+) el: 1 rank ([\d.]+) ns/el-cycle, 2 ranks ([\d.]+) \((\w+), \[([\d, ]+)\] el, "
+                        r"(\d+) shared nodes\): strong ([\d.]+)x; weak \(1 rank at [\d,]+\) efficiency ([\d.]+); "
+                        r"exchange ([\d.]+) % of a step\n\s+cost model: c_e ([\d.]+) ns/element, exchange alone "
+                        r"(\d+) us = c_h (\d+) ns/shared node, c_0 (-?\d+) us/step -> speedup at 100 ranks "
+                        r"([\d.]+)x, at 1000 ranks ([\d.]+)x", re.M)
+MPI_LOAD_RE = re.compile(r"^load average (before|after): \(([\d.]+),", re.M)
+
+
+def latest_mpi_file(root):
+    files = sorted((root / "docs").glob("mpi-*.txt"))
+    if not files:
+        raise FileNotFoundError("no docs/mpi-*.txt: run python docs/regenerate.py --only mpi_run")
+    return files[-1]
+
+
+def parse_mpi(text):
+    rows = [{"law": m[0], "elements": int(m[1].replace(",", "")), "ns_1": float(m[2]), "ns_2": float(m[3]),
+             "partition": m[4], "elements_per_rank": [int(x) for x in m[5].split(",")], "shared_nodes": int(m[6]), "strong": float(m[7]),
+             "weak_efficiency": float(m[8]), "exchange_pct": float(m[9]), "c_e_ns": float(m[10]),
+             "exchange_alone_us": float(m[11]), "c_h_ns": float(m[12]), "c_0_us": float(m[13]),
+             "speedup_100": float(m[14]), "speedup_1000": float(m[15])} for m in MPI_ROW_RE.findall(text)]
+    if not rows:
+        raise ValueError("mpi benchmark file: no rows")
+    return {"rows": rows, "load": {m[0]: float(m[1]) for m in MPI_LOAD_RE.findall(text)}}
+
+
+@producer("mpi", "parse docs/mpi-DATE.txt (raw output of " + MPI_COMMAND + ")", retest=True, volatile=())
+def mpi(ctx):
+    """Strong and weak scaling 1 -> 2 ranks, the exchange share and the cost model."""
+    path = latest_mpi_file(ctx.root)
+    v = parse_mpi(path.read_text())
+    v["file"] = str(path.relative_to(ctx.root))
+    print(f"  {v['file']}: {len(v['rows'])} rows")
+    return v
+
+
+@producer("mpi_run", MPI_COMMAND + " > docs/mpi-DATE.txt", expensive=True, after=("mpi",))
+def mpi_run(ctx):
+    """Run the distributed-run benchmark (a few minutes; needs the [mpi] extra)."""
+    date = datetime.date.today().isoformat()
+    r = subprocess.run([sys.executable] + MPI_COMMAND.split()[1:], cwd=ctx.root, env=ctx.env(threads=1),
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"`{MPI_COMMAND}` exited {r.returncode}: {r.stderr[-2000:]}")
+    path = ctx.root / "docs" / f"mpi-{date}.txt"
+    path.write_text(f"$ {MPI_COMMAND}\n{r.stdout}")
+    return {"file": str(path.relative_to(ctx.root))}

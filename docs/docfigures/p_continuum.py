@@ -157,3 +157,20 @@ def case_lamb_line_load(ctx):
                           "receiver_error_pct": each, "window_end_us": 1e6 * float(t[-1])}
         print(f"  P{order}: {s['n_elements']} elements, L2 error {100 * e:.3f} %")
     return v
+
+
+@producer("t6_dispersion", "python tests/test_continuum_t6.py")
+def t6_dispersion(ctx):
+    """Bloch phase speeds of the lumped P1 and T6 unit cells per elements per wavelength, and the
+    standing wave's L2 errors and orders (what the dispersion and convergence tests check)."""
+    import re
+    out = ctx.run(["tests/test_continuum_t6.py"], threads=1)
+    speeds, l2 = {}, {}
+    for m in re.finditer(r"^(P1|T6) ([ps])\s+([\d. ]+)$", out, re.M):
+        speeds[f"{m[1]}_{m[2]}"] = [float(x) for x in m[3].split()]
+    for m in re.finditer(r"^(P1|T6) ([\de.\- ]+) orders ([\d. ]+)$", out, re.M):
+        l2[m[1]] = {"errors": [float(x) for x in m[2].split()], "orders": [float(x) for x in m[3].split()]}
+    if len(speeds) != 4 or len(l2) != 2:
+        raise ValueError(f"python tests/test_continuum_t6.py: unexpected output:\n{out}")
+    return {"per_wavelength": [2, 4, 8, 16], "phase_speed": speeds, "standing_wave_ny": [5, 10, 20, 40],
+            "standing_wave": l2}

@@ -15,6 +15,7 @@ AIM_ELASTIC = 0.2       # elastic cycle / Akantu's, at most
 AIM_DEM = 10.0          # DEM bond-updates/s / LAMMPS BPM's, at least, at every size
 AIM_DEM_CRACKING = 4.0  # ... while cracks grow (against LAMMPS's elastic loop)
 AIM_TABLES_S = 60.0     # the 42 wave runs, wall time at most
+AIM_GROWING_OVER_BINS = 10.0   # the law's growing-crack update over its 36-bin update, at most
 AIM_OUTPUT_PCT = 5.0    # history rows every 2 us, extra wall time at most
 
 
@@ -45,9 +46,13 @@ def bench_law_table(e):
             cells.append(f"{sci(r['updates_per_s'])} ({r['ns_per_update']:.1f} ns)")
         rows.append([LAW_LABELS[regime]] + cells)
     sizes = sorted({r["elements"] for r in v["law"]}, reverse=True)
+    ns = {x["regime"]: x["ns_per_update"] for x in v["law"] if x["threads"] == 1}
+    ratio = ns["growing"] / ns["bins"]
     return ("\n**Law kernel** (`python bench/bench_law.py`, " + " / ".join(thousands(n) for n in sizes)
             + f" elements, the smaller for the cracking case; {src(e)}):\n\n"
-            + table(("regime (N_theta = 36)", "1 thread: updates/s", "2 threads"), rows) + "\n")
+            + table(("regime (N_theta = 36)", "1 thread: updates/s", "2 threads"), rows)
+            + f"\n\nA growing-crack update costs {ratio:.1f}x a 36-bin update on one thread (aim: at most "
+            f"{AIM_GROWING_OVER_BINS:g}x, {met(ratio <= AIM_GROWING_OVER_BINS)}).\n")
 
 
 @block("bench_fe_table", "bench")
@@ -140,13 +145,15 @@ AIM_T6_OVER_AKANTU_T6 = 0.25   # time to 2 % L2 of our T6 over Akantu's _triangl
 def accuracy_table(e):
     v = e["values"]
     rows = [(r["code"], r["nx"], f"{r['h_mm']:.3f}", thousands(r["elements"]), thousands(r["nodes"]), r["steps"],
-             f"{r['wall_s']:.3f}", f"{r['error_pct']:.3f}") for r in v["rows"]]
+             f"{r['wall_s']:.3f}", f"{1e9 * r['wall_s'] / (r['steps'] * r['elements']):.1f}", f"{r['error_pct']:.3f}")
+            for r in v["rows"]]
     t = v["time_to_2pct_s"]
     times = "; ".join(f"{k} {x:.2f} s" for k, x in t.items())
     out = (f"\n**Time to 2 % L2 on Lamb's problem** (`python bench/bench_accuracy.py --peer`, one core each, "
            f"medians of 3 timed runs; load average {v['load'].get('before', float('nan')):.2f} before, "
            f"{v['load'].get('after', float('nan')):.2f} after; {src(e)}):\n\n"
-           + table(("code / element", "NX", "h (mm)", "elements", "nodes", "steps", "wall (s)", "L2 error (%)"), rows)
+           + table(("code / element", "NX", "h (mm)", "elements", "nodes", "steps", "wall (s)", "ns per element-step",
+                    "L2 error (%)"), rows)
            + f"\n\nTime to reach 2 % (log-log between the bracketing meshes): {times}.")
     if "continuum P2" in t and "akantu _triangle_6" in t:
         r = t["continuum P2"] / t["akantu _triangle_6"]
@@ -156,3 +163,25 @@ def accuracy_table(e):
             out += f"; our 3-node triangles {t['continuum P1'] / t['akantu _triangle_6']:.2f}x"
         out += "."
     return out + "\n"
+
+
+AIM_MPI_STRONG = 1.8    # 2 ranks over 1 at 1e6 elements, at least
+AIM_MPI_EXCHANGE = 10.0  # halo exchange, % of a cycle, at most
+
+
+@block("mpi_table", "mpi")
+def mpi_table(e):
+    v = e["values"]
+    rows = [(r["law"], thousands(r["elements"]), f"{r['ns_1']:.2f}", f"{r['ns_2']:.2f}", f"{r['strong']:.2f}x",
+             f"{r['weak_efficiency']:.2f}", f"{r['exchange_pct']:.1f} %", f"{r['speedup_100']:.0f}x",
+             f"{r['speedup_1000']:.0f}x") for r in v["rows"]]
+    big = [r for r in v["rows"] if r["elements"] >= 900_000]
+    ok_s = bool(big) and all(r["strong"] >= AIM_MPI_STRONG for r in big)
+    ok_x = bool(big) and all(r["exchange_pct"] < AIM_MPI_EXCHANGE for r in big)
+    return (f"\n(`python bench/bench_mpi.py --sizes 100000 1000000 --steps 20`, medians of 3; load average "
+            f"{v['load'].get('before', float('nan')):.2f} before, {v['load'].get('after', float('nan')):.2f} after; "
+            f"{src(e)})\n\n"
+            + table(("law", "elements", "1 rank ns/el-cycle", "2 ranks ns/el-cycle", "strong", "weak eff.",
+                     "exchange share", "model: 100 ranks", "1000 ranks"), rows)
+            + f"\n\nAims at 1e6 elements: 2 ranks >= {AIM_MPI_STRONG:g}x one rank, {met(ok_s)}; the exchange under "
+            f"{AIM_MPI_EXCHANGE:g} % of a step, {met(ok_x)}.\n")

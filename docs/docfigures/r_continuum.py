@@ -99,3 +99,18 @@ def lamb_case(e):
                      f"{r['steps']} steps: relative L2 error **{r['error_pct']:.3f} %** over the window to "
                      f"{r['window_end_us']:.2f} us (receivers: {each})")
     return f"\nThe shipped mesh ({provenance(e)}):\n\n" + "\n".join(lines) + "\n"
+
+
+@block("t6_dispersion_table", "t6_dispersion")
+def t6_dispersion_table(e):
+    v = e["values"]
+    names = {"P1_p": "P1, p", "P1_s": "P1, s", "T6_p": "T6, p", "T6_s": "T6, s"}
+    rows = [(names[k],) + tuple(f"{x:.4f}" for x in v["phase_speed"][k]) for k in names]
+    sw = v["standing_wave"]
+    conv = "; ".join(f"{k} " + ", ".join(f"{x:.2g}" for x in sw[k]["errors"]) + " (orders "
+                     + ", ".join(f"{x:.2f}" for x in sw[k]["orders"]) + ")" for k in ("P1", "T6"))
+    return ("\nPhase speed over c of plane waves along x on the right-triangle mesh (the lumped-mass unit "
+            f"cell's Bloch eigenvalue; {provenance(e)}):\n\n"
+            + table(("elements per wavelength",) + tuple(str(n) for n in v["per_wavelength"]), rows)
+            + "\n\n**Convergence**: relative L2 error of a standing p-wave after a quarter period, ny = "
+            + ", ".join(str(n) for n in v["standing_wave_ny"]) + f": {conv}.\n")
