@@ -215,7 +215,7 @@ def model_stiffnesses(model, alpha, beta, R_i, R_j, d, E_b, nu_b):
     return pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def model_stiffnesses_from_intact(model, alpha, beta, R_i, R_j, d, E_b, nu_b, k0n, k0s, k0b, table):
     """`model_stiffnesses` for a caller that keeps the intact bond's stiffnesses
     (k0n, k0s, k0b) = model_stiffnesses(model, alpha, 0, ...), as a crack-growth loop does:
@@ -242,7 +242,7 @@ def model_stiffnesses_from_intact(model, alpha, beta, R_i, R_j, d, E_b, nu_b, k0
     return pair_stiffnesses(alpha, beta, R_i, R_j, d, E_b, nu_b)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def stiffnesses_after_growth(model, alpha, beta_old, beta_new, k_n, k_s, k_b, R_i, R_j, d, E_b, nu_b, k0n, k0s,
                              k0b, table):
     """The stiffnesses at beta_new of a bond whose crack grew from beta_old, where they were
