@@ -100,6 +100,12 @@ def same(a, b, where):
         assert isinstance(b, list) and len(a) == len(b), f"{where}: lengths differ"
         for i, (x, y) in enumerate(zip(a, b)):
             same(x, y, f"{where}[{i}]")
+    elif isinstance(a, float) and not isinstance(b, bool) and where.endswith("energy_balance_error"):
+        # a residual of energies that cancel, in units of the run's energy scale: reproducible to the
+        # round-off of those energies (absolute, ~1e-16 a step), not to a fraction of itself: measured,
+        # plane_wave_p's 4.2e-7 took two values 8e-14 apart depending on whether the run compiled its
+        # kernels or loaded them from numba's cache
+        assert b == pytest.approx(a, rel=0, abs=1e-12), f"{where}: {a} now {b}"
     elif isinstance(a, float) and not isinstance(b, bool):
         assert b == pytest.approx(a, rel=1e-9, abs=1e-300), f"{where}: {a} now {b}"   # round-off only
     else:

@@ -265,23 +265,6 @@ def follow(comm):
 
 # --- rank 0: the stand-in for the Solver --------------------------------------------------------
 
-class _Material:
-    """The material seen by runner.run: the global one (kind, law, C, density), with fields()
-    and damage() gathered from the ranks."""
-
-    def __init__(self, run, material):
-        self._run, self._material = run, material
-
-    def __getattr__(self, name):
-        return getattr(self._material, name)
-
-    def fields(self, n_el):
-        return self._run.command("fields")
-
-    def damage(self, elements):
-        return self._run.command("damage", np.asarray(elements, dtype=np.int64))
-
-
 class Distributed:
     """What runner.run sees as its Solver on rank 0: the global Solver g for the mesh, sets,
     masses and boundary conditions; stepping, energies, probes and snapshots by every rank."""
@@ -289,7 +272,7 @@ class Distributed:
     def __init__(self, comm, g, me, info):
         self.comm, self.g, self.me = comm, g, me
         self.ranks = comm.Get_size()
-        self.material = _Material(self, g.material)
+        self.material = g.material         # its fixed parts (kind, law parameters, moduli); fields come from the ranks
         self.info = info
         self.t, self.step = 0.0, 0
 

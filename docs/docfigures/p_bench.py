@@ -141,11 +141,31 @@ ACC_TIME_RE = re.compile(r"^time to 2 % L2, (continuum P[12]|akantu _triangle_[3
 ACC_LOAD_RE = re.compile(r"^load average (before|after): ([\d.]+)", re.M)
 
 
-def latest_accuracy_file(root):
-    files = sorted((root / "docs").glob("accuracy-*.txt"))
+def latest_file(root, prefix, producer_name):
+    """The newest docs/PREFIX-DATE.txt (the raw output a *_run producer kept)."""
+    files = sorted((root / "docs").glob(f"{prefix}-*.txt"))
     if not files:
-        raise FileNotFoundError("no docs/accuracy-*.txt: run python docs/regenerate.py --only accuracy_run")
+        raise FileNotFoundError(f"no docs/{prefix}-*.txt: run python docs/regenerate.py --only {producer_name}")
     return files[-1]
+
+
+def parse_latest(ctx, prefix, producer_name, parser):
+    """parser(text) of the newest docs/PREFIX-DATE.txt, with the file's name under "file"."""
+    path = latest_file(ctx.root, prefix, producer_name)
+    return dict(parser(path.read_text()), file=str(path.relative_to(ctx.root)))
+
+
+def run_raw(ctx, command, prefix):
+    """Run `python ...` (command) from the project root on one thread and keep its output as
+    docs/PREFIX-DATE.txt, after a `$ command` line."""
+    date = datetime.date.today().isoformat()
+    r = subprocess.run([sys.executable] + command.split()[1:], cwd=ctx.root, env=ctx.env(threads=1),
+                       capture_output=True, text=True)
+    if r.returncode != 0:
+        raise RuntimeError(f"`{command}` exited {r.returncode}: {r.stderr[-2000:]}")
+    path = ctx.root / "docs" / f"{prefix}-{date}.txt"
+    path.write_text(f"$ {command}\n{r.stdout}")
+    return {"file": str(path.relative_to(ctx.root))}
 
 
 def parse_accuracy(text):
@@ -160,28 +180,26 @@ def parse_accuracy(text):
     return {"rows": rows, "time_to_2pct_s": times, "load": load}
 
 
-@producer("accuracy", "parse docs/accuracy-DATE.txt (raw output of " + ACCURACY_COMMAND + ")", retest=True,
-          volatile=())
-def accuracy(ctx):
-    """Time to 2 % L2 on Lamb's problem for both orders and Akantu's 3- and 6-node triangles."""
-    path = latest_accuracy_file(ctx.root)
-    v = parse_accuracy(path.read_text())
-    v["file"] = str(path.relative_to(ctx.root))
-    print(f"  {v['file']}: {len(v['rows'])} rows, times to 2 %: {v['time_to_2pct_s']}")
-    return v
+def raw_benchmark(name, command, parser, doc, summary):
+    """Register the pair of producers of a benchmark kept as raw output: NAME parses the newest
+    docs/NAME-DATE.txt (cheap, re-tested), NAME_run runs `command` and writes a new one (expensive)."""
+    @producer(name, f"parse docs/{name}-DATE.txt (raw output of {command})", retest=True, volatile=())
+    def parse_it(ctx):
+        v = parse_latest(ctx, name, name + "_run", parser)
+        print(f"  {v['file']}: {summary(v)}")
+        return v
+
+    @producer(name + "_run", f"{command} > docs/{name}-DATE.txt", expensive=True, after=(name,))
+    def run_it(ctx):
+        return run_raw(ctx, command, name)
+    parse_it.__doc__, run_it.__doc__ = doc, f"Run `{command}` and keep its output."
+    return parse_it, run_it
 
 
-@producer("accuracy_run", ACCURACY_COMMAND + " > docs/accuracy-DATE.txt", expensive=True, after=("accuracy",))
-def accuracy_run(ctx):
-    """Run the time-to-accuracy benchmark (about 10 minutes; the Akantu peer must be installed)."""
-    date = datetime.date.today().isoformat()
-    r = subprocess.run([sys.executable] + ACCURACY_COMMAND.split()[1:], cwd=ctx.root, env=ctx.env(threads=1),
-                       capture_output=True, text=True)
-    if r.returncode != 0:
-        raise RuntimeError(f"`{ACCURACY_COMMAND}` exited {r.returncode}: {r.stderr[-2000:]}")
-    path = ctx.root / "docs" / f"accuracy-{date}.txt"
-    path.write_text(f"$ {ACCURACY_COMMAND}\n{r.stdout}")
-    return {"file": str(path.relative_to(ctx.root))}
+accuracy, accuracy_run = raw_benchmark(
+    "accuracy", ACCURACY_COMMAND, parse_accuracy,
+    "Time to 2 % L2 on Lamb's problem for both orders and Akantu's 3- and 6-node triangles.",
+    lambda v: f"{len(v['rows'])} rows, times to 2 %: {v['time_to_2pct_s']}")
 
 
 MPI_COMMAND = "python bench/bench_mpi.py --sizes 100000 1000000 --steps 20"
@@ -193,16 +211,10 @@ MPI_ROW_RE = re.compile(r"^(\w+)\s+([\d,]+) el: 1 rank ([\d.]+) ns/el-cycle, 2 r
 MPI_LOAD_RE = re.compile(r"^load average (before|after): \(([\d.]+),", re.M)
 
 
-def latest_mpi_file(root):
-    files = sorted((root / "docs").glob("mpi-*.txt"))
-    if not files:
-        raise FileNotFoundError("no docs/mpi-*.txt: run python docs/regenerate.py --only mpi_run")
-    return files[-1]
-
-
 def parse_mpi(text):
     rows = [{"law": m[0], "elements": int(m[1].replace(",", "")), "ns_1": float(m[2]), "ns_2": float(m[3]),
-             "partition": m[4], "elements_per_rank": [int(x) for x in m[5].split(",")], "shared_nodes": int(m[6]), "strong": float(m[7]),
+             "partition": m[4], "elements_per_rank": [int(x) for x in m[5].split(",")], "shared_nodes": int(m[6]),
+             "strong": float(m[7]),
              "weak_efficiency": float(m[8]), "exchange_pct": float(m[9]), "c_e_ns": float(m[10]),
              "exchange_alone_us": float(m[11]), "c_h_ns": float(m[12]), "c_0_us": float(m[13]),
              "speedup_100": float(m[14]), "speedup_1000": float(m[15])} for m in MPI_ROW_RE.findall(text)]
@@ -211,24 +223,6 @@ def parse_mpi(text):
     return {"rows": rows, "load": {m[0]: float(m[1]) for m in MPI_LOAD_RE.findall(text)}}
 
 
-@producer("mpi", "parse docs/mpi-DATE.txt (raw output of " + MPI_COMMAND + ")", retest=True, volatile=())
-def mpi(ctx):
-    """Strong and weak scaling 1 -> 2 ranks, the exchange share and the cost model."""
-    path = latest_mpi_file(ctx.root)
-    v = parse_mpi(path.read_text())
-    v["file"] = str(path.relative_to(ctx.root))
-    print(f"  {v['file']}: {len(v['rows'])} rows")
-    return v
-
-
-@producer("mpi_run", MPI_COMMAND + " > docs/mpi-DATE.txt", expensive=True, after=("mpi",))
-def mpi_run(ctx):
-    """Run the distributed-run benchmark (a few minutes; needs the [mpi] extra)."""
-    date = datetime.date.today().isoformat()
-    r = subprocess.run([sys.executable] + MPI_COMMAND.split()[1:], cwd=ctx.root, env=ctx.env(threads=1),
-                       capture_output=True, text=True)
-    if r.returncode != 0:
-        raise RuntimeError(f"`{MPI_COMMAND}` exited {r.returncode}: {r.stderr[-2000:]}")
-    path = ctx.root / "docs" / f"mpi-{date}.txt"
-    path.write_text(f"$ {MPI_COMMAND}\n{r.stdout}")
-    return {"file": str(path.relative_to(ctx.root))}
+mpi, mpi_run = raw_benchmark(
+    "mpi", MPI_COMMAND, parse_mpi, "Strong and weak scaling 1 -> 2 ranks, the exchange share and the cost model.",
+    lambda v: f"{len(v['rows'])} rows")
