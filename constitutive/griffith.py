@@ -36,6 +36,14 @@ def griffith_ratio(sigma_n, sigma_s, c, E, nu, T):
 
 
 @njit(cache=True, error_model="numpy")
+def griffith_constants(R, E, nu, T):
+    """The crack-independent factors of Eq. 2 in the ligament's forces (`griffith_force_coefficients`):
+    (c0, s) with f = c0 beta / (alpha - beta)^2 (max(F_n, 0)^2 + s F_s^2),
+        c0 = (1 - nu^2) / (2 pi T E R),   s = 1 / (2 (1 + nu))."""
+    return (1.0 - nu * nu) / (2.0 * math.pi * T * E * R), 0.5 / (1.0 + nu)
+
+
+@njit(cache=True, error_model="numpy")
 def griffith_force_coefficients(alpha, beta, R, E, nu, T):
     """Eq. 2 in the ligament's forces: (GN, GS) with f = GN max(F_n, 0)^2 + GS F_s^2.
 
@@ -44,9 +52,10 @@ def griffith_force_coefficients(alpha, beta, R, E, nu, T):
     so  GN = (1 - nu^2) beta / (2 pi T E R (alpha - beta)^2)  and  GS = GN / (2 (1 + nu));  (0, 0) for a
     severed bond.  The factors that do not depend on the crack are grouped so that a loop over
     bonds or bins of equal R evaluates them once: one division per call."""
+    c0, shear = griffith_constants(R, E, nu, T)
     w = alpha - beta
-    gn = (1.0 - nu * nu) / (2.0 * math.pi * T * E * R) * beta / (w * w) if w > 0.0 else 0.0
-    return gn, gn * (0.5 / (1.0 + nu))
+    gn = c0 * beta / (w * w) if w > 0.0 else 0.0
+    return gn, gn * shear
 
 
 @njit(cache=True, error_model="numpy")
@@ -55,11 +64,11 @@ def bond_griffith_terms(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T):
     k_n u_n, tension only, and k_s u_s) as a fraction (p, q), f = p / q with
     q = (alpha - beta)^2 (`griffith_force_coefficients`), so that the threshold test f > 1 is
     p > q, with no division.  A severed bond carries no force (p = 0)."""
+    c0, shear = griffith_constants(R, E, nu, T)
     w = alpha - beta
     f_n = max(k_n * u_n, 0.0)
     f_s = k_s * u_s
-    p = (1.0 - nu * nu) / (2.0 * math.pi * T * E * R) * beta * (f_n * f_n + (0.5 / (1.0 + nu)) * f_s * f_s)
-    return p, w * w
+    return c0 * beta * (f_n * f_n + shear * f_s * f_s), w * w
 
 
 @njit(cache=True, error_model="numpy")

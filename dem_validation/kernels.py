@@ -23,7 +23,8 @@ import numpy as np
 from numba import njit
 
 from constitutive.bond import NO_TABLE
-from constitutive.griffith import bond_griffith_ratio, griffith_force_coefficients, grow_crack_from_stiffness
+from constitutive.griffith import (bond_griffith_ratio, griffith_constants, griffith_force_coefficients,
+                                   grow_crack_from_stiffness)
 
 # --- per-bond rows of bflt ----------------------------------------------------------------
 B_KN, B_KS, B_KB = 0, 1, 2          # stiffnesses of the model P_STIFFNESS (recomputed when beta changes)
@@ -273,7 +274,7 @@ def bond_forces(pos, vel, rot, omg, frc, trq, bidx, bflt, prm, ctr):
     """
     dt, width = prm[P_DT], prm[P_WIDTH]
     griffith = prm[P_GRIFFITH] > 0.0
-    shear_factor = 0.5 / (1.0 + prm[P_NUB])      # GS / GN of griffith_force_coefficients
+    shear_factor = griffith_constants(1.0, prm[P_EB], prm[P_NUB], prm[P_T])[1]   # GS / GN of the coefficients
     for b in range(bidx.shape[1]):
         alpha, beta = bflt[B_ALPHA, b], bflt[B_BETA, b]
         if beta >= alpha:                # severed: the pair is left to contact
