@@ -3,6 +3,8 @@
     python -m dem_validation sample [--preset 1042|270] [--out DIR] [--seed N]
     python -m dem_validation tables [--sample 1042|270] [--out DIR] [--seed N] [--workers N] [--executor local|mpi]
     python -m dem_validation study [--sample 1042|270] [--seeds 1,2,3] [--out DIR] [--workers N] [--executor local|mpi]
+    python -m dem_validation compare [--sample 1042|270|FILE] [--patterns paper|FILE] [--seeds 1,2,3] [--refs N]
+                                     [--no-continuum] [--out DIR] [--workers N] [--executor local|mpi]
 
 `tables` loads DIR/sample.npz if present (its preset and seed must match the options given),
 otherwise builds the sample and saves it there; then runs the 42 rows and writes tables.csv,
@@ -328,6 +330,8 @@ def build_parser():
     c.add_argument("--out", **out)
     c.add_argument("--workers", **workers)
     c.add_argument("--executor", **executor)
+    from .compare import add_parser
+    add_parser(sub, seed_list, workers, executor, out)
     return ap
 
 
@@ -335,16 +339,17 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)      # a bad option: one line, exit 2
     given = set(a.lstrip("-").split("=")[0] for a in argv if a.startswith("--"))
-    explicit = {"preset": bool(given & {"preset", "sample"}), "seed": "seed" in given}
+    explicit = {"preset": bool(given & {"preset", "sample"}), "seed": "seed" in given, "seeds": "seeds" in given}
     if args.cmd != "sample":
         args.preset = args.sample
     default_out = {"sample": f"out/dem_sample_{args.preset}", "tables": f"out/dem_tables_{args.preset}",
-                   "study": f"out/dem_study_{args.preset}"}[args.cmd]
+                   "study": f"out/dem_study_{args.preset}", "compare": f"out/dem_compare_{args.preset if isinstance(args.preset, int) else Path(args.preset).stem}"}[args.cmd]
     try:
         if args.cmd != "sample":
             _check_executor(args.executor)
         args.out = prepare_out(default_out if args.out is None else args.out)
-        {"sample": cmd_sample, "tables": cmd_tables, "study": cmd_study}[args.cmd](args, explicit)
+        from .compare import cmd_compare
+        {"sample": cmd_sample, "tables": cmd_tables, "study": cmd_study, "compare": cmd_compare}[args.cmd](args, explicit)
     except DEMInputError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2

@@ -29,7 +29,7 @@ from continuum.picking import measure_wave_speed
 from .dem import stiffness_distance
 from .materials import Material
 from .sample import bond_geometry, sample_statistics, sample_window
-from .statics import BondNetwork, bond_operators, relaxed_moduli
+from .statics import BondNetwork, bond_operators, relaxed_moduli, window_weights
 from .waves import WaveSettings
 
 
@@ -202,31 +202,72 @@ def stiffness_basis(smp, material, n_basis=3, n_grid=24):
     return deltas, k[:, :, 0], basis_coefficients(k / k[:, :, :1], basis)
 
 
-def tensors_at(ref, beta_bins, material, basis, n_bins):
-    """T (n_bins, n_basis, 3, 3, 3) from a `sample_reference` result whose damage is beta_bins
-    per bin, the weights of `stiffness_basis` scaled so that each bond's fitted stiffness is
-    exact at its reference damage (the law then equals the relaxed moduli there)."""
+READINGS = ("energy", "secant")
+
+
+def basis_weights(ref, beta_bins, material, basis, n_bins):
+    """Each intact bond's stiffness in the law's basis, (3 kinds, n_bonds, n_basis): the
+    weights of `stiffness_basis` scaled so that each bond's fitted stiffness is exact at the
+    reference damage beta_bins (the law then reproduces the reference's moduli there)."""
     deltas, k0, coef = basis
     net, theta, ok = ref["network"], ref["theta"], ref["intact"]
     k0, coef = k0[:, ok], coef[:, ok]
     s_basis = relative_stiffness(np.asarray(beta_bins)[None, :], material.alpha, deltas[:, None], material.stiffness)
     s_fit = np.einsum("knc,kcn->kn", coef, s_basis[:, :, orientation_bins(theta, n_bins)])
-    w = k0[:, :, None] * coef * (net.k / (k0 * s_fit))[:, :, None]
-    return strain_concentration_tensors(theta, ref["deformations"], w, net.area, n_bins)
+    return k0[:, :, None] * coef * (net.k / (k0 * s_fit))[:, :, None]
 
 
-def measure_tensors(smp, material, references, n_bins=36, n_basis=3, seed=None, ws: WaveSettings = WaveSettings()):
+def band_secant_tensors(ref, weights, window, n_bins):
+    """T (n_bins, n_basis, 3, 3, 3) whose law equals the band's secant moduli (the long-wave
+    reference, `long_wave_moduli`) at the reference damage: the band's virial stress is linear
+    in the bond stiffnesses, C_sec = (1/A_w) sum_b w_b k_b sym(D_b (x) u_b S^-1) (D_b the bond's
+    affine deformation, u_b its relaxed one, S the band's mean strain per imposed strain,
+    w_b its share inside the band, normal and shear kinds; a bending moment carries no
+    symmetric stress), and each bond's term, with u_b and S held at the reference, is its
+    tangent.  Unlike the energy reading (`strain_concentration_tensors`) this is not an exact
+    derivative, so it bounds nothing: it is a first-order expansion about each reference."""
+    net, theta = ref["network"], ref["theta"]
+    ww = window_weights(net, *window)
+    area = net.width * (window[1] - window[0])
+    _, D = bond_operators(net)
+    u = np.einsum("knK,KJ->knJ", ref["deformations"], np.linalg.inv(ref["window_strain"]))
+    per = np.einsum("knc,n,knI,knJ->nckIJ", weights / area, ww, D, u)
+    per[:, :, 2] = 0.0
+    per = 0.5 * (per + np.swapaxes(per, -1, -2))
+    T = np.zeros((n_bins, weights.shape[2], 3, 3, 3))
+    np.add.at(T, orientation_bins(theta, n_bins), per)
+    return T
+
+
+def tensors_at(ref, beta_bins, material, basis, n_bins, reading="energy", ws: WaveSettings = WaveSettings(), smp=None):
+    """T (n_bins, n_basis, 3, 3, 3) from a `sample_reference` result whose damage is beta_bins
+    per bin.  reading "energy": the Hellmann-Feynman derivatives of the whole sample's relaxed
+    energy (the law equals `ref['relaxed']` at the reference and bounds it from above
+    elsewhere); "secant": the band's secant moduli (`band_secant_tensors`: the law equals the
+    long-wave reference at the reference; needs the sample `smp` for the band)."""
+    w = basis_weights(ref, beta_bins, material, basis, n_bins)
+    if reading == "secant":
+        return band_secant_tensors(ref, w, held_layers(smp, ws)[1], n_bins)
+    return strain_concentration_tensors(ref["theta"], ref["deformations"], w, ref["network"].area, n_bins)
+
+
+def measure_tensors(smp, material, references, n_bins=36, n_basis=3, seed=None, ws: WaveSettings = WaveSettings(),
+                    reading="energy"):
     """The non-affine law's tensors of a sample: one tangent per reference pattern (each
-    constant per bin, e.g. `random_patterns`), measured by statics (`sample_reference`)."""
+    constant per bin, e.g. `random_patterns`), measured by statics (`sample_reference`), in
+    the given reading (`tensors_at`)."""
+    if reading not in READINGS:
+        raise ValueError(f"measure_tensors: reading must be one of {READINGS}, got {reading!r}")
     basis = stiffness_basis(smp, material, n_basis)
     T, B = [], []
     for pat in references:
         beta_bins = pat.bins(n_bins)[1]
-        T.append(tensors_at(sample_reference(smp, material, pat, ws), beta_bins, material, basis, n_bins))
+        T.append(tensors_at(sample_reference(smp, material, pat, ws), beta_bins, material, basis, n_bins, reading,
+                            ws, smp))
         B.append(beta_bins)
     info = {"sample": {k: smp.settings.get(k) for k in ("n", "width_diameters", "delta_max", "seed")},
             "particles": int(smp.n), "bonds": int(smp.n_bonds), "area": sample_area(smp),
-            "references": [p.name for p in references], "material": material.to_dict()}
+            "references": [p.name for p in references], "material": material.to_dict(), "reading": reading}
     return NonAffineTensors(np.array(T), np.array(B), material.alpha, basis[0], material.stiffness,
                             int(smp.settings.get("seed", -1) if seed is None else seed), info)
 
