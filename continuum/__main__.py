@@ -65,10 +65,6 @@ def main(argv=None):
         return sweep_main(a)
     from . import parallel
     if parallel.launched_ranks() > 1:           # mpiexec -n N with N > 1: a distributed run
-        if a.restart:
-            print("error: --restart: restarting a distributed (mpiexec) run is not supported yet; "
-                  "checkpoints are written and read by serial runs", file=sys.stderr)
-            return 2
         return parallel.main(a, report)
     from . import case, runner
 

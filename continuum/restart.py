@@ -44,8 +44,13 @@ def file_name(name, step):
 
 
 def own_file(name):
-    """The names this module gives the restart files of run `name`."""
-    return re.compile(re.escape(name) + r"_\d{9,}\.npz")
+    """The names this module and continuum.parallel.checkpoint give the restart files of run
+    `name`: NAME_STEP.npz (serial), NAME_STEP.json and NAME_STEP.rankRofN.npz (distributed)."""
+    return re.compile(re.escape(name) + r"_\d{9,}(\.npz|\.json|\.rank\d+of\d+\.npz)")
+
+
+# a part of a distributed checkpoint (continuum.parallel.checkpoint)
+PART = re.compile(r".+_\d{9,}\.rank\d+of\d+\.npz")
 
 
 def resolved_case(c):
@@ -59,7 +64,7 @@ def _digest(obj):
     return hashlib.sha256(json.dumps(obj, sort_keys=True).encode()).hexdigest()
 
 
-def _array_digest(*arrays):
+def array_digest(*arrays):
     h = hashlib.sha256()
     for a in arrays:
         a = np.ascontiguousarray(a)
@@ -69,14 +74,15 @@ def _array_digest(*arrays):
 
 
 def mesh_hash(sim):
-    return _array_digest(sim.mesh.X, sim.mesh.tri, sim.tri)
+    return array_digest(sim.mesh.X, sim.mesh.tri, sim.tri)
 
 
-def material_hash(sim):
+def material_hash(sim, mat_arrays=None):
     """The material's fixed kernel arrays (moduli of the elastic law, the law's parameters, bin
-    directions and fabric weights) and the mass: a changed fabric sample file shows here."""
-    voigt, _, _, _, params, cs, sn, w = sim.mat_arrays
-    return _array_digest(voigt, params, cs, sn, w, sim.mass, sim.S0)
+    directions and fabric weights; sim.mat_arrays unless given) and the mass: a changed fabric
+    sample file shows here."""
+    voigt, _, _, _, params, cs, sn, w = sim.mat_arrays if mat_arrays is None else mat_arrays
+    return array_digest(voigt, params, cs, sn, w, sim.mass, sim.S0)
 
 
 def _differences(a, b, path=""):
@@ -103,38 +109,51 @@ def _key(path):
 
 # --- writing -----------------------------------------------------------------------------------
 
-def write(out, c, sim, rec, loop):
-    """Write a checkpoint of the run at its current state into out.dir/restart/ (atomically: a
-    temporary file in that folder, then os.replace); returns its path.  out is the run's
-    continuum.output.Output, loop the runner's state (next_h, next_o, next_e, next_r,
-    max_contact, contact_hist, damage0, e0)."""
-    import constitutive
-    folder = out.dir / SUBDIR
-    folder.mkdir(exist_ok=True)
+def solver_arrays(sim):
+    """The members of a solver's state (Solver.state_arrays / state_scalars): sim_*, sim_scalars
+    (t, dt) and sim_counters (step, steps since the time-step check)."""
     arrays = {f"sim_{k}": a for k, a in sim.state_arrays().items()}
     sc = sim.state_scalars()
     arrays["sim_scalars"] = np.array([sc["t"], sc["dt"]], dtype=np.float64)
     arrays["sim_counters"] = np.array([sc["step"], sc["since_dt_check"]], dtype=np.int64)
-    arrays["run_next"] = np.array([loop[k] for k in ("next_h", "next_o", "next_e", "next_r")], dtype=np.float64)
-    arrays["run_max_contact"] = np.array([loop["max_contact"]], dtype=np.float64)
-    arrays["run_contact_hist"] = np.array(loop["contact_hist"], dtype=np.float64)
-    arrays["run_damage0"] = np.asarray(loop["damage0"], dtype=np.float64)
-    arrays["run_e0"] = np.array([loop["e0"][k] for k in E0_KEYS], dtype=np.float64)
-    arrays["out_entry_times"] = np.array([t for t, _ in out.entries], dtype=np.float64)
+    return arrays
+
+
+def runner_arrays(out, rec, loop):
+    """The runner's own state (loop: next_h, next_o, next_e, next_r, max_contact, contact_hist,
+    damage0, e0), the output's series and history rows and the wave recorder's samples: (the
+    members, their header fields)."""
+    arrays = {"run_next": np.array([loop[k] for k in ("next_h", "next_o", "next_e", "next_r")], dtype=np.float64),
+              "run_max_contact": np.array([loop["max_contact"]], dtype=np.float64),
+              "run_contact_hist": np.array(loop["contact_hist"], dtype=np.float64),
+              "run_damage0": np.asarray(loop["damage0"], dtype=np.float64),
+              "run_e0": np.array([loop["e0"][k] for k in E0_KEYS], dtype=np.float64),
+              "out_entry_times": np.array([t for t, _ in out.entries], dtype=np.float64)}
     text = (out.dir / "history.csv").read_bytes()
     arrays["out_history"] = np.frombuffer(text[text.index(b"\n") + 1:], dtype=np.uint8)
     if "wave" in rec:
         w = rec["wave"]
         arrays["wave_t"] = np.array(w.t, dtype=np.float64)
         arrays["wave_rows"] = np.array(w.rows, dtype=np.float64).reshape(len(w.t), w.weight.size)
-    meta = {"format_version": FORMAT_VERSION, "code_version": constitutive.__version__,
-            "case_hash": _digest(resolved_case(c)), "case": resolved_case(c), "mesh_hash": mesh_hash(sim),
-            "material_hash": material_hash(sim), "name": out.name, "threads": int(sim.fT.shape[0]),
-            "rows": len(loop["contact_hist"]), "columns": out.columns,
+    meta = {"name": out.name, "rows": len(loop["contact_hist"]), "columns": out.columns,
             "entries": [f for _, f in out.entries], "written": out.written, "png_error": out.png_error}
-    arrays["meta"] = np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8)
-    path = folder / file_name(out.name, sim.step)
-    tmp = folder / f".{path.name}.tmp"
+    return arrays, meta
+
+
+def case_header(c, mesh_digest, material_digest):
+    """The header fields a checkpoint must match: format and code version, the resolved case
+    and its hash, the mesh and material hashes."""
+    import constitutive
+    return {"format_version": FORMAT_VERSION, "code_version": constitutive.__version__,
+            "case_hash": _digest(resolved_case(c)), "case": resolved_case(c), "mesh_hash": mesh_digest,
+            "material_hash": material_digest}
+
+
+def save(path, arrays, meta):
+    """arrays and the JSON header meta as the .npz `path`, atomically (a temporary file in its
+    folder, then os.replace)."""
+    arrays = dict(arrays, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))
+    tmp = path.parent / f".{path.name}.tmp"
     try:
         with open(tmp, "wb") as f:
             np.savez(f, **arrays)
@@ -144,6 +163,19 @@ def write(out, c, sim, rec, loop):
     finally:
         tmp.unlink(missing_ok=True)
     return path
+
+
+def write(out, c, sim, rec, loop):
+    """Write a checkpoint of the run at its current state into out.dir/restart/ (atomically);
+    returns its path.  out is the run's continuum.output.Output, loop the runner's state
+    (next_h, next_o, next_e, next_r, max_contact, contact_hist, damage0, e0)."""
+    folder = out.dir / SUBDIR
+    folder.mkdir(exist_ok=True)
+    arrays = solver_arrays(sim)
+    run, meta = runner_arrays(out, rec, loop)
+    arrays.update(run)
+    meta.update(case_header(c, mesh_hash(sim), material_hash(sim)), threads=int(sim.fT.shape[0]))
+    return save(folder / file_name(out.name, sim.step), arrays, meta)
 
 
 # --- reading -----------------------------------------------------------------------------------
@@ -162,9 +194,11 @@ def locate(out_dir, text):
     except OSError as exc:
         raise CaseError(f"{where}: no such file {str(p)!r} ({exc.strerror})") from None
     if stat.S_ISDIR(mode):
-        raise CaseError(f"{where}: {str(p)!r} is a directory; expected a checkpoint file NAME_STEP.npz")
+        raise CaseError(f"{where}: {str(p)!r} is a directory; expected a checkpoint file NAME_STEP.npz "
+                        "(or the manifest NAME_STEP.json of a distributed run's)")
     if not stat.S_ISREG(mode):
-        raise CaseError(f"{where}: {str(p)!r} is not a regular file; expected a checkpoint file NAME_STEP.npz")
+        raise CaseError(f"{where}: {str(p)!r} is not a regular file; expected a checkpoint file NAME_STEP.npz "
+                        "(or the manifest NAME_STEP.json of a distributed run's)")
     return p
 
 
@@ -215,13 +249,8 @@ class _Reader:
         return np.frombuffer(data, dtype=want).reshape(got_shape).copy()
 
 
-def read(path, c, sim, rec, columns):
-    """Check the checkpoint at `path` against the case and the solver built from it, load its
-    state into sim (and the wave recorder) and return the runner's state (the `loop` of
-    write, with the output's entries, manifest list, PNG error and history rows)."""
-    import constitutive
-    sim.state_arrays()                  # the solver's arrays made (Solver._prepare), to compare with
-    r = _Reader(path)
+def read_header(r):
+    """The JSON header (member "meta") of a checkpoint or part, as a dict (CaseError otherwise)."""
     try:
         raw = r.get("meta", np.uint8, (None,))
         if raw.size > META_MAX_BYTES:
@@ -233,11 +262,30 @@ def read(path, c, sim, rec, columns):
         raise
     except (UnicodeDecodeError, ValueError, RecursionError) as exc:
         r.fail(f"the header is not valid JSON ({exc})")
-    _check_meta(r, meta, c, sim, columns, constitutive.__version__)
-    return _load(r, meta, c, sim, rec)
+    return meta
 
 
-def _check_meta(r, meta, c, sim, columns, version):
+def read(path, c, sim, rec, columns):
+    """Check the checkpoint at `path` against the case and the solver built from it, load its
+    state into sim (and the wave recorder) and return the runner's state (the `loop` of
+    write, with the output's entries, manifest list, PNG error and history rows)."""
+    import constitutive
+    if Path(path).suffix == ".json" or PART.fullmatch(Path(path).name):
+        raise CaseError(f"--restart {str(path)!r}: a checkpoint of a distributed (mpiexec) run continues only on "
+                        "the rank count that wrote it: mpiexec -n N python -m continuum run ... --restart "
+                        "NAME_STEP.json (gathering its parts into a serial run is not supported)")
+    sim.state_arrays()                  # the solver's arrays made (Solver._prepare), to compare with
+    r = _Reader(path)
+    meta = read_header(r)
+    _check_meta(r, meta, c, mesh_hash(sim), material_hash(sim), columns, constitutive.__version__)
+    arrays, scalars = load_solver(r, meta["threads"], meta["rows"], c, sim)
+    loop = load_runner(r, meta, sim.n_el, rec)
+    sim.load_state(arrays, scalars)
+    loop["threads_saved"] = meta["threads"]
+    return loop
+
+
+def _check_meta(r, meta, c, mesh_digest, material_digest, columns, version):
     if meta.get("format_version") != FORMAT_VERSION:
         r.fail(f"checkpoint format version {meta.get('format_version')!r}; this code reads {FORMAT_VERSION}")
     if meta.get("code_version") != version:
@@ -248,9 +296,9 @@ def _check_meta(r, meta, c, sim, columns, version):
         diff = _differences(meta.get("case"), here) if isinstance(meta.get("case"), dict) else ["its case is unreadable"]
         r.fail(f"written for another case ({len(diff)} differences: {'; '.join(diff[:5])}"
                f"{'; ...' if len(diff) > 5 else ''}); only [output] {', '.join(FREE_OUTPUT_KEYS)} may change")
-    if meta.get("mesh_hash") != mesh_hash(sim):
+    if meta.get("mesh_hash") != mesh_digest:
         r.fail("written for another mesh (its nodes or triangles differ: was the mesh file changed?)")
-    if meta.get("material_hash") != material_hash(sim):
+    if meta.get("material_hash") != material_digest:
         r.fail("written for another material (its fixed arrays differ: was the fabric_sample file changed?)")
     if meta.get("columns") != columns:
         r.fail(f"its history columns {meta.get('columns')!r} are not this run's {columns!r}")
@@ -264,12 +312,13 @@ def _check_meta(r, meta, c, sim, columns, version):
         r.fail("'png_error': expected a string or null")
 
 
-def _load(r, meta, c, sim, rec):
-    name, n_rows = meta["name"], meta["rows"]
+def load_solver(r, threads, n_rows, c, sim):
+    """The solver's state in the checkpoint (or part) r, each member checked against sim's own
+    arrays (fT: `threads` chunks, merged to sim's): (arrays, scalars) for Solver.load_state."""
     live = sim.state_arrays()
     arrays = {}
     for k, a in live.items():
-        shape = (meta["threads"],) + a.shape[1:] if k == "fT" else a.shape
+        shape = (threads,) + a.shape[1:] if k == "fT" else a.shape
         arrays[k] = r.get(f"sim_{k}", a.dtype, shape)
     t, dt = r.get("sim_scalars", np.float64, (2,))
     step, since = (int(x) for x in r.get("sim_counters", np.int64, (2,)))
@@ -279,10 +328,18 @@ def _load(r, meta, c, sim, rec):
         r.fail(f"t = {t!r}, dt = {dt!r}, step {step}, {n_rows} history rows: expected 0 <= t < t_end, "
                f"0 < dt <= the initial step {sim.dt:.6g}, 0 <= step <= max_steps, rows <= step + 1")
     arrays["fT"] = merge_chunks(arrays["fT"], sim.fT.shape[0])
+    return arrays, {"t": float(t), "dt": float(dt), "step": step, "since_dt_check": since}
+
+
+def load_runner(r, meta, n_el, rec, pieces=False):
+    """The runner's state in the checkpoint r (header meta, checked by _check_meta): the loop of
+    write with the series (.vtu snapshots, or .pvtu ones of `pieces` per rank), the files
+    written, the PNG error and the history rows; the wave recorder's samples go into rec."""
+    name, n_rows = meta["name"], meta["rows"]
     loop = dict(zip(("next_h", "next_o", "next_e", "next_r"), (float(x) for x in r.get("run_next", np.float64, (4,)))))
     loop["max_contact"] = float(r.get("run_max_contact", np.float64, (1,))[0])
     loop["contact_hist"] = r.get("run_contact_hist", np.float64, (n_rows,)).tolist()
-    loop["damage0"] = r.get("run_damage0", np.float64, (sim.n_el,))
+    loop["damage0"] = r.get("run_damage0", np.float64, (n_el,))
     loop["e0"] = dict(zip(E0_KEYS, r.get("run_e0", np.float64, (len(E0_KEYS),)).tolist()))
     rows = r.get("out_history", np.uint8, (None,))
     if rows.size > n_rows * len(meta["columns"]) * CELL_MAX_BYTES:
@@ -297,11 +354,12 @@ def _load(r, meta, c, sim, rec):
     times = r.get("out_entry_times", np.float64, (len(meta["entries"]),)).tolist()
     if len(times) > n_rows:
         r.fail(f"{len(times)} snapshots for {n_rows} history rows")
+    ext = "pvtu" if pieces else "vtu"
     for k, f in enumerate(meta["entries"]):
-        if f != f"vtu/{name}_{k:05d}.vtu":
-            r.fail(f"snapshot {k} is {f[:80]!r}; expected 'vtu/{name}_{k:05d}.vtu'")
-    own = re.compile(rf"(vtu/{re.escape(name)}_\d{{5,}}\.vtu|png/{re.escape(name)}_\d{{5,}}\.png|"
-                     rf"{re.escape(name)}\.pvd)")
+        if f != f"vtu/{name}_{k:05d}.{ext}":
+            r.fail(f"snapshot {k} is {f[:80]!r}; expected 'vtu/{name}_{k:05d}.{ext}'")
+    snap = rf"vtu/{re.escape(name)}_\d{{5,}}(_r\d{{4,}}\.vtu|\.pvtu)" if pieces else rf"vtu/{re.escape(name)}_\d{{5,}}\.vtu"
+    own = re.compile(rf"({snap}|png/{re.escape(name)}_\d{{5,}}\.png|{re.escape(name)}\.pvd)")
     bad = [f for f in meta["written"] if not own.fullmatch(f)]
     if bad:
         r.fail(f"lists {bad[0][:80]!r} among its files; expected the run's own output names")
@@ -312,8 +370,6 @@ def _load(r, meta, c, sim, rec):
         wt = r.get("wave_t", np.float64, (n_rows,))
         wr = r.get("wave_rows", np.float64, (n_rows, w.weight.size))
         w.t, w.rows = wt.tolist(), list(wr)
-    sim.load_state(arrays, {"t": float(t), "dt": float(dt), "step": step, "since_dt_check": since})
-    loop["threads_saved"] = meta["threads"]
     return loop
 
 
@@ -338,6 +394,6 @@ def merge_chunks(fT, n_chunks):
 def check_outputs(out_dir, loop):
     """The VTU files a checkpoint's series lists must still be in the output folder."""
     for rel in loop["written"]:
-        if rel.endswith(".vtu") and not (Path(out_dir) / rel).is_file():
+        if rel.endswith((".vtu", ".pvtu")) and not (Path(out_dir) / rel).is_file():
             raise CaseError(f"--restart: {rel}, written before the checkpoint, is missing from {str(out_dir)!r}; "
                             "expected the output folder of the run that wrote the checkpoint")

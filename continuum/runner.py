@@ -320,9 +320,10 @@ def run(c, out_dir=None, progress=True, restart=None, builder=None):
                "threads": sim.threads, "steps_estimate": math.ceil(t_end / sim.dt * (1 - 1e-12)),
                "code_version": constitutive.__version__, "resolved_case": _public(c)}
     resumed = None
+    store = getattr(sim, "checkpoints", restart_mod)     # a distributed run's own (continuum.parallel.checkpoint)
     if restart is not None:
         path = restart_mod.locate(out_dir, restart)
-        resumed = restart_mod.read(path, c, sim, rec, history_columns(probe_cols))
+        resumed = store.read(path, c, sim, rec, history_columns(probe_cols))
         restart_mod.check_outputs(out_dir, resumed)
         summary["restarted_from"] = f"{restart_mod.SUBDIR}/{path.name}"
         if resumed["threads_saved"] != sim.threads:
@@ -374,7 +375,7 @@ def run(c, out_dir=None, progress=True, restart=None, builder=None):
     def checkpoint():
         loop = {"next_h": next_h, "next_o": next_o, "next_e": next_e, "next_r": next_r, "max_contact": max_contact[0],
                 "contact_hist": contact_hist, "damage0": damage0, "e0": e0}
-        summary["restart_file"] = f"{restart_mod.SUBDIR}/{restart_mod.write(out, c, sim, rec, loop).name}"
+        summary["restart_file"] = f"{restart_mod.SUBDIR}/{store.write(out, c, sim, rec, loop).name}"
 
     with _Stop() as stop:
         try:

@@ -24,11 +24,11 @@ import traceback
 
 import numpy as np
 
-from .. import materials, runner
+from .. import materials, restart, runner
 from ..case import CaseError
 from ..mesh import Mesh
 from ..solver import InstabilityError, Solver
-from . import partition
+from . import checkpoint, partition
 from .exchange import Halo
 
 STATE = ("u", "v", "S", "fT", "vold", "fe", "energy", "ct_force", "ct_open", "stab", "bc",   # on the ranks only
@@ -118,6 +118,7 @@ class Rank:
         self.comm, self.case, self.n_nodes = comm, case, n_nodes      # n_nodes: of the whole mesh
         self.rank, self.size = comm.Get_rank(), comm.Get_size()
         self.sim = None
+        self.lead = None        # rank 0, during a checkpoint: the runner's part of it (Distributed.save_parts)
 
     def setup(self, payloads=None):
         p = self.comm.scatter(payloads, root=0)
@@ -239,6 +240,28 @@ class Rank:
         output.save_piece(grid, out_dir / names[self.rank])
         return grid
 
+    def save_part(self, args):
+        """Write this rank's part of a checkpoint (checkpoint.write_part); rank 0 gets every
+        rank's manifest entry, or {"error": ...} of a rank that could not write it."""
+        folder, name, phash = args
+        try:
+            entry = checkpoint.write_part(self, folder, name, phash, self.lead)
+        except OSError as exc:
+            entry = {"error": f"cannot write its part in {folder!r}: {exc}"}
+        return self.comm.gather(entry, root=0)
+
+    def load_part(self, args):
+        """Check and load this rank's part of a checkpoint (checkpoint.read_part); rank 0 gets
+        (every rank's refusal, the runner's loop)."""
+        folder, manifest = args
+        loop, error = None, None
+        try:
+            loop = checkpoint.read_part(self, folder, manifest, self.lead)
+        except CaseError as exc:
+            error = str(exc)
+        errors = self.comm.gather(error, root=0)
+        return ([e for e in errors if e], loop) if self.rank == 0 else None
+
     def exchange_seconds(self, _=None):
         return self.comm.gather((self.halo.seconds, self.halo.calls), root=0)
 
@@ -267,14 +290,19 @@ def follow(comm):
 
 class Distributed:
     """What runner.run sees as its Solver on rank 0: the global Solver g for the mesh, sets,
-    masses and boundary conditions; stepping, energies, probes and snapshots by every rank."""
+    masses and boundary conditions; stepping, energies, probes, snapshots and checkpoints by
+    every rank."""
+    checkpoints = checkpoint              # runner.run's checkpoint writer and reader for this run
 
-    def __init__(self, comm, g, me, info):
+    def __init__(self, comm, g, me, info, parts):
         self.comm, self.g, self.me = comm, g, me
         self.ranks = comm.Get_size()
         self.material = g.material         # its fixed parts (kind, law parameters, moduli); fields come from the ranks
         self.info = info
         self.t, self.step = 0.0, 0
+        # what a checkpoint must match: the partition, and the material's fixed arrays as a serial run has them
+        self.partition_hash = checkpoint.partition_hash(parts)
+        self.material_digest = restart.material_hash(g, g.material.kernel_arrays(g.n_points * g.n_el))
 
     def __getattr__(self, name):             # mesh, n_el, n_nodes, mass, slaves, _ct, threads, ...
         if name in STATE:
@@ -334,6 +362,26 @@ class Distributed:
         """Every rank writes its piece (names[r], relative to out_dir); returns rank 0's grid."""
         return self.command("write_piece", (out_dir, names))
 
+    def save_parts(self, folder, name, run):
+        """Every rank writes its part of a checkpoint, rank 0's with the runner's arrays `run`;
+        returns the ranks' manifest entries (checkpoint.write)."""
+        self.me.lead = run
+        try:
+            return self.command("save_part", (str(folder), name, self.partition_hash))
+        finally:
+            self.me.lead = None
+
+    def load_parts(self, folder, manifest, rec):
+        """Every rank checks and loads its part of the checkpoint `manifest`: (the refusals, the
+        runner's loop) (checkpoint.read)."""
+        self.me.lead = (self.g.n_el, rec)
+        try:
+            errors, loop = self.command("load_part", (str(folder), manifest))
+        finally:
+            self.me.lead = None
+        self.t, self.step = self.me.sim.t, self.me.sim.step
+        return errors, loop
+
 
 def build(c, comm, method="auto"):
     """runner.build on rank 0, the partition, and every rank's Solver: (Distributed, recorders)."""
@@ -350,7 +398,7 @@ def build(c, comm, method="auto"):
     info = me.setup([payload(c, g, p) for p in pcs])
     info.update(partition=used, elements_per_rank=[int(len(p["elements"])) for p in pcs],
                 shared_nodes_per_rank=[int(sum(len(v) for v in p["halo"].values())) for p in pcs])
-    return Distributed(comm, g, me, info), rec
+    return Distributed(comm, g, me, info, parts), rec
 
 
 def main(a, report):
@@ -369,10 +417,7 @@ def main(a, report):
 
     try:
         c = case_mod.load(a.case_dir, a.overrides)
-        if c["output"].get("restart_every"):
-            raise CaseError(f"{c['_file']}: [output] key 'restart_every': checkpoints of a distributed (mpiexec) "
-                            "run are not supported yet; run it serially, or drop the key")
-        s = runner.run(c, a.out, progress=not a.quiet, builder=builder)
+        s = runner.run(c, a.out, progress=not a.quiet, restart=a.restart, builder=builder)
     except CaseError as exc:
         print(f"error: {exc}", file=sys.stderr)
         comm.bcast(("error", str(exc)), root=0)
