@@ -102,8 +102,8 @@ def _env(path=()):
     return dict(os.environ, PYTHONPATH=os.pathsep.join([*map(str, path), str(ROOT)]), NUMBA_NUM_THREADS="1")
 
 
-def _run(case, out, sets, ranks=None, path=()):
-    cmd = [sys.executable, "-m", "continuum", "run", str(ROOT / "cases" / case), "--out", str(out), "--quiet"]
+def _run(case, out, sets, ranks=None, path=(), args=()):
+    cmd = [sys.executable, "-m", "continuum", "run", str(ROOT / "cases" / case), "--out", str(out), "--quiet", *args]
     for s in sets:
         cmd += ["--set", s]
     if ranks:
