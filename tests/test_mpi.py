@@ -102,13 +102,16 @@ def _env(path=()):
     return dict(os.environ, PYTHONPATH=os.pathsep.join([*map(str, path), str(ROOT)]), NUMBA_NUM_THREADS="1")
 
 
-def _run(case, out, sets, ranks=None, path=(), args=()):
+def _command(case, out, sets, ranks=None, args=()):
     cmd = [sys.executable, "-m", "continuum", "run", str(ROOT / "cases" / case), "--out", str(out), "--quiet", *args]
     for s in sets:
         cmd += ["--set", s]
-    if ranks:
-        cmd = [MPIEXEC, "-n", str(ranks)] + cmd
-    return subprocess.run(cmd, capture_output=True, text=True, env=_env(path), timeout=600)
+    return [MPIEXEC, "-n", str(ranks)] + cmd if ranks else cmd
+
+
+def _run(case, out, sets, ranks=None, path=(), args=()):
+    return subprocess.run(_command(case, out, sets, ranks, args), capture_output=True, text=True, env=_env(path),
+                          timeout=600)
 
 
 def _history(out):

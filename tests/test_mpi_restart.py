@@ -7,12 +7,15 @@ manifest is written only once every rank has written its part."""
 import hashlib
 import json
 import shutil
+import signal
+import subprocess
+import time
 
 import numpy as np
 import pytest
 
 from continuum.__main__ import main
-from test_mpi import ROOT, _run, needs_mpi
+from test_mpi import ROOT, _command, _env, _run, needs_mpi
 
 # plate_impact shrunk: periodic sides, contact, Griffith on (the target cracks), two probes;
 # checkpoints at t = 8 us (step 211, after impact, before the spall) and 16 us of 20
@@ -37,6 +40,26 @@ def _first(folder):
     return manifests[0]
 
 
+def _same_run(a, b):
+    """history.csv, the .pvd, every .pvtu and piece, and the summary (but its timings and this
+    process's exchange counts) of the two output folders are equal."""
+    assert (a / "history.csv").read_bytes() == (b / "history.csv").read_bytes()
+    assert (a / f"{NAME}.pvd").read_text() == (b / f"{NAME}.pvd").read_text()
+    vtus = sorted(p.name for p in (a / "vtu").iterdir())
+    assert vtus == sorted(p.name for p in (b / "vtu").iterdir())
+    for f in vtus:                                    # the final fields too: the last snapshot's pieces
+        assert (a / "vtu" / f).read_bytes() == (b / "vtu" / f).read_bytes(), f
+    sa, sb = (json.loads((d / "summary.json").read_text()) for d in (a, b))
+    assert sb["status"] == "ok" and sa["max_contact_stress_Pa"] > 0
+    for k in set(sa) | set(sb):
+        if k == "parallel":
+            assert {q: v for q, v in sa[k].items() if q not in EXCHANGE} == \
+                   {q: v for q, v in sb[k].items() if q not in EXCHANGE}
+        elif k not in TIMING:
+            assert sa.get(k) == sb.get(k), k
+    return vtus, sa, sb
+
+
 @needs_mpi
 def test_continued_distributed_run_equals_the_run_in_one_go(full, tmp_path):
     a, b = full, tmp_path / "B"
@@ -54,21 +77,35 @@ def test_continued_distributed_run_equals_the_run_in_one_go(full, tmp_path):
     assert "out_history" in loaded[0] and "out_history" not in loaded[1]      # the runner's state on rank 0
     r = _run("plate_impact", b, SETS, ranks=2, args=["--restart", str(ck)])
     assert r.returncode == 0, r.stderr
-    assert (a / "history.csv").read_bytes() == (b / "history.csv").read_bytes()
-    assert (a / f"{NAME}.pvd").read_text() == (b / f"{NAME}.pvd").read_text()
-    vtus = sorted(p.name for p in (a / "vtu").iterdir())
-    assert vtus == sorted(p.name for p in (b / "vtu").iterdir()) and len(vtus) == 11 * 3   # a .pvtu, 2 pieces
-    for f in vtus:                                    # the final fields too: the last snapshot's pieces
-        assert (a / "vtu" / f).read_bytes() == (b / "vtu" / f).read_bytes(), f
-    sa, sb = (json.loads((d / "summary.json").read_text()) for d in (a, b))
-    assert sb["restarted_from"] == f"restart/{ck.name}" and sb["status"] == "ok"
-    assert sa["damaged_elements"] > 0 and sa["max_contact_stress_Pa"] > 0
-    for k in set(sa) | set(sb):
-        if k == "parallel":
-            assert {q: v for q, v in sa[k].items() if q not in EXCHANGE} == \
-                   {q: v for q, v in sb[k].items() if q not in EXCHANGE}
-        elif k not in TIMING:
-            assert sa.get(k) == sb.get(k), k
+    vtus, sa, sb = _same_run(a, b)
+    assert len(vtus) == 11 * 3                     # 11 snapshots: a .pvtu and 2 pieces each
+    assert sb["restarted_from"] == f"restart/{ck.name}" and sa["damaged_elements"] > 0
+
+
+@needs_mpi
+def test_interrupted_distributed_run_continues_bitwise(tmp_path):
+    """SIGINT to mpiexec (Ctrl-C) after the first checkpoint: exit 130, a checkpoint where the
+    run stopped; continued from it, the run ends as the uninterrupted one."""
+    sets = ["mesh.nx=4", "mesh.ny=100", "solver.t_end=1e-4", "output.every=1e-5", "output.restart_every=1e-5"]
+    a, b = tmp_path / "A", tmp_path / "B"
+    r = _run("plate_impact", a, sets, ranks=2)
+    assert r.returncode == 0, r.stderr
+    p = subprocess.Popen(_command("plate_impact", b, sets, ranks=2), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         text=True, env=_env())
+    try:
+        while not list((b / "restart").glob("*.json")) and p.poll() is None:
+            time.sleep(0.02)
+        p.send_signal(signal.SIGINT)
+        _, err = p.communicate(timeout=300)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert p.returncode == 130, err
+    s = json.loads((b / "summary.json").read_text())
+    assert s["status"] == "interrupted" and s["restart_file"] == f"restart/{NAME}_{s['steps']:09d}.json"
+    r = _run("plate_impact", b, sets, ranks=2, args=["--restart", str(b / s["restart_file"])])
+    assert r.returncode == 0, r.stderr
+    _same_run(a, b)
 
 
 def _flip_byte(p):
