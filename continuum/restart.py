@@ -149,20 +149,25 @@ def case_header(c, mesh_digest, material_digest):
             "material_hash": material_digest}
 
 
-def save(path, arrays, meta):
-    """arrays and the JSON header meta as the .npz `path`, atomically (a temporary file in its
-    folder, then os.replace)."""
-    arrays = dict(arrays, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))
+def atomic_write(path, fill):
+    """fill(binary file) writes the file `path`, atomically: into a temporary file in its
+    folder, synced, then os.replace; returns path."""
     tmp = path.parent / f".{path.name}.tmp"
     try:
         with open(tmp, "wb") as f:
-            np.savez(f, **arrays)
+            fill(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
     return path
+
+
+def save(path, arrays, meta):
+    """arrays and the JSON header meta as the .npz `path`, atomically."""
+    arrays = dict(arrays, meta=np.frombuffer(json.dumps(meta).encode(), dtype=np.uint8))
+    return atomic_write(path, lambda f: np.savez(f, **arrays))
 
 
 def write(out, c, sim, rec, loop):
@@ -358,7 +363,7 @@ def load_runner(r, meta, n_el, rec, pieces=False):
     for k, f in enumerate(meta["entries"]):
         if f != f"vtu/{name}_{k:05d}.{ext}":
             r.fail(f"snapshot {k} is {f[:80]!r}; expected 'vtu/{name}_{k:05d}.{ext}'")
-    snap = rf"vtu/{re.escape(name)}_\d{{5,}}(_r\d{{4,}}\.vtu|\.pvtu)" if pieces else rf"vtu/{re.escape(name)}_\d{{5,}}\.vtu"
+    snap = rf"vtu/{re.escape(name)}_\d{{5,}}" + (r"(_r\d{4,}\.vtu|\.pvtu)" if pieces else r"\.vtu")
     own = re.compile(rf"({snap}|png/{re.escape(name)}_\d{{5,}}\.png|{re.escape(name)}\.pvd)")
     bad = [f for f in meta["written"] if not own.fullmatch(f)]
     if bad:

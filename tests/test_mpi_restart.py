@@ -120,7 +120,22 @@ def _other_part(ck):
     shutil.copy(later, ck.parent / f"{ck.stem}.rank1of2.npz")
 
 
+def _edit_manifest(change):
+    def spoil(ck):
+        m = json.loads(ck.read_text())
+        change(m)
+        ck.write_text(json.dumps(m))
+    return spoil
+
+
+# name: (ranks, PYTHONPATH of the run ("hide": without pymetis), what spoils the copy (a function of
+# the manifest's path, or one more --set for the continued run), what the one error line says)
 REFUSALS = {
+    "part outside the folder": (2, (), _edit_manifest(lambda m: m["parts"][1].update(file="../../history.csv")),
+                                ["part 1: ", '"../../history.csv"', f"expected {{'file': '{NAME}_000000211.rank1of2.npz'"]),
+    "manifest not JSON": (2, (), lambda ck: ck.write_text("{\"parts\": ["), ["not a readable manifest"]),
+    "another case": (2, (), "material.griffith.T=0.6",
+                     ["written for another case", "[material] griffith.T: 0.5 in the checkpoint, 0.6 here"]),
     "other rank count": (3, (), None, ["written by a run on 2 ranks, this one has 3", "mpiexec -n 2"]),
     "missing part": (2, (), lambda ck: (ck.parent / f"{ck.stem}.rank1of2.npz").unlink(),
                      [f"its part '{NAME}_000000211.rank1of2.npz' of rank 1 is missing"]),
@@ -139,13 +154,16 @@ def test_a_distributed_restart_is_refused(what, full, tmp_path):
     shutil.copytree(full, b)
     ck = _first(b)
     history = (b / "history.csv").read_bytes()
-    if spoil:
+    sets = SETS
+    if isinstance(spoil, str):               # not the file: the case differs
+        sets = SETS + [spoil]
+    elif spoil:
         spoil(ck)
     if path == "hide":                       # without pymetis: the bisection partition
         path = [tmp_path / "hide"]
         path[0].mkdir()
         (path[0] / "pymetis.py").write_text("raise ImportError('pymetis hidden by the test')\n")
-    r = _run("plate_impact", b, SETS, ranks=ranks, path=path, args=["--restart", str(ck)])
+    r = _run("plate_impact", b, sets, ranks=ranks, path=path, args=["--restart", str(ck)])
     assert r.returncode == 2, r.stderr
     assert "Traceback" not in r.stderr and r.stderr.count("error: ") == 1
     for m in messages:

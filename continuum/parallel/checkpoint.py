@@ -145,17 +145,8 @@ def write(out, c, sim, rec, loop):
     meta.update(restart.case_header(c, restart.mesh_hash(sim), sim.material_digest),
                 threads=int(sim.threads), kind=KIND, step=int(sim.step), t=float(sim.t), ranks=sim.ranks,
                 partition_hash=sim.partition_hash, partition=sim.info["partition"], parts=answers)
-    path = folder / manifest_name(out.name, sim.step)
-    tmp = folder / f".{path.name}.tmp"
-    try:
-        with open(tmp, "w") as f:
-            json.dump(meta, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
-    return path
+    text = json.dumps(meta).encode()
+    return restart.atomic_write(folder / manifest_name(out.name, sim.step), lambda f: f.write(text))
 
 
 def read_manifest(path):
