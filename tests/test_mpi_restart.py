@@ -208,10 +208,14 @@ def test_no_manifest_when_a_rank_cannot_write_its_part(tmp_path):
     """Rank 1 cannot write its part of the first checkpoint (a directory sits at its name): no
     manifest names it, the run stops with status "failed" (exit 3) and says which rank."""
     (tmp_path / "restart" / f"{NAME}_000000211.rank1of2.npz").mkdir(parents=True)
+    # an earlier run's checkpoint of this case goes (a new run is not a restart), another name's stays
+    for f in (f"{NAME}_000000999.json", f"{NAME}_000000999.rank0of2.npz", "other_000000001.json"):
+        (tmp_path / "restart" / f).write_text("{}")
     r = _run("plate_impact", tmp_path, SETS, ranks=2)
     assert r.returncode == 3, r.stderr
     s = json.loads((tmp_path / "summary.json").read_text())
     assert s["status"] == "failed" and "rank 1: cannot write its part" in s["message"]
     assert "no manifest" in s["message"] and s["steps"] == 211
-    assert not list((tmp_path / "restart").glob("*.json"))
-    assert (tmp_path / "restart" / f"{NAME}_000000211.rank0of2.npz").is_file()
+    assert sorted(p.name for p in (tmp_path / "restart").iterdir()) == [
+        "other_000000001.json", f"{NAME}_000000211.rank0of2.npz", f"{NAME}_000000211.rank1of2.npz"]
+    assert (tmp_path / "restart" / f"{NAME}_000000211.rank1of2.npz").is_dir()
