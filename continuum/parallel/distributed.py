@@ -16,7 +16,9 @@ re-evaluated as the serial Solver does (every dt_check_every steps once anything
 the global minimum.
 
 Any failure of a rank inside a command (an exception, e.g. a piece it cannot write) prints
-"error: rank R: ..." and aborts the world (MPI.COMM_WORLD.Abort).
+"error: rank R: ..." and aborts the world (MPI.COMM_WORLD.Abort).  Checkpoints and restarts
+(checkpoint.py) are commands too, whose refusals and write failures every rank reports to rank 0
+instead: a refused restart exits 2 on every rank, a part not written stops the run (exit 3).
 """
 import signal
 import sys
