@@ -14,6 +14,13 @@ One stiffness per option: the stress, the Griffith bound and the crack growth of
 its (k_n, k_s) from `bond.model_stiffnesses` with the fabric's stiffness model ("linear" or
 "exact"), so the force that cracks a bond is the force it carries.
 
+Two moduli models (`MODULI_MODELS`, docs/model.md section 6): "affine" is the Eq. 8 bin sum
+above; "relaxed" takes an element's moduli from a DEM sample's relaxed strain-concentration
+tensors (constitutive.nonaffine, `NonAffineTensors.moduli` of the element's beta, evaluated in
+compiled code from a block packed into params).  Either way the Griffith growth and its bound
+keep the bins' affine bond strain and the fabric's bond stiffness (a stated choice: the
+driving force is the mean-strain one), and the fast path is the same 3x3 product.
+
 Speed: the law is linear in E at fixed beta, so each element caches its Voigt moduli; and the
 Griffith ratio of every bin is bounded by `griffith_bound` (the exact maximum of Eq. 2's ratio
 over all bond directions with the largest per-bin coefficients), so an element whose bound is
@@ -35,17 +42,23 @@ from numba import njit, prange
 from .bond import STIFFNESS_EXACT, fibre_table, model_stiffnesses, stiffness_code
 from .damage import DamagePattern, bin_centres
 from .griffith import griffith_force_coefficients, grow_crack_from_stiffness
+from .nonaffine import NonAffineTensors, nonaffine_moduli, pack_tensors, packed_moduli
 from .theory import BondFabric
 
 # layout of the packed parameter vector
 # P_STIFFNESS holds the stiffness model's code (bond.STIFFNESS_EXACT / STIFFNESS_LINEAR)
 # P_KN0, P_KS0, P_KB0: the intact bond's stiffnesses (a closed crack carries k_n0; the growth starts from them)
+# P_MODULI holds the moduli model's code (MODULI_AFFINE / MODULI_RELAXED), P_RELAXED_AT where the
+# relaxed tensors' block (nonaffine.pack_tensors) starts in params (0: none)
 (P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_STIFFNESS, P_DELTA,
- P_KN0, P_KS0, P_KB0) = range(17)
-N_PARAMS = 17
+ P_KN0, P_KS0, P_KB0, P_MODULI, P_RELAXED_AT) = range(19)
+N_PARAMS = 19
 # params[N_PARAMS:]: with the "exact" stiffness model, the representative bond's `bond.fibre_table`
 # (the crack growth reads Eq. 1 from it: one table lookup per sub-step instead of an arcsine and
-# an arctangent); empty for "linear".
+# an arctangent); empty for "linear".  Then, with "relaxed" moduli, the tensors' block.
+MODULI_AFFINE = 0.0
+MODULI_RELAXED = 1.0
+MODULI_MODELS = {"affine": MODULI_AFFINE, "relaxed": MODULI_RELAXED}
 
 
 @dataclass(frozen=True)
@@ -89,8 +102,9 @@ def refresh_element(e, beta, voigt, kbins, params, cs, sn, w):
 
 @njit(cache=True, error_model="numpy", fastmath=True)
 def refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w):
-    """Element e's cached moduli (Eq. 8 bin sum) and Griffith bound from its cached bin
-    stiffnesses kbins (k_n, k_s per bin at the current beta).
+    """Element e's cached moduli and Griffith bound: the moduli by the Eq. 8 bin sum of its
+    cached bin stiffnesses kbins (k_n, k_s per bin at the current beta), or with "relaxed"
+    moduli (P_MODULI) `nonaffine.packed_moduli` of its beta; the bound from kbins either way.
 
     Two loops over the bins: the moduli sum, branch-free so that it vectorises (fastmath lets
     the sums reassociate; error_model="numpy" drops the zero-divisor branch), and the bound's
@@ -115,12 +129,16 @@ def refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w):
         c23 += gn * a2 * a3 + gs * b2 * b3
     voigt[e, 0], voigt[e, 1], voigt[e, 2] = c11, c22, c33
     voigt[e, 3], voigt[e, 4], voigt[e, 5] = c12, c13, c23
+    if params[P_MODULI] > 0.5:
+        # relaxed: the tensors' moduli replace the bin sum (kept unconditional above: a branch
+        # around it changed its vectorisation and the affine moduli in the last bit, measured)
+        packed_moduli(e, beta, voigt, params, int(params[P_RELAXED_AT]))
     amax = 0.0
     bmax = 0.0
     if params[P_GRIFFITH] > 0.5:
         for k in range(n):
             # f_k = A_k max(eps_n, 0)^2 + B_k gamma_k^2: Eq. 2 for the bin's forces k u with
-            # u = d eps, the very (k_n, k_s) of the stress above, which the crack growth also uses
+            # u = d eps, the very (k_n, k_s) of the affine stress above, which the crack growth also uses
             cn, cs_ = griffith_force_coefficients(alpha, beta[e, k], R, E_b, nu_b, T)
             amax = max(amax, cn * (kbins[e, k] * d) ** 2)
             bmax = max(bmax, cs_ * (kbins[e, n + k] * d) ** 2)
@@ -202,7 +220,7 @@ def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn):
     alpha, R, d = params[P_ALPHA], params[P_R], params[P_D]
     E_b, nu_b, T, v_max, dbeta_max = params[P_EB], params[P_NUB], params[P_T], params[P_VMAX], params[P_DBETA]
     model, k0n, k0s, k0b = params[P_STIFFNESS], params[P_KN0], params[P_KS0], params[P_KB0]
-    table = params[N_PARAMS:]
+    table = params[N_PARAMS:int(params[P_RELAXED_AT])] if params[P_MODULI] > 0.5 else params[N_PARAMS:]
     shear = 1.0 if params[P_SHEAR] > 0.5 else 0.0
     changed = False
     for k in range(n):
@@ -293,10 +311,14 @@ class GranularLaw:
                             mat.params, mat.cos, mat.sin, mat.weights)
     """
 
-    def __init__(self, fabric: BondFabric, n_elements, beta_init, n_theta=36, griffith=None, crack_closure=False):
+    def __init__(self, fabric: BondFabric, n_elements, beta_init, n_theta=36, griffith=None, crack_closure=False,
+                 relaxed: NonAffineTensors = None):
         n_theta = int(n_theta)
         if n_theta < 4:
             raise ValueError(f"n_theta must be >= 4, got {n_theta}")
+        if relaxed is not None:
+            check_relaxed(relaxed, fabric, n_theta, crack_closure)
+        self.relaxed = relaxed
         self.fabric, self.n_theta, self.griffith = fabric, n_theta, griffith
         centres = bin_centres(n_theta)
         self.theta = centres
@@ -325,6 +347,9 @@ class GranularLaw:
             p[P_T] = p[P_VMAX] = p[P_DBETA] = 1.0
         if p[P_STIFFNESS] == STIFFNESS_EXACT:
             p = np.concatenate([p, fibre_table(fabric.alpha, 0.5 * fabric.centre_distance / fabric.R)])
+        if relaxed is not None:
+            p[P_MODULI], p[P_RELAXED_AT] = MODULI_RELAXED, p.size
+            p = np.concatenate([p, pack_tensors(relaxed)])
         self.params = p
         self.voigt = np.zeros((beta.shape[0], 8))
         self.kbins = np.zeros((beta.shape[0], 2 * n_theta))
@@ -334,10 +359,29 @@ class GranularLaw:
         v1, b1 = np.zeros((1, 8)), np.zeros((1, 2 * n_theta))
         refresh_element(0, intact, v1, b1, self.params, self.cos, self.sin, self.weights)
         self.voigt_max = _voigt_matrix(v1[0])
+        # every moduli the law can reach lie below one of these (damage only softens each tangent)
+        self.intact_tangents = (self.voigt_max[None] if relaxed is None else
+                                np.array([nonaffine_moduli(T, relaxed.relative_stiffness(intact[0]))
+                                          for T in relaxed.tensors]))
 
     @property
     def n_elements(self):
         return self.beta.shape[0]
+
+
+def check_relaxed(relaxed: NonAffineTensors, fabric: BondFabric, n_theta, crack_closure):
+    """ValueError unless the relaxed tensors fit the law: the law's bins, alpha and stiffness
+    model, and no crack closure (its stress is the affine bin sum, which the tensors do not have)."""
+    if relaxed.n_bins != n_theta:
+        raise ValueError(f"the relaxed tensors have {relaxed.n_bins} bins, n_theta is {n_theta}")
+    if not math.isclose(relaxed.alpha, fabric.alpha, rel_tol=1e-12):
+        raise ValueError(f"the relaxed tensors have alpha = {relaxed.alpha!r}, the material alpha = {fabric.alpha!r}")
+    if relaxed.stiffness != fabric.stiffness:
+        raise ValueError(f"the relaxed tensors have stiffness = {relaxed.stiffness!r}, the material "
+                         f"stiffness = {fabric.stiffness!r}")
+    if crack_closure:
+        raise ValueError("crack_closure cannot be combined with relaxed moduli: the closure stress is the affine "
+                         "bin sum (Eq. 8 per bin), which relaxed tensors do not split into bins")
 
 
 def _voigt_matrix(v):

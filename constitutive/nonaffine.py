@@ -32,14 +32,25 @@ The sample file (npz, `save_tensors` / `load_tensors`) is versioned and holds th
 each reference's beta per bin, the basis bonds' half-gaps, alpha and the stiffness model, and
 the sample's seed and description.  This module does not depend on the DEM: the DEM side
 (dem_validation.longwave) measures the deformations and calls `strain_concentration_tensors`.
+
+The continuum law (constitutive.law, `[material] stiffness_model = "relaxed"`) evaluates the
+same `NonAffineTensors.moduli` in compiled code from a flat block (`pack_tensors`, appended to
+the law's parameter vector; `packed_moduli` reads it).  The block merges what shares a relative
+stiffness: normal and shear of a basis bond drop alike (k_s = k_n G_b / E_b for equal radii),
+and under "linear" every kind of every basis bond drops as (alpha - beta) / alpha, so a bin
+has 2 n_basis ("exact") or 1 ("linear") groups of a Voigt tensor (6 values) and a relative
+stiffness; each reference's per-group traces are stored too, so the least-trace choice costs one
+product per group and reference and the full tensor is summed for the chosen reference only.
 """
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
-from .bond import STIFFNESS_MODELS, pair_stiffnesses_array
+from .bond import (STIFFNESS_LINEAR, STIFFNESS_MODELS, fibre_integrals, fibre_integrals_tabulated, fibre_table,
+                   pair_stiffnesses_array, stiffness_code)
 from .damage import bin_edges, wrap_angle
 
 KINDS = ("normal", "shear", "bending")
@@ -201,3 +212,99 @@ def load_tensors(path):
     if not isinstance(info, dict):
         raise NonAffineFileError(f"{path}: key 'info': expected a JSON object, got {type(info).__name__}")
     return NonAffineTensors(tensors, beta_ref, alpha, delta, stiffness, seed, info)
+
+
+# --- the packed block the continuum law evaluates (`pack_tensors`, `packed_moduli`) -------------
+# header slots of the block; then per basis bond (exact model) 1/S(alpha), 1/S_b(alpha) at
+# H_BASIS + 2c, + 2c + 1; then the traces, the tensors and the basis bonds' fibre tables
+(H_NREFS, H_NBINS, H_NGROUPS, H_MODEL, H_ALPHA, H_TRACE_AT, H_TENSOR_AT, H_TABLE_AT, H_TABLE_LEN) = range(9)
+H_BASIS = 9
+VOIGT6 = ((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))   # the law's packed order C11 C22 C33 C12 C13 C23
+
+
+def group_tensors(t: NonAffineTensors):
+    """The tensors merged by shared relative stiffness, (n_refs, n_bins, n_groups, 6): "exact":
+    groups (2c: normal + shear, 2c + 1: bending) of basis bond c; "linear": one group (all)."""
+    T = t.tensors
+    if stiffness_code(t.stiffness) == STIFFNESS_LINEAR:
+        G = T.sum(axis=(2, 3))[:, :, None]
+    else:
+        G = np.stack([T[:, :, :, 0] + T[:, :, :, 1], T[:, :, :, 2]], axis=3).reshape(T.shape[:2] + (-1, 3, 3))
+    return np.stack([G[..., i, j] for i, j in VOIGT6], axis=-1)
+
+
+def pack_tensors(t: NonAffineTensors):
+    """The flat float64 block of `packed_moduli`: header, per-basis 1/S(alpha) and 1/S_b(alpha)
+    (Eq. 1's integrals of the basis bond, a = 1 + delta_c), per reference and group the trace
+    C11 + C22 + C33 of its tensor, the tensors (`group_tensors`), and ("exact") each basis bond's
+    `bond.fibre_table` for the relative stiffnesses s = 1 - S(beta) / S(alpha)."""
+    G = group_tensors(t)
+    n_refs, n_bins, n_groups = G.shape[:3]
+    linear = stiffness_code(t.stiffness) == STIFFNESS_LINEAR
+    n_basis = 0 if linear else len(t.delta)
+    inv = np.zeros(2 * n_basis)
+    tables = []
+    for c in range(n_basis):
+        S, Sb = fibre_integrals(t.alpha, 1.0 + float(t.delta[c]))
+        inv[2 * c], inv[2 * c + 1] = 1.0 / S, 1.0 / Sb
+        tables.append(fibre_table(t.alpha, 1.0 + float(t.delta[c])))
+    head = np.zeros(H_BASIS)
+    trace_at = H_BASIS + inv.size
+    tensor_at = trace_at + G[..., 0].size
+    table_at = tensor_at + G.size
+    head[:] = (n_refs, n_bins, n_groups, stiffness_code(t.stiffness), t.alpha, trace_at, tensor_at, table_at,
+               tables[0].size if tables else 0)
+    traces = G[..., 0] + G[..., 1] + G[..., 2]
+    return np.concatenate([head, inv, traces.ravel(), G.ravel()] + tables)
+
+
+@njit(cache=True, error_model="numpy", fastmath=True)
+def packed_moduli(e, beta, voigt, params, at):
+    """`NonAffineTensors.moduli` of element e (beta[e] on the block's bins) from the block
+    `pack_tensors` stored at params[at:]: each reference's tangent C_r = sum s(beta) T_r, and of
+    these the one of least trace, written to voigt[e, 0:6] (C11 C22 C33 C12 C13 C23)."""
+    b = params[at:]
+    n_refs, n_bins, n_groups = int(b[H_NREFS]), int(b[H_NBINS]), int(b[H_NGROUPS])
+    alpha = b[H_ALPHA]
+    nj = n_bins * n_groups
+    s = np.empty(nj)
+    if b[H_MODEL] == STIFFNESS_LINEAR:
+        for k in range(n_bins):
+            s[k] = max(alpha - beta[e, k], 0.0) * (1.0 / alpha)
+    else:
+        t0, tl = int(b[H_TABLE_AT]), int(b[H_TABLE_LEN])
+        for k in range(n_bins):
+            x = beta[e, k]
+            for c in range(n_groups // 2):
+                j = k * n_groups + 2 * c
+                if x >= alpha:
+                    s[j] = 0.0
+                    s[j + 1] = 0.0
+                else:
+                    S, Sb = fibre_integrals_tabulated(x, b[t0 + c * tl:t0 + (c + 1) * tl])
+                    s[j] = 1.0 - S * b[H_BASIS + 2 * c]
+                    s[j + 1] = 1.0 - Sb * b[H_BASIS + 2 * c + 1]
+    tr_at = int(b[H_TRACE_AT])
+    best = 0
+    best_tr = np.inf
+    for r in range(n_refs):
+        tr = 0.0
+        row = tr_at + r * nj
+        for j in range(nj):
+            tr += s[j] * b[row + j]
+        if tr < best_tr:
+            best_tr = tr
+            best = r
+    c11 = c22 = c33 = c12 = c13 = c23 = 0.0
+    g = int(b[H_TENSOR_AT]) + best * nj * 6
+    for j in range(nj):
+        sj = s[j]
+        q = g + 6 * j
+        c11 += sj * b[q]
+        c22 += sj * b[q + 1]
+        c33 += sj * b[q + 2]
+        c12 += sj * b[q + 3]
+        c13 += sj * b[q + 4]
+        c23 += sj * b[q + 5]
+    voigt[e, 0], voigt[e, 1], voigt[e, 2] = c11, c22, c33
+    voigt[e, 3], voigt[e, 4], voigt[e, 5] = c12, c13, c23

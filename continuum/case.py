@@ -7,6 +7,7 @@ SCHEMA table below; docs/continuum.md describes it for users.  The size of a gen
 the memory it needs are estimated here, before anything is allocated (`check_size`).
 """
 import copy
+import hashlib
 import math
 import os
 import re
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from constitutive import damage, fabric
+from constitutive import damage, fabric, nonaffine
 
 from .picking import PICK_FRACTION
 
@@ -150,6 +151,13 @@ SCHEMA = {
         "damage": K(dict, None, "granular: initial damage pattern (table, see [material.damage])"),
         "griffith": K((str, dict), "off", "granular: \"off\" or {T, v_max, dbeta_max}"),
         "crack_closure": K(bool, False, "granular: compressed cracked bonds carry intact stiffness"),
+        "stiffness_model": K(str, "affine", "granular: the moduli: affine (Eq. 8's bin sum, every bond follows the "
+                             "mean strain) | relaxed (a DEM sample's relaxed strain-concentration tensors, "
+                             "relaxed_tensors; not with crack_closure)", choices=("affine", "relaxed")),
+        "relaxed_tensors": K(str, None, "granular, stiffness_model = \"relaxed\" only (and then required): the "
+                             "tensor file (nonaffine_tensors_*.npz of python -m dem_validation.longwave or "
+                             "python -m dem_validation.case_tensors; path relative to the case directory and inside "
+                             "it), with n_theta bins and the case's alpha and stiffness"),
         "damage_region": K(list, None, "granular: [[material.damage_region]] set = name, damage = {...}",
                            items="table"),
     },
@@ -560,6 +568,7 @@ def _check_material(mat, given, file, base_dir):
         if min(fw) < 0 or not sum(fw) > 0:
             raise CaseError(f"{file}: [material] key 'fabric_weights': expected values >= 0 with a positive sum "
                             f"(bond fractions), got min {min(fw)!r} and sum {sum(fw)!r}")
+    _check_relaxed(mat, file, base_dir)
     regs = []
     for i, r in enumerate(mat.get("damage_region") or []):
         w = f"material.damage_region.{i}"
@@ -568,6 +577,45 @@ def _check_material(mat, given, file, base_dir):
         regs.append(r)
     if regs:
         mat["damage_region"] = regs
+
+
+def relaxed_tensors(mat, file, base_dir):
+    """The NonAffineTensors of a validated [material] with stiffness_model = "relaxed" (its
+    relaxed_tensors file inside base_dir); CaseError naming the file, the key and the problem."""
+    where = f"{file}: [material] key 'relaxed_tensors'"
+    try:
+        return nonaffine.load_tensors(inside(base_dir, mat["relaxed_tensors"], where))
+    except nonaffine.NonAffineFileError as exc:
+        raise CaseError(f"{where}: {exc}") from None
+
+
+def _check_relaxed(mat, file, base_dir):
+    """stiffness_model / relaxed_tensors: the file required with "relaxed" and refused otherwise,
+    readable, on the case's n_theta bins, alpha and stiffness; not with crack_closure.  The
+    resolved case records the file's SHA-256 (a checkpoint then sees a changed file)."""
+    name = mat.get("relaxed_tensors")
+    if mat["stiffness_model"] != "relaxed":
+        if name is not None:
+            raise CaseError(f"{file}: [material] key 'relaxed_tensors': given with stiffness_model = "
+                            f"{mat['stiffness_model']!r}; expected it only with stiffness_model = \"relaxed\"")
+        return
+    if not name:
+        raise CaseError(f"{file}: [material] key 'relaxed_tensors': required with stiffness_model = \"relaxed\" "
+                        "(a tensor file inside the case folder)")
+    if mat["crack_closure"]:
+        raise CaseError(f"{file}: [material] key 'crack_closure': expected false with stiffness_model = \"relaxed\" "
+                        "(the closure stress is Eq. 8's affine bin sum, which relaxed tensors do not split into bins)")
+    t = relaxed_tensors(mat, file, base_dir)
+    where = f"{file}: [material] key 'relaxed_tensors': {name!r}"
+    if t.n_bins != mat["n_theta"]:
+        raise CaseError(f"{where} has {t.n_bins} orientation bins, the case n_theta = {mat['n_theta']}; expected equal")
+    if not math.isclose(t.alpha, mat["alpha"], rel_tol=1e-12):
+        raise CaseError(f"{where} has alpha = {t.alpha!r}, the case alpha = {mat['alpha']!r}; expected equal")
+    if t.stiffness != mat["stiffness"]:
+        raise CaseError(f"{where} has stiffness = {t.stiffness!r}, the case stiffness = {mat['stiffness']!r}; "
+                        "expected equal")
+    path = inside(base_dir, name, where)
+    mat["relaxed_tensors_sha256"] = hashlib.sha256(path.read_bytes()).hexdigest()
 
 
 def _check_nesting(raw, file):

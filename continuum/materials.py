@@ -77,7 +77,10 @@ class Granular:
     kind = 1
 
     def voigt_max(self):
-        return self.law.voigt_max
+        """The intact moduli that set the time step: the law's intact moduli (affine), or of the
+        relaxed tensors' intact tangents the one with the largest p-wave modulus (each bounds the
+        moduli of any damage whose least-trace tangent it is)."""
+        return max(self.law.intact_tangents, key=max_p_modulus)
 
     def kernel_arrays(self, n_el):
         m = self.law
@@ -93,8 +96,12 @@ class Granular:
         return law.damage_scalar(self.law, elements)
 
 
-def granular_from_spec(spec, n_el, beta_init):
-    """Build the GranularLaw from a validated [material] table (see docs/continuum.md)."""
+def granular_from_spec(spec, n_el, beta_init, relaxed=None):
+    """Build the GranularLaw from a validated [material] table (see docs/continuum.md); with
+    stiffness_model = "relaxed", `relaxed` is its file's NonAffineTensors (case.relaxed_tensors)."""
+    if (spec.get("stiffness_model", "affine") == "relaxed") != (relaxed is not None):
+        raise ValueError(f"stiffness_model = {spec.get('stiffness_model', 'affine')!r} needs relaxed tensors "
+                         "exactly when it is \"relaxed\"")
     g = spec.get("griffith", "off")
     griffith = None if g == "off" else law.GriffithParams(g["T"], g["v_max"], g.get("dbeta_max", 0.01))
     fabric = theory.BondFabric(alpha=spec["alpha"], delta=spec["delta"], R=spec["R"], E_b=spec["E_b"],
@@ -102,7 +109,7 @@ def granular_from_spec(spec, n_el, beta_init):
                                weights=tuple(spec["fabric_weights"]) if spec.get("fabric_weights") else None,
                                stiffness=spec.get("stiffness", "linear"), shear=spec.get("shear", False))
     return law.GranularLaw(fabric, n_el, beta_init, n_theta=spec.get("n_theta", 36), griffith=griffith,
-                           crack_closure=spec.get("crack_closure", False))
+                           crack_closure=spec.get("crack_closure", False), relaxed=relaxed)
 
 
 def bond_density(spec):

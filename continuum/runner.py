@@ -98,8 +98,9 @@ def build_material(c, msh):
         els = _set(c, msh, r["set"], f"material.damage_region.{i}", "element")
         beta[(points * np.asarray(els)[:, None] + np.arange(points)).ravel()] = \
             materials.damage_pattern(r["damage"]).bins(n_theta)[1]
+    relaxed = case_mod.relaxed_tensors(mat, c["_file"], c["_dir"]) if mat["stiffness_model"] == "relaxed" else None
     try:
-        law_obj = materials.granular_from_spec(mat, points * msh.n_elements, beta)
+        law_obj = materials.granular_from_spec(mat, points * msh.n_elements, beta, relaxed)
     except ValueError as exc:
         raise CaseError(f"{c['_file']}: [material] {exc}") from None
     return materials.Granular(law_obj, mat["density"])
@@ -211,17 +212,21 @@ def check_steps(c, sim):
 
 def theory_speed(c, sim):
     """The plane-wave speed the theory predicts for the case's material and direction:
-    constitutive.theory.wave_speeds on the Eq. 8 moduli (granular) or the elastic moduli."""
+    constitutive.theory.wave_speeds on the Eq. 8 moduli (granular), or Christoffel on the
+    relaxed tensors' moduli (stiffness_model = "relaxed": NonAffineTensors.moduli) or on the
+    elastic moduli."""
     from constitutive import theory
     w, mat = c["wave"], c["material"]
     rho = mat["density"]
     if mat["model"] == "granular":
         m = sim.material.law
         _, bb = materials.damage_pattern(mat["damage"]).bins(m.n_theta)
+    if mat["model"] == "granular" and m.relaxed is None:
         M = theory.moduli_tensor(m.fabric, bb)
         cp, cs = theory.wave_speeds(M, rho, w["direction_deg"])
     else:
-        Mp, Ms = materials.wave_moduli(sim.material.C, math.radians(w["direction_deg"]))
+        C = m.relaxed.moduli(bb) if mat["model"] == "granular" else sim.material.C
+        Mp, Ms = materials.wave_moduli(C, math.radians(w["direction_deg"]))
         cp, cs = math.sqrt(Mp / rho), math.sqrt(Ms / rho)
     return cp if w["type"] == "p" else cs
 
