@@ -43,6 +43,8 @@ stiffness; each reference's per-group traces are stored too, so the least-trace 
 product per group and reference and the full tensor is summed for the chosen reference only.
 """
 import json
+import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -170,27 +172,33 @@ def load_tensors(path):
     was expected for anything missing, of the wrong version, shape or value."""
     path = Path(path)
     try:
-        z = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError) as exc:
-        raise NonAffineFileError(f"{path}: not a readable npz file ({exc})") from None
-    with z:
-        missing = sorted({"kind", "version", "tensors", "beta_ref", "alpha", "delta", "stiffness", "seed",
-                          "info"} - set(z.files))
-        if missing:
-            raise NonAffineFileError(f"{path}: key(s) {missing} missing: expected a non-affine tensor file "
-                                     f"(written by save_tensors)")
-        if _scalar(path, z, "kind", str) != FILE_KIND:
-            raise NonAffineFileError(f"{path}: key 'kind': expected {FILE_KIND!r}, got {str(z['kind'])!r}")
-        version = _scalar(path, z, "version", int)
-        if version != FILE_VERSION:
-            raise NonAffineFileError(f"{path}: key 'version': expected {FILE_VERSION}, got {version}")
-        tensors, beta_ref = z["tensors"], z["beta_ref"]
-        alpha, delta = _scalar(path, z, "alpha", float), np.asarray(z["delta"], dtype=np.float64)
-        stiffness, seed = _scalar(path, z, "stiffness", str), _scalar(path, z, "seed", int)
-        try:
-            info = json.loads(str(z["info"]))
-        except ValueError:
-            raise NonAffineFileError(f"{path}: key 'info': expected a JSON object") from None
+        with np.load(path, allow_pickle=False) as z:
+            return _read_tensors(path, z)
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error) as exc:
+        if isinstance(exc, NonAffineFileError):
+            raise
+        raise NonAffineFileError(f"{path}: not a readable npz file ({type(exc).__name__}: {exc})") from None
+
+
+def _read_tensors(path, z):
+    """`load_tensors` on the opened file z."""
+    missing = sorted({"kind", "version", "tensors", "beta_ref", "alpha", "delta", "stiffness", "seed",
+                      "info"} - set(z.files))
+    if missing:
+        raise NonAffineFileError(f"{path}: key(s) {missing} missing: expected a non-affine tensor file "
+                                 f"(written by save_tensors)")
+    if _scalar(path, z, "kind", str) != FILE_KIND:
+        raise NonAffineFileError(f"{path}: key 'kind': expected {FILE_KIND!r}, got {str(z['kind'])!r}")
+    version = _scalar(path, z, "version", int)
+    if version != FILE_VERSION:
+        raise NonAffineFileError(f"{path}: key 'version': expected {FILE_VERSION}, got {version}")
+    tensors, beta_ref = z["tensors"], z["beta_ref"]
+    alpha, delta = _scalar(path, z, "alpha", float), np.asarray(z["delta"], dtype=np.float64)
+    stiffness, seed = _scalar(path, z, "stiffness", str), _scalar(path, z, "seed", int)
+    try:
+        info = json.loads(str(z["info"]))
+    except ValueError:
+        raise NonAffineFileError(f"{path}: key 'info': expected a JSON object") from None
     if tensors.ndim != 6 or tensors.shape[3:] != (3, 3, 3) or min(tensors.shape[:3]) < 1 or tensors.shape[1] < 4:
         raise NonAffineFileError(f"{path}: key 'tensors': expected shape (n_refs >= 1, n_bins >= 4, n_basis >= 1, "
                                  f"3, 3, 3), got {tensors.shape}")
