@@ -297,22 +297,22 @@ def packed_moduli(e, beta, voigt, params, at):
     best_tr = np.inf
     for r in range(n_refs):
         tr = 0.0
-        row = tr_at + r * nj
+        row = b[tr_at + r * nj:tr_at + (r + 1) * nj]     # a slice: j >= 0 needs no wrap-around check
         for j in range(nj):
-            tr += s[j] * b[row + j]
+            tr += s[j] * row[j]
         if tr < best_tr:
             best_tr = tr
             best = r
     c11 = c22 = c33 = c12 = c13 = c23 = 0.0
     g = int(b[H_TENSOR_AT]) + best * nj * 6
+    G = b[g:g + 6 * nj]
     for j in range(nj):
         sj = s[j]
-        q = g + 6 * j
-        c11 += sj * b[q]
-        c22 += sj * b[q + 1]
-        c33 += sj * b[q + 2]
-        c12 += sj * b[q + 3]
-        c13 += sj * b[q + 4]
-        c23 += sj * b[q + 5]
+        c11 += sj * G[6 * j]
+        c22 += sj * G[6 * j + 1]
+        c33 += sj * G[6 * j + 2]
+        c12 += sj * G[6 * j + 3]
+        c13 += sj * G[6 * j + 4]
+        c23 += sj * G[6 * j + 5]
     voigt[e, 0], voigt[e, 1], voigt[e, 2] = c11, c22, c33
     voigt[e, 3], voigt[e, 4], voigt[e, 5] = c12, c13, c23
