@@ -589,6 +589,15 @@ def relaxed_tensors(mat, file, base_dir):
         raise CaseError(f"{where}: {exc}") from None
 
 
+def relaxed_tensors_of(c):
+    """The relaxed tensors a validated case's granular law takes (stiffness_model = "relaxed"),
+    or None (the affine moduli, or an elastic material)."""
+    mat = c["material"]
+    if mat["model"] != "granular" or mat["stiffness_model"] != "relaxed":
+        return None
+    return relaxed_tensors(mat, c["_file"], c["_dir"])
+
+
 def _check_relaxed(mat, file, base_dir):
     """stiffness_model / relaxed_tensors: the file required with "relaxed" and refused otherwise,
     readable, on the case's n_theta bins, alpha and stiffness; not with crack_closure.  The

@@ -98,9 +98,8 @@ def build_material(c, msh):
         els = _set(c, msh, r["set"], f"material.damage_region.{i}", "element")
         beta[(points * np.asarray(els)[:, None] + np.arange(points)).ravel()] = \
             materials.damage_pattern(r["damage"]).bins(n_theta)[1]
-    relaxed = case_mod.relaxed_tensors(mat, c["_file"], c["_dir"]) if mat["stiffness_model"] == "relaxed" else None
     try:
-        law_obj = materials.granular_from_spec(mat, points * msh.n_elements, beta, relaxed)
+        law_obj = materials.granular_from_spec(mat, points * msh.n_elements, beta, case_mod.relaxed_tensors_of(c))
     except ValueError as exc:
         raise CaseError(f"{c['_file']}: [material] {exc}") from None
     return materials.Granular(law_obj, mat["density"])

@@ -25,7 +25,7 @@ import traceback
 import numpy as np
 
 from .. import materials, runner
-from ..case import CaseError
+from ..case import CaseError, relaxed_tensors_of
 from ..mesh import Mesh
 from ..solver import InstabilityError, Solver
 from . import partition
@@ -92,8 +92,8 @@ def local_solver(c, p):
     if mat["model"] == "elastic":
         material = materials.Elastic(mat["E"], mat["nu"], mat["density"])
     else:
-        material = materials.Granular(materials.granular_from_spec(mat, p["beta"].shape[0], p["beta"]),
-                                      mat["density"])
+        material = materials.Granular(materials.granular_from_spec(mat, p["beta"].shape[0], p["beta"],
+                                                                   relaxed_tensors_of(c)), mat["density"])
     sol = c["solver"]
     sim = Solver(Mesh(p["X"], p["tri"]), material, periodic=p["slaves"] if len(p["slaves"]) else False,
                  bulk_viscosity=(sol["b1"], sol["b2"]), safety=sol["safety"],
