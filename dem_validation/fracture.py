@@ -27,7 +27,7 @@ from .sample import Sample, sample_window
 from .waves import affine_speeds
 
 TESTS = ("tension", "compression", "brazilian", "spall")
-DEFAULT_RATE = {"tension": 1.0, "compression": 1.0, "brazilian": 1.0, "spall": 300.0}
+DEFAULT_RATE = {"tension": 1.0, "compression": 1.0, "brazilian": 1.0, "spall": 200.0}
 
 
 @dataclass(frozen=True)

@@ -1,5 +1,6 @@
 """DEM fracture tests (docs/fracture.md) on a small seeded sample: which bonds crack in tension,
 Eq. 2's cone, the rate effect, the energy books; the other set-ups; the CLI's bad options."""
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -111,13 +112,58 @@ def test_energy_books_elastic_run_conserve(smp):
 
 
 def test_brazilian_splits_along_the_load(smp):
-    """Brazilian disk: the centre is in horizontal tension, so the bonds that crack first are the
-    near-horizontal ones (bins 7-10), and the peak 2P/(pi D) is positive and finite."""
-    res = brazilian(smp, MAT, FractureSettings(rate=2.0, max_strain=0.01))
+    """Brazilian disk: the centre is in horizontal tension (2P/(pi D)) under the vertical load, so the
+    bonds that crack first and most by the peak are the near-horizontal ones, opposite to uniaxial
+    tension's."""
+    res = brazilian(smp, MAT, FractureSettings(rate=2.0))
     first = next(r for r in res.roses if r["label"] == "first growth")
-    assert np.isfinite(res.strength_pa) and res.strength_pa > 0
-    g = np.array(_peak(res)["grown_fraction"])
-    assert g.sum() > 0
+    assert set(np.flatnonzero(np.array(first["grown_fraction"]) > 0)) <= HORIZONTAL_BINS
+    assert int(np.argmax(_peak(res)["grown_fraction"])) in HORIZONTAL_BINS
+    assert res.extra["bonds_kept"] < smp.n_bonds and res.strength_pa > 0
+
+
+def test_compression_cracks_oblique_bonds_and_is_stronger(smp, tension):
+    """Uniaxial compression: a compressed bond's crack sees no normal stress (Eq. 2 with sigma_n = 0),
+    so only the shear on oblique bonds grows cracks: the first growth is between 20 and 70 degrees
+    from the horizontal, and Eq. 2's mean-field ratio for that stress peaks there too; the peak is
+    several times the tensile one (measured 7.4x; asserted > 3x)."""
+    res = uniaxial(smp, MAT, "compression", FractureSettings(rate=1.0))
+    first = next(r for r in res.roses if r["label"] == "first growth")
+    oblique = set(range(2, 7)) | set(range(11, 16))
+    assert set(np.flatnonzero(np.array(first["grown_fraction"]) > 0)) <= oblique
+    fg = res.extra["first_growth"]
+    _, d, _ = bond_geometry(smp)
+    _, f = critical_cone((fg["bond_stress"][0], -fg["stress"], fg["bond_stress"][2]), res.extra["area_m2"],
+                         smp.n_bonds, d.mean(), MAT.alpha, 0.05, smp.rad.mean(), MAT)
+    assert int(np.argmax(f)) in oblique
+    assert res.strength_pa > 3.0 * tension.strength_pa
+
+
+def test_spall_plane_follows_the_pulse_length(smp):
+    """Spall: the compressive pulse reflects at the free top as tension, at full amplitude from half
+    a pulse length c t0 / 2 below the top; the most damaged slab sits there (within 1.5 slabs of one
+    mean diameter; measured +1 slab for both pulses) and moves down with a longer pulse."""
+    depth = {}
+    for pulse in (0.3, 0.6):
+        res = run_test("spall", smp, MAT, FractureSettings(rate=200.0, spall_pulse=pulse))
+        x = res.extra
+        slab = 2.0 * float(np.mean(smp.rad))
+        assert abs(x["spall_depth_m"] - x["expected_depth_m"]) < 1.5 * slab
+        assert x["spall_severed_fraction"] > 2.0 * np.mean(x["damage_profile"])
+        depth[pulse] = x["spall_depth_m"]
+    assert depth[0.6] > depth[0.3] + slab
+
+
+def test_cli_writes_json_csv_png(tmp_path):
+    out = tmp_path / "fr"
+    assert cli_main(["--test", "tension", "--rate", "100", "--preset", "270", "--out", str(out)]) == 0
+    doc = json.loads((out / "dem_fracture.json").read_text())
+    for key in ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "damage_rose", "rate_per_s", "curve"):
+        assert key in doc
+    assert len(doc["damage_rose"]) == 18 and doc["rate_per_s"] == 100.0
+    curve = np.loadtxt(out / "dem_fracture.csv", delimiter=",", skiprows=1)
+    assert curve.shape[1] == 3 and np.isclose(curve[:, 2].max(), doc["strength_pa"])
+    assert (out / "dem_fracture.png").read_bytes()[:4] == b"\x89PNG"
 
 
 @pytest.mark.parametrize("argv, word", [
