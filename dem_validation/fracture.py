@@ -41,11 +41,13 @@ class FractureSettings:
     stop_fraction: float = 0.2      # ... or when the stress falls below this fraction of the peak
     n_snapshots: int = 8            # damage roses kept at this many strains (plus first growth, peak, end)
     brazilian_diameter: float = 0.9  # disk diameter over the smaller of the sample's width and height
+    brazilian_cap: float = 3.0      # Brazilian caps: disks whose centre is within this many mean radii of a pole
     spall_pulse: float = 0.6        # spall pulse length in p-wave transits of the height
     safety: float = 0.8             # dt = safety x the stability bound
 
     def check(self):
-        for k in ("rate", "beta0", "safety", "layer", "window_strain", "max_strain", "brazilian_diameter", "spall_pulse"):
+        for k in ("rate", "beta0", "safety", "layer", "window_strain", "max_strain", "brazilian_diameter",
+                  "brazilian_cap", "spall_pulse"):
             v = getattr(self, k)
             if not (np.isfinite(v) and v > 0):
                 raise DEMInputError(f"fracture settings: {k!r} must be a finite number > 0, got {v!r}")
@@ -104,7 +106,8 @@ class _Recorder:
         self.t.append(t), self.e.append(strain), self.s.append(stress)
         if self.first_growth is None and run.books.growth_events > 0:
             self.first_growth = {"time": t, "strain": strain, "stress": stress,
-                                 "bond_stress": bond_virial_stress(run.dem, run.area)}
+                                 "bond_stress": bond_virial_stress(run.dem, run.area),
+                                 "bond_midpoints_m": run.grown_midpoints().tolist()}
             self._snap("first growth", t, strain, stress)
         if stress > self.peak[0]:
             self.peak = (stress, strain, dict(self._rose_entry("peak", t, strain, stress),
@@ -228,7 +231,7 @@ def brazilian(smp: Sample, material: Material, settings: FractureSettings = Frac
     _prepare(dem, settings)
     area = float(np.pi * D * D / 4.0)
     y = dem.pos[1]
-    cap = settings.layer * r0
+    cap = settings.brazilian_cap * r0
     top, bottom = y > y.max() - cap, y < y.min() + cap
     c_p = _p_speed(dem, Sample(dem.pos, dem.rad, 0.0, dem.bidx), material, area)
     t_ramp = settings.ramp_transits * D / c_p
@@ -244,7 +247,7 @@ def brazilian(smp: Sample, material: Material, settings: FractureSettings = Frac
                     np.linspace(0, settings.max_strain, settings.n_snapshots + 1)[1:])
     _load(run, rec, lambda t: (gap0 - float(dem.pos[1, top].mean() - dem.pos[1, bottom].mean())) / D,
           lambda r: 2.0 * (0.5 * (float(r[0][1]) - float(r[1][1]))) / (np.pi * D), settings)
-    res = rec.finish("brazilian", settings.rate, {"diameter_m": D, "c_p": c_p, "dt": dt, "n_top": int(top.sum()),
+    res = rec.finish("brazilian", settings.rate, {"diameter_m": D, "centre_y_m": yc, "c_p": c_p, "dt": dt, "n_top": int(top.sum()),
                                                   "n_bottom": int(bottom.sum()), "area_m2": area,
                                                   "particles": int(dem.n), "bonds_kept": int(dem.n_bonds)})
     _band(res, dem, run, axis=0, lo=xc - 0.5 * D, hi=xc + 0.5 * D, r0=r0)

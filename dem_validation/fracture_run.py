@@ -198,6 +198,16 @@ class LoadedRun:
     def rose(self):
         return damage_rose(self.bins, self.dem.beta)
 
+    def grown_midpoints(self):
+        """(2, k) reference midpoints of the bonds whose crack has grown (periodic image nearest i)."""
+        g = np.flatnonzero(self.dem.beta > self.beta0)
+        i, j = self.dem.bidx[:, g]
+        p = self.pos_ref
+        dx = p[0, j] - p[0, i]
+        if self.dem.width > 0:
+            dx -= self.dem.width * np.floor(dx / self.dem.width + 0.5)
+        return np.stack([p[0, i] + 0.5 * dx, 0.5 * (p[1, i] + p[1, j])])
+
     def grown_fraction_rose(self):
         """Fraction of each bin's bonds whose crack has grown."""
         g = (self.dem.beta > self.beta0).astype(float)

@@ -114,10 +114,13 @@ def test_energy_books_elastic_run_conserve(smp):
 def test_brazilian_splits_along_the_load(smp):
     """Brazilian disk: the centre is in horizontal tension (2P/(pi D)) under the vertical load, so the
     bonds that crack first and most by the peak are the near-horizontal ones, opposite to uniaxial
-    tension's."""
+    tension's, and the first crack is inside the disk's central half, not at a cap."""
     res = brazilian(smp, MAT, FractureSettings(rate=2.0))
     first = next(r for r in res.roses if r["label"] == "first growth")
     assert set(np.flatnonzero(np.array(first["grown_fraction"]) > 0)) <= HORIZONTAL_BINS
+    x, y = np.array(res.extra["first_growth"]["bond_midpoints_m"])
+    D = res.extra["diameter_m"]
+    assert np.all(np.hypot(x - 0.5 * smp.width, y - res.extra["centre_y_m"]) < 0.25 * D)
     assert int(np.argmax(_peak(res)["grown_fraction"])) in HORIZONTAL_BINS
     assert res.extra["bonds_kept"] < smp.n_bonds and res.strength_pa > 0
 
