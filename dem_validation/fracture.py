@@ -150,25 +150,14 @@ def _load(run: LoadedRun, rec: _Recorder, strain_of, stress_of, settings, stop_o
                 return
 
 
-def _platen_masks(pos, rad, width_lo, width_hi, layer_r):
-    return pos[1] < width_lo + layer_r, pos[1] > width_hi - layer_r
-
-
 def uniaxial(smp: Sample, material: Material, test="tension", settings: FractureSettings = FractureSettings()):
     """Uniaxial tension (test='tension') or compression: periodic sides, bottom layer held, top
     layer moved at v = rate x height (ramped); stress = reaction on the top layer / width,
     strain = displacement / height."""
-    settings.check()
     sign = {"tension": 1.0, "compression": -1.0}[test]
-    area = _bulk(smp)
-    dem = _prepare(smp.to_dem(material), settings)
-    r0 = float(np.mean(smp.rad))
-    _, _, surface = sample_window(smp)
-    y = smp.pos[1]
-    bottom = y < float(y.min()) + settings.layer * r0
+    area, dem, r0, surface, y, bottom, c_p = layered_setup(smp, material, settings)
     top = y > surface - r0 - settings.layer * r0
     height = float(y[top].mean() - y[bottom].mean())
-    c_p = _p_speed(dem, smp, material, area)
     t_ramp = settings.ramp_transits * height / c_p
     v = settings.rate * height
 
@@ -188,6 +177,19 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
                                            "area_m2": area})
     _band(res, dem, run, axis=1, lo=float(y.min()), hi=surface, r0=r0)
     return res
+
+
+def layered_setup(smp: Sample, material: Material, settings: FractureSettings):
+    """The periodic sample as a DEM ready to load, and its facts: (area, dem, mean radius, top
+    surface, disk heights, bottom-layer mask, affine p speed)."""
+    settings.check()
+    area = _bulk(smp)
+    dem = _prepare(smp.to_dem(material), settings)
+    r0 = float(np.mean(smp.rad))
+    _, _, surface = sample_window(smp)
+    y = smp.pos[1]
+    bottom = y < float(y.min()) + settings.layer * r0
+    return area, dem, r0, surface, y, bottom, _p_speed(dem, smp, material, area)
 
 
 def _p_speed(dem, smp, material, area):

@@ -110,12 +110,9 @@ def main(argv=None):
                          {"preset": "preset" in given, "seed": "seed" in given})
         res = run_test(args.test, smp, Material(), FractureSettings(rate=rate, beta0=args.beta0))
         write_outputs(res, out)
-    except DEMInputError as exc:
+    except (DEMInputError, UnstableRunError) as exc:
         print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except UnstableRunError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 3
+        return 3 if isinstance(exc, UnstableRunError) else 2
     e = res.energies
     print(f"{res.test} rate {rate:g}/s: peak {res.strength_pa:.4g} Pa at strain {res.strain_at_peak:.4g}; "
           f"dissipated {e['dissipated_balance']:.4g} J/m (work balance), {e['surface']:.4g} J/m (2T x crack length), "

@@ -9,11 +9,11 @@ of the disks in the slabs either side.
 """
 import numpy as np
 
-from .fracture import FractureResult, FractureSettings, _bulk, _p_speed, _prepare
+from .fracture import FractureResult, FractureSettings, layered_setup
 from .fracture_analysis import band_width, damage_profile
 from .fracture_run import LoadedRun, Platen, smooth_ramp
 from .materials import Material
-from .sample import Sample, sample_window
+from .sample import Sample
 
 
 def slab_stress(dem, slab_of_bond, n_slabs, slab_area):
@@ -25,15 +25,8 @@ def slab_stress(dem, slab_of_bond, n_slabs, slab_area):
 
 
 def spall(smp: Sample, material: Material, settings: FractureSettings = FractureSettings()):
-    settings.check()
-    area = _bulk(smp)
-    dem = _prepare(smp.to_dem(material), settings)
-    r0 = float(np.mean(smp.rad))
-    _, _, surface = sample_window(smp)
-    y = smp.pos[1]
-    bottom = y < float(y.min()) + settings.layer * r0
+    area, dem, r0, surface, y, bottom, c_p = layered_setup(smp, material, settings)
     height = surface - float(y[bottom].mean())
-    c_p = _p_speed(dem, smp, material, area)
     t_rise = settings.ramp_transits * 2.0 * r0 / c_p
     t_pulse = settings.spall_pulse * height / c_p
     v0 = settings.rate * height
