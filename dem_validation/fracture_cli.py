@@ -4,6 +4,7 @@ import argparse
 import json
 import math
 import sys
+from dataclasses import replace
 
 import numpy as np
 
@@ -19,40 +20,35 @@ from .sample import PRESETS
 MAX_RATE = 1.0e6      # 1/s: the drive's displacement per step stays far below a grain
 
 
-def positive_rate(text):
-    expected = f"expected a number > 0 and <= {MAX_RATE:g} (1/s), got {shown(text)}"
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(expected) from None
-    if not (math.isfinite(v) and 0.0 < v <= MAX_RATE):
-        raise argparse.ArgumentTypeError(expected)
-    return v
+def bounded_float(hi, what, closed=True):
+    """argparse type: a finite number in (0, hi] (closed) or (0, hi); `what` names the bound."""
+    expected = f"expected a number > 0 and {'<=' if closed else '<'} {what}"
 
+    def parse(text):
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{expected}, got {shown(text)}") from None
+        if not (math.isfinite(v) and 0.0 < v and (v <= hi if closed else v < hi)):
+            raise argparse.ArgumentTypeError(f"{expected}, got {shown(text)}")
+        return v
 
-def beta0_value(text):
-    alpha = Material().alpha
-    expected = f"expected a number > 0 and < alpha = {alpha:g}, got {shown(text)}"
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(expected) from None
-    if not (math.isfinite(v) and 0.0 < v < alpha):
-        raise argparse.ArgumentTypeError(expected)
-    return v
+    return parse
 
 
 def build_parser():
     ap = OneLineParser(prog="python -m dem_validation.fracture",
                        description="DEM fracture tests with Griffith crack growth")
     ap.add_argument("--test", choices=TESTS, required=True)
-    ap.add_argument("--rate", type=positive_rate, default=None, metavar="R",
+    ap.add_argument("--rate", type=bounded_float(MAX_RATE, f"{MAX_RATE:g} (1/s)"), default=None, metavar="R",
                     help="strain rate 1/s (spall: pulse velocity / height); default " +
                     ", ".join(f"{k} {v:g}" for k, v in DEFAULT_RATE.items()))
     ap.add_argument("--seed", type=bounded_int(0, MAX_SEED), default=1, metavar="N")
     ap.add_argument("--preset", type=int, choices=sorted(PRESETS), default=270)
-    ap.add_argument("--beta0", type=beta0_value, default=FractureSettings.beta0, metavar="B",
+    ap.add_argument("--beta0", type=bounded_float(Material().alpha, f"alpha = {Material().alpha:g}", closed=False), default=FractureSettings.beta0, metavar="B",
                     help="initial crack of every bond (default 0.05)")
+    ap.add_argument("--v-max-fraction", type=bounded_float(10.0, "10"), default=Material().v_max_fraction,
+                    metavar="F", help="crack speed limit over the cement shear speed (default 0.3)")
     ap.add_argument("--out", metavar="DIR", default=None)
     return ap
 
@@ -108,13 +104,14 @@ def main(argv=None):
         out = prepare_out(f"out/dem_fracture_{args.test}" if args.out is None else args.out)
         smp = get_sample(out / "sample.npz", args.preset, args.seed,
                          {"preset": "preset" in given, "seed": "seed" in given})
-        res = run_test(args.test, smp, Material(), FractureSettings(rate=rate, beta0=args.beta0))
+        material = replace(Material(), v_max_fraction=args.v_max_fraction)
+        res = run_test(args.test, smp, material, FractureSettings(rate=rate, beta0=args.beta0))
         write_outputs(res, out)
     except (DEMInputError, UnstableRunError) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 3 if isinstance(exc, UnstableRunError) else 2
     e = res.energies
-    print(f"{res.test} rate {rate:g}/s: peak {res.strength_pa:.4g} Pa at strain {res.strain_at_peak:.4g}; "
+    print(f"{res.test} rate {rate:g}/s, v_max {material.v_max:.4g} m/s: peak {res.strength_pa:.4g} Pa at strain {res.strain_at_peak:.4g}; "
           f"dissipated {e['dissipated_balance']:.4g} J/m (work balance), {e['surface']:.4g} J/m (2T x crack length), "
           f"stiffness-drop release {e['released']:.4g} J/m; band {res.extra.get('band_width_diameters', 0):.3g} "
           f"diameters; written {out}/dem_fracture.json")

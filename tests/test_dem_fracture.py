@@ -175,6 +175,7 @@ def test_cli_writes_json_csv_png(tmp_path):
     (["--test", "tension", "--rate", "nan"], "--rate"),
     (["--test", "tension", "--beta0", "0.7"], "--beta0"),
     (["--test", "tension", "--preset", "99"], "--preset"),
+    (["--test", "tension", "--v-max-fraction", "0"], "--v-max-fraction"),
 ])
 def test_cli_bad_options_exit_2(argv, word, capsys):
     with pytest.raises(SystemExit) as exc:
