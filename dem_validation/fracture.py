@@ -27,6 +27,7 @@ from .sample import Sample, sample_window
 from .waves import affine_speeds
 
 TESTS = ("tension", "compression", "brazilian", "spall")
+MAX_STEPS = 10_000_000       # a run longer than this (about 20 minutes a 1e6 steps) is refused
 DEFAULT_RATE = {"tension": 1.0, "compression": 1.0, "brazilian": 1.0, "spall": 200.0}
 
 
@@ -45,14 +46,14 @@ class FractureSettings:
     spall_pulse: float = 0.6        # spall pulse length in p-wave transits of the height
     safety: float = 0.8             # dt = safety x the stability bound
 
-    def check(self):
+    def check(self, alpha):
         for k in ("rate", "beta0", "safety", "layer", "window_strain", "max_strain", "brazilian_diameter",
                   "brazilian_cap", "spall_pulse"):
             v = getattr(self, k)
             if not (np.isfinite(v) and v > 0):
                 raise DEMInputError(f"fracture settings: {k!r} must be a finite number > 0, got {v!r}")
-        if not self.beta0 < Material().alpha:
-            raise DEMInputError(f"fracture settings: 'beta0' must be below alpha, got {self.beta0!r}")
+        if not self.beta0 < alpha:
+            raise DEMInputError(f"fracture settings: 'beta0' must be below alpha = {alpha:g}, got {self.beta0!r}")
 
 
 @dataclass
@@ -88,6 +89,15 @@ def _prepare(dem: DEM, settings):
     dem.set_wall(False)
     dem.set_griffith(True)
     return dem
+
+
+def _check_duration(settings, dt):
+    """Refuse a rate so slow that reaching max_strain would take more than MAX_STEPS steps."""
+    steps = settings.max_strain / (settings.rate * dt)
+    if steps > MAX_STEPS:
+        raise DEMInputError(f"fracture: --rate {settings.rate:g}/s would need {steps:.3g} steps to reach "
+                            f"strain {settings.max_strain:g}; expected a rate >= "
+                            f"{settings.max_strain / (MAX_STEPS * dt):.3g}/s")
 
 
 class _Recorder:
@@ -167,6 +177,7 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
     run = LoadedRun(dem, [Platen(bottom, lambda t: (0.0, 0.0), "bottom"), Platen(top, top_velocity, "top")], area)
     y_top0 = float(dem.pos[1, top].mean())
     dt = dem.set_time_step(safety=settings.safety)
+    _check_duration(settings, dt)
     rec = _Recorder(run, settings.window_strain / (settings.rate * dt),
                     np.linspace(0, settings.max_strain, settings.n_snapshots + 1)[1:])
     width = smp.width
@@ -182,7 +193,7 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
 def layered_setup(smp: Sample, material: Material, settings: FractureSettings):
     """The periodic sample as a DEM ready to load, and its facts: (area, dem, mean radius, top
     surface, disk heights, bottom-layer mask, affine p speed)."""
-    settings.check()
+    settings.check(material.alpha)
     area = _bulk(smp)
     dem = _prepare(smp.to_dem(material), settings)
     r0 = float(np.mean(smp.rad))
@@ -217,7 +228,7 @@ def brazilian(smp: Sample, material: Material, settings: FractureSettings = Frac
     """Brazilian disk: a disk of diameter D cut from the sample's middle (bonds inside kept, no
     periodicity), loaded by two caps of disks at the poles closing at rate x D; P = mean of the caps'
     reactions, stress = 2 P / (pi D) (the disk's centre tension), strain = closure / D."""
-    settings.check()
+    settings.check(material.alpha)
     r0 = float(np.mean(smp.rad))
     _, _, surface = sample_window(smp)
     D = settings.brazilian_diameter * min(smp.width, surface)
@@ -245,6 +256,7 @@ def brazilian(smp: Sample, material: Material, settings: FractureSettings = Frac
     run = LoadedRun(dem, [Platen(top, cap_velocity(-1.0), "top"), Platen(bottom, cap_velocity(1.0), "bottom")], area)
     gap0 = float(y[top].mean() - y[bottom].mean())
     dt = dem.set_time_step(safety=settings.safety)
+    _check_duration(settings, dt)
     rec = _Recorder(run, settings.window_strain / (settings.rate * dt),
                     np.linspace(0, settings.max_strain, settings.n_snapshots + 1)[1:])
     _load(run, rec, lambda t: (gap0 - float(dem.pos[1, top].mean() - dem.pos[1, bottom].mean())) / D,

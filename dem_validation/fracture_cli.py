@@ -17,7 +17,7 @@ from .fracture_run import bin_centres_deg
 from .materials import Material
 from .sample import PRESETS
 
-MAX_RATE = 1.0e6      # 1/s: the drive's displacement per step stays far below a grain
+MAX_RATE = 1.0e4      # 1/s: the drive moves a platen by < 0.1 grain diameters a step (H <= 70 mm)
 
 
 def bounded_float(hi, what, closed=True):

@@ -28,6 +28,7 @@ import numpy as np
 
 from . import kernels as K
 from .dem import DEM
+from .errors import DEMInputError
 
 N_BINS = 18
 
@@ -94,6 +95,9 @@ class LoadedRun:
         self.free = np.ones(dem.n, bool)
         for p in self.platens:
             p.mask = np.asarray(p.mask, bool)
+            if not p.mask.any():
+                raise DEMInputError(f"fracture: the {p.name or 'platen'} layer holds no disk (sample too small "
+                                    f"for the set-up)")
             self.free &= ~p.mask
             dem.minv[p.mask] = 0.0
             dem.iinv[p.mask] = 0.0

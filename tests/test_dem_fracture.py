@@ -6,6 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from dem_validation.errors import DEMInputError
 from dem_validation.fracture import FractureSettings, brazilian, run_test, uniaxial
 from dem_validation.fracture_analysis import critical_cone, static_force_factor
 from dem_validation.fracture_cli import main as cli_main
@@ -83,8 +84,9 @@ def test_static_force_factor_recovers_stress_on_isotropic_fan():
 
 
 def test_strength_rises_with_rate(smp, tension):
-    """Two decades: a crack needs >= alpha R / v_max to cross a bond and the sample needs transit
-    times to unload, so the faster pull reaches a higher peak (measured +20 %; asserted +5 %)."""
+    """Two decades: a crack needs >= (alpha - beta0) R / v_max to cross a bond and the sample needs
+    transit times to unload, so the faster pull reaches a higher peak (measured +20 %; asserted +5 %;
+    a quarter of the rise is the crack speed, docs/fracture.md section 2)."""
     fast = uniaxial(smp, MAT, "tension", FractureSettings(rate=100.0))
     assert fast.strength_pa > 1.05 * tension.strength_pa
 
@@ -104,7 +106,8 @@ def test_energy_books_close_without_friction(smp):
 
 
 def test_energy_books_elastic_run_conserve(smp):
-    """No growth (Eq. 2 off): the work of the platens is the stored + kinetic energy to 0.1 %."""
+    """No growth (beta0 = 1e-9: Eq. 2's ratio, proportional to beta, stays far below 1): the work of
+    the platens is the stored + kinetic energy to 0.1 %."""
     res = uniaxial(smp, MAT, "tension", FractureSettings(rate=1.0, max_strain=6e-4, beta0=1e-9))
     e = res.energies
     assert e["growth_events"] == 0
@@ -155,6 +158,20 @@ def test_spall_plane_follows_the_pulse_length(smp):
         assert x["spall_severed_fraction"] > 2.0 * np.mean(x["damage_profile"])
         depth[pulse] = x["spall_depth_m"]
     assert depth[0.6] > depth[0.3] + slab
+
+
+def test_cli_refuses_a_bad_sample_file(tmp_path, capsys):
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "sample.npz").write_bytes(b"not a sample")
+    assert cli_main(["--test", "tension", "--out", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "sample.npz" in err and "Traceback" not in err
+
+
+def test_rate_too_slow_is_refused(smp):
+    with pytest.raises(DEMInputError, match="--rate"):
+        uniaxial(smp, MAT, "tension", FractureSettings(rate=1e-6))
 
 
 def test_cli_writes_json_csv_png(tmp_path):
