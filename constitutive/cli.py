@@ -17,18 +17,24 @@ def shown(text, limit=60):
     return r if len(r) <= limit else f"{r[:limit]}... ({len(text)} characters)"
 
 
-def bounded_int(lo, hi, why=None):
-    """argparse type: an integer in [lo, hi]; `why(value)` explains a value above hi."""
-    expected = f"expected an integer from {lo} to {hi}"
+def number_option(convert, expected, accept, extra=None):
+    """argparse type: convert(text), refused with "<expected>, got <value>" unless accept(value);
+    `extra(value)` may add an explanation to the refusal."""
 
     def parse(text):
         try:
-            value = int(text)
+            value = convert(text)
         except ValueError:
             raise argparse.ArgumentTypeError(f"{expected}, got {shown(text)}") from None
-        if value < lo or value > hi:
-            extra = f" ({why(value)})" if why is not None and value > hi else ""
-            raise argparse.ArgumentTypeError(f"{expected}, got {value}{extra}")
+        if not accept(value):
+            more = extra(value) if extra is not None else ""
+            raise argparse.ArgumentTypeError(f"{expected}, got {value}{more}")
         return value
 
     return parse
+
+
+def bounded_int(lo, hi, why=None):
+    """argparse type: an integer in [lo, hi]; `why(value)` explains a value above hi."""
+    return number_option(int, f"expected an integer from {lo} to {hi}", lambda v: lo <= v <= hi,
+                         lambda v: f" ({why(v)})" if why is not None and v > hi else "")

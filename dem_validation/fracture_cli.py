@@ -1,6 +1,5 @@
 """`python -m dem_validation.fracture`: options, the sample, the run, DIR/dem_fracture.json, .csv, .png
 (docs/fracture.md).  Exit status: 0 done; 2 a bad option (one line); 3 the run went unstable."""
-import argparse
 import json
 import math
 import sys
@@ -8,7 +7,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from constitutive.cli import OneLineParser, bounded_int, shown
+from constitutive.cli import OneLineParser, bounded_int, number_option
 
 from .__main__ import MAX_SEED, _atomic, _jsonable, get_sample, prepare_out
 from .errors import DEMInputError, UnstableRunError
@@ -22,18 +21,8 @@ MAX_RATE = 1.0e4      # 1/s: the drive moves a platen by < 0.1 grain diameters a
 
 def bounded_float(hi, what, closed=True):
     """argparse type: a finite number in (0, hi] (closed) or (0, hi); `what` names the bound."""
-    expected = f"expected a number > 0 and {'<=' if closed else '<'} {what}"
-
-    def parse(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{expected}, got {shown(text)}") from None
-        if not (math.isfinite(v) and 0.0 < v and (v <= hi if closed else v < hi)):
-            raise argparse.ArgumentTypeError(f"{expected}, got {shown(text)}")
-        return v
-
-    return parse
+    return number_option(float, f"expected a number > 0 and {'<=' if closed else '<'} {what}",
+                         lambda v: math.isfinite(v) and 0.0 < v and (v <= hi if closed else v < hi))
 
 
 def build_parser():
