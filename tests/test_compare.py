@@ -157,3 +157,15 @@ def test_a_sample_file_with_seeds_or_a_missing_sample_is_refused(tmp_path, capsy
     assert "--seeds" in capsys.readouterr().err
     assert main(["compare", "--sample", str(tmp_path / "none.npz"), "--out", str(tmp_path / "o")]) == 2
     assert "expected 1042, 270 or an existing sample file" in capsys.readouterr().err
+
+
+def test_the_continuum_runs_the_law_it_is_given(small, tmp_path):
+    """The continuum column: a meshed block with the pattern in every element and the relaxed
+    law from the sample's tensor file, picked by the shared protocol, agrees with the law's own
+    speed (the file's moduli, Christoffel) within 1 % for p and s."""
+    smp, m = small[0], Material()
+    rows = [compare.Row("case1", damage.case1(0.05, 0.4, 30.0), w) for w in ("p", "s")]
+    res = compare.compare_sample(smp, m, rows, tmp_path, refs=4, ref_seed=11, progress=lambda s: None)
+    for r in res["rows"]:
+        assert abs(r["continuum_m_s"] / r["law_m_s"] - 1) < 0.01, r
+    assert res["continuum_vs_law_max_abs_pct"] < 1.0
