@@ -30,8 +30,8 @@ def write_case(tmp_path, text):
 
 @pytest.mark.parametrize("edit,message", [
     (("[material]", "[material]\ncolour = \"red\""), r"\[material\] key 'colour' does not apply|unknown key 'colour'"),
-    (("density = 2070.0", "density = \"heavy\""), r"\[material\] key 'density': expected number"),
-    (("t_end = 3.4e-4", ""), r"\[solver\] missing required key 't_end'"),
+    (("density = 2077.0", "density = \"heavy\""), r"\[material\] key 'density': expected number"),
+    (("t_end = 6.8e-4", ""), r"\[solver\] missing required key 't_end'"),
     (("[wave]", "[waves]"), r"unknown section \[waves\]"),
     (("ny = 200", "ny = -3"), r"\[mesh\] key 'ny': expected a positive value"),
     (("kind = \"case1\"", "kind = \"case9\""), r"\[material.damage\] key 'kind': expected one of"),
@@ -69,7 +69,7 @@ def run_cli(*args):
 
 
 def test_cli_bad_case_exits_2_without_traceback(tmp_path):
-    d = write_case(tmp_path, GOOD.replace("nu_b = 0.2", "nu_b = \"x\"", 1))
+    d = write_case(tmp_path, GOOD.replace("nu_b = 0.25", "nu_b = \"x\"", 1))
     r = run_cli("run", str(d), "--quiet")
     assert r.returncode == 2
     assert "Traceback" not in r.stderr
@@ -87,7 +87,7 @@ def test_cli_runs_plane_wave_and_output_reads_back(tmp_path):
     assert (f"measured speed {s['measured_speed_m_s']:.2f} m/s, theory {s['theory_speed_m_s']:.2f} m/s "
             f"(ratio {s['measured_over_theory']:.4f})") in r.stdout
     assert abs(s["energy_balance_error"]) < 1e-3
-    assert s["code_version"] and s["resolved_case"]["material"]["density"] == 2070.0
+    assert s["code_version"] and s["resolved_case"]["material"]["density"] == 2077.0
     import meshio
     import pyvista as pv
     series = pv.get_reader(str(out / "plane_wave_p.pvd"))
@@ -106,7 +106,7 @@ def test_cli_runs_plane_wave_and_output_reads_back(tmp_path):
 
 def test_density_override_changes_speed_as_theory_says(tmp_path):
     c1 = case.load(ROOT / "cases" / "plane_wave_p")
-    c4 = case.load(ROOT / "cases" / "plane_wave_p", ["material.density=8280"])
+    c4 = case.load(ROOT / "cases" / "plane_wave_p", ["material.density=8308"])
     s1 = runner.run(c1, tmp_path / "a", progress=False)
     s4 = runner.run(c4, tmp_path / "b", progress=False)
     assert s4["theory_speed_m_s"] == pytest.approx(s1["theory_speed_m_s"] / 2, rel=1e-12)
@@ -192,11 +192,11 @@ def test_anisotropic_fabric_from_case(tmp_path):
 
 def test_png_snapshots_and_a_failed_render_continues(tmp_path):
     """PNG snapshots render off screen; a render that fails is reported and the run goes on."""
-    c = case.load(ROOT / "cases" / "plane_wave_p", ["output.png=true", "output.every=1.7e-4", "output.png_field=\"stress_yy\""])
+    c = case.load(ROOT / "cases" / "plane_wave_p", ["output.png=true", "output.every=3.4e-4", "output.png_field=\"stress_yy\""])
     s = runner.run(c, tmp_path / "ok", progress=False)
     assert s["png_error"] is None and len(s["png"]) == 3
     assert all(Path(p).stat().st_size > 1000 for p in s["png"])
-    c = case.load(ROOT / "cases" / "plane_wave_p", ["output.png=true", "output.every=1.7e-4", "output.png_field=\"nope\""])
+    c = case.load(ROOT / "cases" / "plane_wave_p", ["output.png=true", "output.every=3.4e-4", "output.png_field=\"nope\""])
     s = runner.run(c, tmp_path / "bad", progress=False)
     assert s["status"] == "ok" and "PNG rendering failed" in s["png_error"] and "nope" in s["png_error"]
     assert s["outputs"] == 3

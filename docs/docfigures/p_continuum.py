@@ -73,7 +73,7 @@ def wave_case(case, retest=False):
 case_plane_wave_p = wave_case("plane_wave_p", retest=True)     # a few seconds: the one case the tests rerun
 case_plane_wave_s = wave_case("plane_wave_s")
 
-DENSITIES = (1035.0, 4140.0, 8280.0)
+DENSITIES = (1038.5, 4154.0, 8308.0)
 
 
 @producer("density_sweep", "python -m continuum run cases/plane_wave_p --set material.density=RHO "

@@ -62,3 +62,25 @@ def compare_rows(e):
                     f"{r['paper_m_s']:.0f}" if r.get("paper_m_s") else ""))
     return (table(("pattern", "wave", "DEM long-wave (m/s)", "paper's theory / DEM", "Eq. 8 sample / DEM", "law / DEM",
                    "continuum / DEM", "paper's DEM (m/s)"), out) + f"\n\n(seed 1, 1042 sample; {provenance(e)}.)")
+
+
+@block("readme_compare", "dem_compare")
+def readme_compare(e):
+    v = e["values"]
+    s, s270 = v["1042"]["summary"], v["270"]["summary"]
+    ens = s["ensemble"]["methods"]
+    n = len(s["per_sample"])
+    law, cont, tp, ts = (ens[m] for m in ("law", "continuum", "theory_paper", "theory_sample"))
+    f = lambda c: f"{c['mean']:.2f} +- {c['ci95']:.2f} %"
+    return (f"**The continuum against the DEM on identical damage patterns** (`docs/validation.md`; "
+            f"{provenance(e)}). On the paper's {s['rows']} rows, against the DEM's long-wave speed, over {n} seeded "
+            f"1042-disk samples (95 % intervals): the non-affine law's mean error is {f(law['mean_abs_rel_err_pct'])} "
+            f"and its spread {f(law['spread_pct'])} (seed 1: {s['law']['mean_abs_rel_err_pct']:.2f} % and "
+            f"{s['law']['spread_pct']:.2f} %); the continuum running it {f(cont['mean_abs_rel_err_pct'])} and "
+            f"{f(cont['spread_pct'])}, within {s['continuum_vs_law_max_abs_pct']:.2f} % of the law on every row "
+            f"(seed 1); the paper's theory with its one fitted K {f(tp['mean_abs_rel_err_pct'])} and "
+            f"{f(tp['spread_pct'])}; Eq. 8 from the sample with nothing fitted {f(ts['mean_abs_rel_err_pct'])} and "
+            f"{f(ts['spread_pct'])}. The law is calibrated on random damage patterns of the same sample only. "
+            f"The 270-disk sample: law {s270['law']['mean_abs_rel_err_pct']:.2f} % / "
+            f"{s270['law']['spread_pct']:.2f} %. Wall time of the five-seed comparison with its "
+            f"{n * s['rows']} continuum runs: {v['timing']['1042']:.0f} s.")
