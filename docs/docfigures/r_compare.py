@@ -82,5 +82,5 @@ def readme_compare(e):
             f"{f(tp['spread_pct'])}; Eq. 8 from the sample with nothing fitted {f(ts['mean_abs_rel_err_pct'])} and "
             f"{f(ts['spread_pct'])}. The law is calibrated on random damage patterns of the same sample only. "
             f"The 270-disk sample: law {s270['law']['mean_abs_rel_err_pct']:.2f} % / "
-            f"{s270['law']['spread_pct']:.2f} %. Wall time of the five-seed comparison with its "
-            f"{n * s['rows']} continuum runs: {v['timing']['1042']:.0f} s.")
+            f"{s270['law']['spread_pct']:.2f} %. Wall time of the five-seed comparison (building the samples, the "
+            f"law's tensors, the statics and {n * s['rows']} continuum runs on 2 workers): {v['timing']['1042']:.0f} s.")
