@@ -28,8 +28,10 @@ below 1 costs one 3x3 product.  Only elements that may crack loop over their bin
 
 State per element (structure of arrays, float64, C-contiguous):
     beta   (n_el, n_theta)      crack half-width over R per bin
-    voigt  (n_el, 8)            C11, C22, C33, C12, C13, C23 of S = C [E11, E22, 2 E12], then the
-                                Griffith bound's A, B: everything the fast path reads, in one row
+    voigt  (n_el, 9)            C11, C22, C33, C12, C13, C23 of S = C [E11, E22, 2 E12], then the
+                                Griffith bound's A, B: everything the fast path reads, in one row;
+                                then (V_TFAC) the element's surface-energy factor T_e / T (1, or the
+                                crack-band regularisation's L / h_e: `GranularLaw.scale_surface_energy`)
     kbins  (n_el, 2 n_theta)    k_n then k_s per bin (a cache for the bin loops); `GranularLaw.bound`
                                 is the same array (the name the continuum's kernels pass it by)
 """
@@ -59,17 +61,24 @@ N_PARAMS = 19
 MODULI_AFFINE = 0.0
 MODULI_RELAXED = 1.0
 MODULI_MODELS = {"affine": MODULI_AFFINE, "relaxed": MODULI_RELAXED}
+# the voigt row: 6 moduli, the Griffith bound's A and B, then the element's factor on T
+V_TFAC = 8
+N_VOIGT = 9
 
 
 @dataclass(frozen=True)
 class GriffithParams:
-    """Crack growth: T surface energy (J/m^2), v_max growth speed (m/s), dbeta_max sub-step size."""
+    """Crack growth: T surface energy (J/m^2), v_max growth speed (m/s), dbeta_max sub-step size;
+    band_length (m, optional) the crack-band regularisation's length L: an element of size h_e
+    then has T_e = T L / h_e (docs/model.md section 6; the solver sets h_e,
+    `GranularLaw.scale_surface_energy`)."""
     T: float
     v_max: float
     dbeta_max: float = 0.01
+    band_length: float = None
 
     def __post_init__(self):
-        for k in ("T", "v_max", "dbeta_max"):
+        for k in ("T", "v_max", "dbeta_max") + (("band_length",) if self.band_length is not None else ()):
             v = getattr(self, k)
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"griffith.{k} must be a positive number, got {v!r}")
@@ -112,7 +121,7 @@ def refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w):
     n = cs.shape[0]
     scale = params[P_NB] * params[P_D] * params[P_D]
     alpha, R, d = params[P_ALPHA], params[P_R], params[P_D]
-    E_b, nu_b, T = params[P_EB], params[P_NUB], params[P_T]
+    E_b, nu_b, T = params[P_EB], params[P_NUB], params[P_T] * voigt[e, V_TFAC]
     c11 = c22 = c33 = c12 = c13 = c23 = 0.0
     for k in range(n):
         kn, ks = kbins[e, k], kbins[e, n + k]
@@ -209,20 +218,27 @@ def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
 
 
 @njit(cache=True, error_model="numpy")
-def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn):
-    """Step 3 of the constitutive cycle: Griffith growth (Eq. 2, subcycled) in every bin of e,
-    from the cached bin stiffnesses; a bin that grows gets its new stiffnesses in kbins (so only
-    the moduli sum is left to refresh: `refresh_moduli`).  Returns True if any beta changed.
+def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, T):
+    """Step 3 of the constitutive cycle: Griffith growth (Eq. 2, subcycled, surface energy T: the
+    element's own, `element_surface_energy`) in every bin of e, from the cached bin stiffnesses; a
+    bin that grows gets its new stiffnesses in kbins (so only the moduli sum is left to refresh:
+    `refresh_moduli`).  Returns (changed, released, surface): whether any beta changed, and per
+    unit reference area the energy the growth released (`bin_release`) and the surface energy it
+    was charged (`bin_surface_charge`), summed over the bins.
 
     A bin below the threshold costs one Eq.-2 ratio (`grow_crack_from_stiffness` is inlined
     here); a severed bin has a zero ratio."""
     n = cs.shape[0]
     alpha, R, d = params[P_ALPHA], params[P_R], params[P_D]
-    E_b, nu_b, T, v_max, dbeta_max = params[P_EB], params[P_NUB], params[P_T], params[P_VMAX], params[P_DBETA]
+    E_b, nu_b, v_max, dbeta_max = params[P_EB], params[P_NUB], params[P_VMAX], params[P_DBETA]
     model, k0n, k0s, k0b = params[P_STIFFNESS], params[P_KN0], params[P_KS0], params[P_KB0]
     table = params[N_PARAMS:int(params[P_RELAXED_AT])] if params[P_MODULI] > 0.5 else params[N_PARAMS:]
     shear = 1.0 if params[P_SHEAR] > 0.5 else 0.0
+    # with crack closure a compressed bin carries k_n0 whatever its crack: its normal spring releases nothing
+    open_only = params[P_CLOSURE] > 0.5
     changed = False
+    released = 0.0
+    grown = 0.0
     for k in range(n):
         c, s = cs[k], sn[k]
         en = c * c * E11 + s * s * E22 + c * s * G12
@@ -231,11 +247,44 @@ def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn):
                                                         d * gam, dt, R, R, d, E_b, nu_b, T, v_max, dbeta_max, model,
                                                         k0n, k0s, k0b, table)
         if nsub > 0:
+            ks *= shear
+            eo = 0.0 if open_only and en < 0.0 else en
+            released += w[k] * bin_release(kbins[e, k] - kn, kbins[e, n + k] - ks, eo, gam)
+            grown += w[k] * (nb - beta[e, k])
             beta[e, k] = nb
             kbins[e, k] = kn
-            kbins[e, n + k] = ks * shear
+            kbins[e, n + k] = ks
             changed = True
-    return changed
+    scale = params[P_NB] * d * d
+    return changed, scale * released, bin_surface_charge(grown, T, R, params[P_NB])
+
+
+@njit(cache=True, inline="always")
+def bin_release(dk_n, dk_s, eps_n, gamma):
+    """The energy one bond of a bin releases, over d^2, when its stiffnesses drop by (dk_n, dk_s)
+    at held strain: the work of the Griffith driving force G = -dW/dbeta on the growth, W the
+    bond's springs' energy  W = (k_n (d eps_n)^2 + k_s (d gamma)^2) / 2 at the step's strain
+    (held within the step, so the sub-steps' G dbeta sum to the drop of W from the step's first
+    to its last stiffness):  (dk_n eps_n^2 + dk_s gamma^2) / 2.  (Eq. 2's growth, paper after
+    Eq. 2: "exact compatibility within a time step between the imposed strain and the stiffness
+    reduction".)  Times n_b d^2 p_k it is the bin's release per unit area."""
+    return 0.5 * (dk_n * eps_n * eps_n + dk_s * gamma * gamma)
+
+
+@njit(cache=True, inline="always")
+def bin_surface_charge(dbeta, T, R, n_b):
+    """The surface energy charged per unit area for a crack growth dbeta (fabric-weighted over the
+    bins) in n_b bonds per unit area of radius R: 2 T x the crack length grown, the crack spanning
+    -beta R .. beta R (length 2 beta R; Eq. 2's c = beta R is its half-length), so 4 T R dbeta a
+    bond, the convention of the DEM's energy books (dem_validation.fracture_run)."""
+    return 4.0 * T * R * n_b * dbeta
+
+
+@njit(cache=True, inline="always")
+def element_surface_energy(voigt, e, params):
+    """Element e's surface energy T_e = T x its factor voigt[e, V_TFAC] (1, or L / h_e with the
+    crack-band regularisation)."""
+    return params[P_T] * voigt[e, V_TFAC]
 
 
 @njit(cache=True)
@@ -252,32 +301,35 @@ def needs_bins(e, E11, E22, G12, voigt, params):
 
 @njit(cache=True)
 def granular_stress_bins(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w):
-    """The slow path of `granular_stress`: Griffith growth in the bins, then the stress."""
-    w_frac = 0.0
+    """The slow path of `granular_stress`: Griffith growth in the bins, then the stress; returns
+    (S11, S22, S12, released, surface), the energies per reference area of `grow_element_cracks`."""
+    released = surface = 0.0
     if params[P_GRIFFITH] > 0.5 and griffith_bound(voigt, e, E11, E22, G12) > 1.0:
-        before = strain_energy(voigt, e, E11, E22, G12)
-        if grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn):
+        changed, released, surface = grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w,
+                                                         element_surface_energy(voigt, e, params))
+        if changed:
             refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w)
-            w_frac = before - strain_energy(voigt, e, E11, E22, G12)
     if params[P_CLOSURE] > 0.5:
         S11, S22, S12 = closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
     else:
         S11, S22, S12 = voigt_stress(voigt, e, E11, E22, G12)
-    return S11, S22, S12, w_frac
+    return S11, S22, S12, released, surface
 
 
 @njit(cache=True, inline="always")
 def granular_stress(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w):
     """The constitutive update of element e for Green-Lagrange strain (E11, E22, G12 = 2 E12):
     returns (S11, S22, S12, w_frac), the 2nd Piola-Kirchhoff stress after this step's crack
-    growth and the strain energy per reference area released by it (fracture dissipation).
+    growth and the energy per reference area released by it, from the bins' own stiffness drops
+    at the step's strain (`grow_element_cracks`; `granular_stress_bins` also gives the surface
+    energy charged).
 
     Only an element whose Griffith bound exceeds 1 (or with crack closure on) takes the bin loop.
     A solver's hot loop should branch itself, as continuum.kernels.element_update does:
     `needs_bins` -> `granular_stress_bins`, else `voigt_stress` (a call to this function from a
     serial numba loop was measured 10-20x slower than the unrolled branch)."""
     if needs_bins(e, E11, E22, G12, voigt, params):
-        S11, S22, S12, w_frac = granular_stress_bins(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w)
+        S11, S22, S12, w_frac, _ = granular_stress_bins(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w)
     else:
         S11, S22, S12 = voigt_stress(voigt, e, E11, E22, G12)
         w_frac = 0.0
@@ -351,12 +403,14 @@ class GranularLaw:
             p[P_MODULI], p[P_RELAXED_AT] = MODULI_RELAXED, p.size
             p = np.concatenate([p, pack_tensors(relaxed)])
         self.params = p
-        self.voigt = np.zeros((beta.shape[0], 8))
+        self.voigt = np.zeros((beta.shape[0], N_VOIGT))
+        self.voigt[:, V_TFAC] = 1.0
         self.kbins = np.zeros((beta.shape[0], 2 * n_theta))
         self.bound = self.kbins
         _refresh_all(self.beta, self.voigt, self.kbins, self.params, self.cos, self.sin, self.weights)
         intact = np.zeros((1, n_theta))
-        v1, b1 = np.zeros((1, 8)), np.zeros((1, 2 * n_theta))
+        v1, b1 = np.zeros((1, N_VOIGT)), np.zeros((1, 2 * n_theta))
+        v1[0, V_TFAC] = 1.0
         refresh_element(0, intact, v1, b1, self.params, self.cos, self.sin, self.weights)
         self.voigt_max = _voigt_matrix(v1[0])
         # every moduli the law can reach lie below one of these (damage only softens each tangent)
@@ -367,6 +421,15 @@ class GranularLaw:
     @property
     def n_elements(self):
         return self.beta.shape[0]
+
+    def scale_surface_energy(self, factor):
+        """Give every law point its own surface energy T_e = T x factor (n_elements values > 0:
+        the crack-band regularisation's L / h_e) and refresh the Griffith bounds that depend on it."""
+        factor = np.asarray(factor, dtype=np.float64)
+        if factor.shape != (self.n_elements,) or not np.all(np.isfinite(factor) & (factor > 0)):
+            raise ValueError(f"the surface-energy factors must be {self.n_elements} positive numbers")
+        self.voigt[:, V_TFAC] = factor
+        _refresh_all(self.beta, self.voigt, self.kbins, self.params, self.cos, self.sin, self.weights)
 
 
 def check_relaxed(relaxed: NonAffineTensors, fabric: BondFabric, n_theta, crack_closure):

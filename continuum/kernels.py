@@ -233,9 +233,12 @@ def point_stress(k, E11, E22, G12, dt, kind, voigt, beta, gvoigt, bound, params,
     S(E) elastic or the granular law (law.granular_stress, unrolled: most points take the
     one-product fast path, one Griffith bound evaluation; a point that may crack keeps its
     stress before growth Sb for the released energy and refreshes stab[k]).  Returns
-    (S11, S22, S12, released, Sb11, Sb22, Sb12)."""
+    (S11, S22, S12, released, Sb11, Sb22, Sb12, w_rel, w_surf): released whether its cracks grew,
+    w_rel and w_surf the law's released and surface energies per reference area
+    (law.grow_element_cracks)."""
     released = False
     Sb11 = Sb22 = Sb12 = 0.0
+    wf = ws = 0.0
     if kind == ELASTIC:
         S11, S22, S12 = law.voigt_stress(voigt, 0, E11, E22, G12)
     elif law.needs_bins(k, E11, E22, G12, gvoigt, params):
@@ -245,14 +248,14 @@ def point_stress(k, E11, E22, G12, dt, kind, voigt, beta, gvoigt, bound, params,
                 Sb11, Sb22, Sb12 = law.closure_stress(k, E11, E22, G12, beta, bound, params, cs, sn, w)
             else:
                 Sb11, Sb22, Sb12 = law.voigt_stress(gvoigt, k, E11, E22, G12)
-        S11, S22, S12, wf = law.granular_stress_bins(k, E11, E22, G12, dt, beta, gvoigt, bound, params,
-                                                     cs, sn, w)
+        S11, S22, S12, wf, ws = law.granular_stress_bins(k, E11, E22, G12, dt, beta, gvoigt, bound, params,
+                                                         cs, sn, w)
         released = may_grow and wf != 0.0
         if may_grow:
             stab[k] = wave_modulus_ratio(gvoigt, k, closure, m0inv)
     else:
         S11, S22, S12 = law.voigt_stress(gvoigt, k, E11, E22, G12)
-    return S11, S22, S12, released, Sb11, Sb22, Sb12
+    return S11, S22, S12, released, Sb11, Sb22, Sb12, wf, ws
 
 
 @njit(cache=True, inline="always")
@@ -302,7 +305,8 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
     element's wave-modulus ratio, so that a cracked, softened element may distort; see
     `wave_modulus_ratio`; `step_too_long`).  The check reuses F and E (a few multiplies, no
     square root).  An element whose cracks grew refreshes stab[e] (`point_stress`).  Returns
-    (f0x, f0y, f1x, f1y, f2x, f2y, bad_finite, bad_dt, viscous power, fracture energy released)."""
+    (f0x, f0y, f1x, f1y, f2x, f2y, bad_finite, bad_dt, viscous power, fracture energy released (the
+    central-difference form, `fracture_work`), the law's released and surface energies)."""
     g = element_gradients(e, G)
     area, hinv2 = element_geometry(g)
     F11, F12, F21, F22 = deformation_gradient(e, tri, g, u)
@@ -317,8 +321,9 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
         a *= stab[e]
     bad_dt = step_too_long(E11, E22, J, a)
     wfrac = 0.0
-    S11, S22, S12, released, Sb11, Sb22, Sb12 = point_stress(e, E11, E22, G12, dt, kind, voigt, beta, gvoigt,
-                                                             bound, params, cs, sn, w, closure, stab, m0inv)
+    S11, S22, S12, released, Sb11, Sb22, Sb12, wrel, wsurf = point_stress(e, E11, E22, G12, dt, kind, voigt, beta,
+                                                                          gvoigt, bound, params, cs, sn, w, closure,
+                                                                          stab, m0inv)
     # the velocity gradient only where it is needed (v is not read otherwise)
     Fd = (0.0, 0.0, 0.0, 0.0)
     if visc or released:
@@ -337,7 +342,7 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
     return (-(P11 * g0x + P12 * g0y), -(P21 * g0x + P22 * g0y),
             -(P11 * g1x + P12 * g1y), -(P21 * g1x + P22 * g1y),
             -(P11 * g2x + P12 * g2y), -(P21 * g2x + P22 * g2y),
-            bad_finite, bad_dt, pv, wfrac)
+            bad_finite, bad_dt, pv, wfrac, area * wrel, area * wsurf)
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
@@ -346,25 +351,29 @@ def element_stage(tri, G, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs
     """Strain -> constitutive update -> per-incidence element forces fe[3e + a] = -A P grad_X N_a,
     over all elements in parallel (nodal_forces gathers them).  The set-up evaluation and the
     diagnostics use this form; the time loop uses element_stage_scatter.
-    Returns (status, viscous power, fracture energy released)."""
+    Returns (status, viscous power, fracture energy released, law's released, surface energy)."""
     n = tri.shape[0]
     bad_finite = 0
     bad_dt = 0
     p_visc = 0.0
     w_frac = 0.0
+    w_rel = 0.0
+    w_surf = 0.0
     has_s0, visc, closure = stage_switches(n, S0, b1, b2, kind, params)
     for e in prange(n):
-        f0x, f0y, f1x, f1y, f2x, f2y, bf, bd, pv, wf = element_update(
+        f0x, f0y, f1x, f1y, f2x, f2y, bf, bd, pv, wf, wr, ws = element_update(
             e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
             S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, S_out, store)
         bad_finite += bf
         bad_dt += bd
         p_visc += pv
         w_frac += wf
+        w_rel += wr
+        w_surf += ws
         fe[3 * e, 0], fe[3 * e, 1] = f0x, f0y
         fe[3 * e + 1, 0], fe[3 * e + 1, 1] = f1x, f1y
         fe[3 * e + 2, 0], fe[3 * e + 2, 1] = f2x, f2y
-    return stage_status(bad_finite, bad_dt), p_visc, w_frac
+    return stage_status(bad_finite, bad_dt), p_visc, w_frac, w_rel, w_surf
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
@@ -377,25 +386,30 @@ def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, pa
 
     With one chunk the loop still sits inside a (one-iteration) prange, so that numba compiles
     it as a parallel-region body: as a plain njit loop the same body (with the granular branch
-    inlined) ran 10x slower (205 vs 19.5 ns per element, measured)."""
+    inlined) ran 10x slower (205 vs 19.5 ns per element, measured).
+    Returns (status, viscous power, fracture energy released, law's released, surface energy)."""
     n = tri.shape[0]
     n_chunks = fT.shape[0]
     bad_finite = 0
     bad_dt = 0
     p_visc = 0.0
     w_frac = 0.0
+    w_rel = 0.0
+    w_surf = 0.0
     has_s0, visc, closure = stage_switches(n, S0, b1, b2, kind, params)
     for t in prange(n_chunks):
         lo = (t * n) // n_chunks
         hi = ((t + 1) * n) // n_chunks
-        bf, bd, pv, wf = scatter_loop(lo, hi, tri, G, u, v, fT[t], kind, voigt, beta, gvoigt, bound, params,
+        bf, bd, pv, wf, wr, ws = scatter_loop(lo, hi, tri, G, u, v, fT[t], kind, voigt, beta, gvoigt, bound, params,
                                       cs, sn, w, S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab,
                                       m0inv, S_out, store)
         bad_finite += bf
         bad_dt += bd
         p_visc += pv
         w_frac += wf
-    return stage_status(bad_finite, bad_dt), p_visc, w_frac
+        w_rel += wr
+        w_surf += ws
+    return stage_status(bad_finite, bad_dt), p_visc, w_frac, w_rel, w_surf
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
@@ -406,14 +420,18 @@ def scatter_loop(lo, hi, tri, G, u, v, f, kind, voigt, beta, gvoigt, bound, para
     bad_dt = 0
     p_visc = 0.0
     w_frac = 0.0
+    w_rel = 0.0
+    w_surf = 0.0
     for e in range(lo, hi):
-        f0x, f0y, f1x, f1y, f2x, f2y, bf, bd, pv, wf = element_update(
+        f0x, f0y, f1x, f1y, f2x, f2y, bf, bd, pv, wf, wr, ws = element_update(
             e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
             S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, S_out, store)
         bad_finite += bf
         bad_dt += bd
         p_visc += pv
         w_frac += wf
+        w_rel += wr
+        w_surf += ws
         i0, i1, i2 = tri[e, 0], tri[e, 1], tri[e, 2]
         f[i0, 0] += f0x
         f[i0, 1] += f0y
@@ -421,7 +439,7 @@ def scatter_loop(lo, hi, tri, G, u, v, f, kind, voigt, beta, gvoigt, bound, para
         f[i1, 1] += f1y
         f[i2, 0] += f2x
         f[i2, 1] += f2y
-    return bad_finite, bad_dt, p_visc, w_frac
+    return bad_finite, bad_dt, p_visc, w_frac, w_rel, w_surf
 
 
 @njit(cache=True)
@@ -699,7 +717,8 @@ def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
     mat   = (kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, stab, m0inv)
     bc    = (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_edges, dp_mat,
              ct_a, ct_b, ct_n, ct_open, ct_force, vb_node, vb_dir, vb_tab, vb_old)
-    out   = energies (5,): external work, viscous, fracture, boundary-absorbed, contact (accumulated)
+    out   = energies (7,): external work, viscous, fracture, boundary-absorbed, contact, the law's released
+            and surface energy (accumulated; solver.ENERGY_KEYS)
     Returns (steps done, status of the last step)."""
     tri, G, minv, mass, X, gravity = geo
     u, v, fT, S_out, vold = state
@@ -715,15 +734,17 @@ def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
         boundary_fixups(t, dt, kind, voigt, gvoigt, rho, minv, mass, X, u, v, vold, bc, out)
         # 3) strain -> constitutive update (stress, damage) -> element forces for the next step
         if quadratic:
-            status, pv, wf = kernels_t6.element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound,
+            status, pv, wf, wr, ws = kernels_t6.element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound,
                                                               params, cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2,
                                                               stab, m0inv, S_out, s == n_steps - 1)
         else:
-            status, pv, wf = element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params,
+            status, pv, wf, wr, ws = element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params,
                                                    cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv,
                                                    S_out, s == n_steps - 1)
         out[1] += pv * dt
         out[2] += wf
+        out[5] += wr
+        out[6] += ws
         done = s + 1
         if status != OK:
             break

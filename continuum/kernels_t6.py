@@ -195,7 +195,8 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
     (kernels.point_stress) -> P = F S (+ bulk viscosity, kernels.piola_stress), the nodal forces
     -w_q P grad_X N_a added into f.  The checks of the P1 element (kernels.element_update) at
     each point: J > 0 and the critical step (kernels.step_too_long with the corner triangle's
-    1/h^2 and the point's stab).  Returns (bad_finite, bad_dt, viscous power, fracture energy)."""
+    1/h^2 and the point's stab).  Returns (bad_finite, bad_dt, viscous power, fracture energy, the
+    law's released and surface energies)."""
     hinv2 = G6[e, ROW - 1]
     # the bulk viscosity's length: the node spacing, half the corner triangle's height
     L = 0.5 / math.sqrt(hinv2) if visc else 0.0
@@ -203,6 +204,8 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
     bad_dt = 0
     p_visc = 0.0
     w_frac = 0.0
+    w_rel = 0.0
+    w_surf = 0.0
     PA = PB = PC = (0.0, 0.0, 0.0, 0.0)          # w_q P at the three points
     for q in range(N_POINTS):
         k = N_POINTS * e + q
@@ -217,9 +220,11 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
         if kind == kernels.GRANULAR:
             a *= stab[k]
         bad_dt += kernels.step_too_long(E11, E22, J, a)
-        S11, S22, S12, released, Sb11, Sb22, Sb12 = kernels.point_stress(k, E11, E22, G12, dt, kind, voigt, beta,
-                                                                         gvoigt, bound, params, cs, sn, w,
-                                                                         closure, stab, m0inv)
+        S11, S22, S12, released, Sb11, Sb22, Sb12, wr, ws = kernels.point_stress(k, E11, E22, G12, dt, kind, voigt,
+                                                                                 beta, gvoigt, bound, params, cs,
+                                                                                 sn, w, closure, stab, m0inv)
+        w_rel += wq * wr
+        w_surf += wq * ws
         Fd = (0.0, 0.0, 0.0, 0.0)
         if visc or released:
             Fd = point_gradient(e, q, tri, G6, v)
@@ -243,7 +248,7 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
         gcx, gcy = G6[e, 26 + b], G6[e, 32 + b]
         f[i, 0] -= PA[0] * gax + PA[1] * gay + PB[0] * gbx + PB[1] * gby + PC[0] * gcx + PC[1] * gcy
         f[i, 1] -= PA[2] * gax + PA[3] * gay + PB[2] * gbx + PB[3] * gby + PC[2] * gcx + PC[3] * gcy
-    return bad_finite, min(bad_dt, 1), p_visc, w_frac
+    return bad_finite, min(bad_dt, 1), p_visc, w_frac, w_rel, w_surf
 
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
@@ -251,24 +256,28 @@ def element_stage_scatter(tri, G6, u, v, fT, kind, voigt, beta, gvoigt, bound, p
                           w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, S_out, store):
     """The T6 element stage with the P1 stage's arguments (kernels.element_stage_scatter): one
     contiguous chunk of elements per thread, each adding into its own nodal array fT[t].
-    Returns (status, viscous power, fracture energy released)."""
+    Returns (status, viscous power, fracture energy released, law's released, surface energy)."""
     n = tri.shape[0]
     has_s0, visc, closure = kernels.stage_switches(N_POINTS * n, S0, b1, b2, kind, params)   # S0 per point
     bad_finite = 0
     bad_dt = 0
     p_visc = 0.0
     w_frac = 0.0
+    w_rel = 0.0
+    w_surf = 0.0
     for t in prange(fT.shape[0]):
         f = fT[t]
         for e in range((t * n) // fT.shape[0], ((t + 1) * n) // fT.shape[0]):
-            bf, bd, pv, wf = element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn,
+            bf, bd, pv, wf, wr, ws = element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn,
                                             w, S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv,
                                             S_out, store)
             bad_finite += bf
             bad_dt += bd
             p_visc += pv
             w_frac += wf
-    return kernels.stage_status(bad_finite, bad_dt), p_visc, w_frac
+            w_rel += wr
+            w_surf += ws
+    return kernels.stage_status(bad_finite, bad_dt), p_visc, w_frac, w_rel, w_surf
 
 
 @njit(cache=True, parallel=True)

@@ -28,7 +28,8 @@ import numpy as np
 
 MODULI_COMPONENTS = ("C11", "C22", "C33", "C12", "C13", "C23")
 # the energy columns of history.csv, in order (keys of Solver.energies)
-HISTORY_ENERGIES = ("kinetic", "internal", "fracture", "viscous", "absorbed", "contact", "external", "balance")
+HISTORY_ENERGIES = ("kinetic", "internal", "fracture", "viscous", "absorbed", "contact", "external", "balance",
+                    "released", "surface", "residual")
 MANIFEST = "manifest.json"
 _SUBDIRS = {"vtu": (".vtu", ".pvtu"), "png": (".png",)}
 

@@ -36,7 +36,8 @@ FREE_OUTPUT_KEYS = ("restart_every", "png", "png_field")
 META_MAX_BYTES = 16 << 20
 CELL_MAX_BYTES = 40            # a history cell is "%.10e" (17 characters) and a comma
 MAX_CHUNKS = 4096              # element chunks (threads) a checkpoint may hold
-E0_KEYS = ("external", "viscous", "fracture", "absorbed", "contact", "kinetic", "internal", "balance")
+E0_KEYS = ("external", "viscous", "fracture", "absorbed", "contact", "kinetic", "internal", "balance", "released",
+           "surface", "residual")
 
 
 def file_name(name, step):

@@ -453,10 +453,10 @@ def run(c, out_dir=None, progress=True, restart=None, builder=None):
             "wall_s": time.perf_counter() - t_wall0, "loop_s": t_loop, "first_call_s": first_call_s,
             "ns_per_element_cycle": 1e9 * t_loop / steps0 / sim.n_el if steps0 else None,
             "energy_J_per_m": {k: e[k] for k in ("kinetic", "internal", "fracture", "viscous", "absorbed",
-                                                  "contact", "external")},
-            "energy_balance_error": (e["balance"] - e0["balance"]) / max(abs(e0["balance"]), abs(e["external"]),
-                                                                         e["kinetic"] + e["internal"], 1e-300)
-            if e0 else None,
+                                                  "contact", "external", "released", "surface")},
+            "energy_balance_error": relative_drift(e, e0, "balance"),
+            "energy_residual_error": relative_drift(e, e0, "residual"),
+            "released_over_surface": e["released"] / e["surface"] if e["surface"] > 0.0 else None,
             "outputs": len(out.entries), "pvd": f"{out.name}.pvd" if out.vtu else None,
             "png": out.pngs, "png_error": out.png_error,
         })
@@ -488,6 +488,14 @@ def _progress(bar, name, t, t_end):
                     bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.4g}/{total:.4g} us [{elapsed}<{remaining}]")
     bar.update(now - bar.n)
     return bar
+
+
+def relative_drift(e, e0, key):
+    """The change of an energy sum (solver.with_balances: "balance" or "residual") since t = 0 over the
+    largest energy of the run (None without a t = 0 row)."""
+    if not e0:
+        return None
+    return (e[key] - e0[key]) / max(abs(e0["balance"]), abs(e["external"]), e["kinetic"] + e["internal"], 1e-300)
 
 
 def summarise(c, sim, rec, summary, status, damage0, width, max_contact, contact_hist):

@@ -55,7 +55,11 @@ class InstabilityError(RuntimeError):
         self.step, self.time = step, time
 
 
-ENERGY_KEYS = ("external", "viscous", "fracture", "absorbed", "contact")
+# the accumulated energies (Solver.energy, kernels.run_steps' out): "fracture" the central-difference
+# release (kernels.fracture_work: it closes "balance" by construction), "released" the work of the
+# Griffith driving force summed in the law's growth sub-steps from the bins' own stiffness drops
+# and "surface" the surface energy 2 T x crack length charged (law.grow_element_cracks)
+ENERGY_KEYS = ("external", "viscous", "fracture", "absorbed", "contact", "released", "surface")
 
 
 def _on_solver_threads(method):
@@ -72,6 +76,18 @@ def _on_solver_threads(method):
         finally:
             numba.set_num_threads(before)
     return wrapper
+
+
+def with_balances(d):
+    """Add to an energies dict (J/m) "balance" = kinetic + internal + viscous + fracture + absorbed +
+    contact - external, constant by construction of "fracture", and "residual", the same with the
+    law's "released" in place of "fracture": computed from the bins' stiffness drops in the growth
+    sub-steps, it is a check of the time integration and of the law's consistency (its change from
+    t = 0 is O(dt) where cracks grow)."""
+    rest = d["kinetic"] + d["internal"] + d["viscous"] + d["absorbed"] + d["contact"] - d["external"]
+    d["balance"] = rest + d["fracture"]
+    d["residual"] = rest + d["released"]
+    return d
 
 
 class Solver:
@@ -176,7 +192,7 @@ class Solver:
         self.dt = self.safety * self.critical_step()
         self.t = 0.0
         self.step = 0
-        self.energy = np.zeros(5)
+        self.energy = np.zeros(len(ENERGY_KEYS))
         self.tables = TableSet()
         self._tr, self._dp, self._vb = [], [], []
         self._ct = None
@@ -395,12 +411,12 @@ class Solver:
         if n == 0 and self.order == 2:
             # one constitutive evaluation at the current state (no time advance) into fT
             self.fT[:] = 0.0
-            st, pv, wf = kernels_t6.element_stage_scatter(*geo[:2], self.u, self.v, self.fT, *mat[:10], 0.0,
+            st, *_ = kernels_t6.element_stage_scatter(*geo[:2], self.u, self.v, self.fT, *mat[:10], 0.0,
                                                           *mat[10:], self.S, True)
             return 0, st
         if n == 0:
             # one constitutive evaluation at the current state (no time advance), both force forms
-            st, pv, wf = kernels.element_stage(*geo[:2], self.u, self.v, self.fe, *mat[:10], 0.0, *mat[10:],
+            st, *_ = kernels.element_stage(*geo[:2], self.u, self.v, self.fe, *mat[:10], 0.0, *mat[10:],
                                                self.S, True)
             self.fT[:] = 0.0
             kernels.nodal_forces(self.ptr, self.idx, self.fe, self.fT[0])
@@ -500,7 +516,8 @@ class Solver:
     @_on_solver_threads
     def energies(self):
         """kinetic, internal (stored), and the accumulated external work, viscous, fracture,
-        absorbed (dashpots) and contact-dissipated energy, with the balance error.
+        absorbed (dashpots) and contact-dissipated energy, the law's released and surface
+        energies, with the balance and the residual (`with_balances`).
 
         The accumulated work runs to the last half step; the half step to t^n is added here
         (reactions and tractions at t^n times the mean of v^{n-1/2} and v^n over dt/2), which
@@ -530,8 +547,7 @@ class Solver:
             d["external"] += float(np.sum(r * 0.5 * (v[i, k] + vn[i, k]))) * 0.5 * self.dt
         d["external"] += work_g
         d["kinetic"], d["internal"] = ke, ie
-        d["balance"] = ke + ie + d["viscous"] + d["fracture"] + d["absorbed"] + d["contact"] - d["external"]
-        return d
+        return with_balances(d)
 
     def contact_force(self):
         """Total compressive normal force (N per m) across the contact interface this step."""

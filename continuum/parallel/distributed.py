@@ -29,13 +29,13 @@ import numpy as np
 from .. import materials, restart, runner
 from ..case import CaseError, relaxed_tensors_of
 from ..mesh import Mesh
-from ..solver import InstabilityError, Solver
+from ..solver import InstabilityError, Solver, with_balances
 from . import checkpoint, partition
 from .exchange import Halo
 
 STATE = ("u", "v", "S", "fT", "vold", "fe", "energy", "ct_force", "ct_open", "stab", "bc",   # on the ranks only
          "state_arrays", "state_scalars", "load_state")
-ENERGY_ORDER = ("kinetic", "internal", "external", "viscous", "fracture", "absorbed", "contact")
+ENERGY_ORDER = ("kinetic", "internal", "external", "viscous", "fracture", "absorbed", "contact", "released", "surface")
 
 
 def _abort(comm, exc):
@@ -180,9 +180,7 @@ class Rank:
             sim.mass = full
         total = self._sum(np.array([e[k] for k in ENERGY_ORDER]))
         d = dict(zip(ENERGY_ORDER, (float(x) for x in total)))
-        d["balance"] = (d["kinetic"] + d["internal"] + d["viscous"] + d["fracture"] + d["absorbed"] + d["contact"]
-                        - d["external"])
-        return d
+        return with_balances(d)
 
     def contact_force(self, _=None):
         return float(self._sum(np.array([self.sim.contact_force()]))[0])
