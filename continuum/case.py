@@ -98,6 +98,9 @@ GRIFFITH = {
     "T": R(NUM, "surface energy of the cement (J/m^2), Eq. 2", positive=True),
     "v_max": R(NUM, "crack growth speed limit (m/s)", positive=True),
     "dbeta_max": K(NUM, 0.01, "largest beta change per sub-step", positive=True),
+    "band_length": K(NUM, None, "crack-band regularisation length L (m): an element of size h_e = sqrt(2 A_e) "
+                     "gets the surface energy T L / h_e, so the energy dissipated per unit crack length does not "
+                     "depend on the mesh; default none (T in every element)", positive=True, range=(1e-9, 1e6)),
 }
 
 SCHEMA = {
@@ -112,6 +115,9 @@ SCHEMA = {
         "y_min": K(NUM, 0.0, "rectangle (m)", range=COORD), "y_max": K(NUM, None, "rectangle (m)", range=COORD),
         "nx": K(int, None, "rectangle: squares along x", positive=True),
         "ny": K(int, None, "rectangle: squares along y", positive=True),
+        "pattern": K(str, "diagonal", "rectangle: diagonal (two triangles per square, one diagonal) | crossed "
+                     "(four per square, both diagonals and a centre node: no preferred diagonal)",
+                     choices=("diagonal", "crossed")),
         "radius": K(NUM, None, "disk radius (m)", positive=True, range=(1e-6, COORD[1])),
         "n_rings": K(int, None, "disk: rings of elements", positive=True),
         "x0": K(NUM, 0.0, "disk centre x (m)", range=COORD), "y0": K(NUM, 0.0, "disk centre y (m)", range=COORD),
@@ -211,7 +217,7 @@ SCHEMA = {
                            range=(-360.0, 360.0)),
     },
 }
-MESH_KEYS = {"rectangle": ("x_min", "x_max", "y_min", "y_max", "nx", "ny"), "disk": ("radius", "n_rings", "x0", "y0"),
+MESH_KEYS = {"rectangle": ("x_min", "x_max", "y_min", "y_max", "nx", "ny", "pattern"), "disk": ("radius", "n_rings", "x0", "y0"),
              "file": ("file",)}
 MESH_NEEDS = {"rectangle": ("x_max", "y_max", "nx", "ny"), "disk": ("radius", "n_rings"), "file": ("file",)}
 MESH_COMMON = ("holes", "order", "max_elements", "max_memory_gb")
@@ -644,10 +650,13 @@ def _check_nesting(raw, file):
 
 def generated_size(m):
     """(nodes, elements) of a generated mesh from its [mesh] table (None for a file mesh):
-    a rectangle has (nx + 1)(ny + 1) nodes and 2 nx ny triangles; a disk 1 + 3 n (n + 1) nodes
-    (ring k has 6 k) and 6 n^2 triangles (a Delaunay triangulation: 2 nodes - 2 - hull nodes)."""
+    a rectangle has (nx + 1)(ny + 1) nodes and 2 nx ny triangles ("crossed": nx ny more nodes and
+    4 nx ny triangles); a disk 1 + 3 n (n + 1) nodes (ring k has 6 k) and 6 n^2 triangles (a
+    Delaunay triangulation: 2 nodes - 2 - hull nodes)."""
     if m["kind"] == "rectangle":
         nodes, elements = (m["nx"] + 1) * (m["ny"] + 1), 2 * m["nx"] * m["ny"]
+        if m.get("pattern") == "crossed":
+            nodes, elements = nodes + m["nx"] * m["ny"], 2 * elements
     elif m["kind"] == "disk":
         n = m["n_rings"]
         nodes, elements = 1 + 3 * n * (n + 1), 6 * n * n

@@ -103,7 +103,8 @@ def granular_from_spec(spec, n_el, beta_init, relaxed=None):
         raise ValueError(f"stiffness_model = {spec.get('stiffness_model', 'affine')!r} needs relaxed tensors "
                          "exactly when it is \"relaxed\"")
     g = spec.get("griffith", "off")
-    griffith = None if g == "off" else law.GriffithParams(g["T"], g["v_max"], g.get("dbeta_max", 0.01))
+    griffith = None if g == "off" else law.GriffithParams(g["T"], g["v_max"], g.get("dbeta_max", 0.01),
+                                                          g.get("band_length"))
     fabric = theory.BondFabric(alpha=spec["alpha"], delta=spec["delta"], R=spec["R"], E_b=spec["E_b"],
                                nu_b=spec["nu_b"], bond_density=bond_density(spec),
                                weights=tuple(spec["fabric_weights"]) if spec.get("fabric_weights") else None,

@@ -131,11 +131,39 @@ def to_quadratic(mesh):
 
 # --- generators -----------------------------------------------------------------------------
 
-def rectangle(x0, x1, y0, y1, nx, ny):
-    """nx x ny squares (rectangles), two triangles each (scikit-fem MeshTri.init_tensor)."""
+RECTANGLE_PATTERNS = ("diagonal", "crossed")
+
+
+def rectangle(x0, x1, y0, y1, nx, ny, pattern="diagonal"):
+    """nx x ny squares (rectangles): "diagonal", two triangles each, all cut along the same
+    diagonal (scikit-fem MeshTri.init_tensor); "crossed", four each, cut by both diagonals with a
+    node added at the centre (no preferred diagonal: the mesh is symmetric under x -> -x and
+    y -> -y, so a crack band has no 45-degree mesh line to follow on one side only)."""
+    if pattern not in RECTANGLE_PATTERNS:
+        raise MeshError(f"rectangle pattern must be one of {RECTANGLE_PATTERNS}, got {pattern!r}")
     import skfem
-    m = skfem.MeshTri.init_tensor(np.linspace(x0, x1, int(nx) + 1), np.linspace(y0, y1, int(ny) + 1))
-    return Mesh(m.p.T.copy(), m.t.T.copy())
+    xs, ys = np.linspace(x0, x1, int(nx) + 1), np.linspace(y0, y1, int(ny) + 1)
+    if pattern == "diagonal":
+        m = skfem.MeshTri.init_tensor(xs, ys)
+        return Mesh(m.p.T.copy(), m.t.T.copy())
+    return crossed_rectangle(xs, ys)
+
+
+def crossed_rectangle(xs, ys):
+    """The "crossed" pattern of `rectangle` on the grid lines xs, ys: corner nodes first (row by
+    row), then one centre node per square; each square's four triangles (corner, corner, centre),
+    counter-clockwise."""
+    nx, ny = xs.size - 1, ys.size - 1
+    gx, gy = np.meshgrid(xs, ys)
+    cx, cy = np.meshgrid(0.5 * (xs[1:] + xs[:-1]), 0.5 * (ys[1:] + ys[:-1]))
+    X = np.concatenate([np.column_stack([gx.ravel(), gy.ravel()]), np.column_stack([cx.ravel(), cy.ravel()])])
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny))
+    i, j = i.ravel(), j.ravel()
+    sw, se = j * (nx + 1) + i, j * (nx + 1) + i + 1
+    nw, ne = sw + nx + 1, se + nx + 1
+    c = (ny + 1) * (nx + 1) + j * nx + i
+    tri = np.concatenate([np.column_stack(t) for t in ((sw, se, c), (se, ne, c), (ne, nw, c), (nw, sw, c))])
+    return Mesh(X, tri)
 
 
 def remove_elements(mesh, drop):

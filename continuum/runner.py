@@ -31,7 +31,8 @@ COMPILE_NOTE = "compiling the kernels (first run only, about a minute; later run
 def build_mesh(c):
     m = c["mesh"]
     if m["kind"] == "rectangle":
-        msh = mesh_mod.rectangle(m["x_min"], m["x_max"], m["y_min"], m["y_max"], m["nx"], m["ny"])
+        msh = mesh_mod.rectangle(m["x_min"], m["x_max"], m["y_min"], m["y_max"], m["nx"], m["ny"],
+                                 m.get("pattern", "diagonal"))
     elif m["kind"] == "disk":
         msh = mesh_mod.disk(m["radius"], m["n_rings"], m["x0"], m["y0"])
     else:

@@ -78,6 +78,20 @@ def _on_solver_threads(method):
     return wrapper
 
 
+def band_regularisation(granular_law, area, n_points):
+    """The crack-band regularisation (docs/model.md section 6): with [material.griffith]
+    band_length = L, every law point of an element of reference area A_e gets the surface energy
+    T_e = T L / h_e, h_e = sqrt(2 A_e) (the side of the square two right triangles of area A_e
+    make: the grid spacing of a "diagonal" rectangle mesh; a measure of the element's size that
+    does not depend on the band's direction), so that the energy a band of one element's width
+    dissipates per unit crack length, ~ T_e h_e, is T L whatever the mesh.  Nothing without it."""
+    g = granular_law.griffith
+    if g is None or g.band_length is None:
+        return
+    h = np.sqrt(2.0 * np.asarray(area, dtype=np.float64))
+    granular_law.scale_surface_energy(np.repeat(g.band_length / h, n_points))
+
+
 def with_balances(d):
     """Add to an energies dict (J/m) "balance" = kinetic + internal + viscous + fracture + absorbed +
     contact - external, constant by construction of "fracture", and "residual", the same with the
@@ -182,6 +196,8 @@ class Solver:
                            numba.config.NUMBA_NUM_THREADS)
         # the time loop's nodal forces: one array per element chunk (= thread), summed by the node stage
         self.fT = np.zeros((self.threads, self.n_nodes, 2))
+        if material.kind == kernels.GRANULAR:
+            band_regularisation(material.law, area, self.n_points)
         self.M_max = _max_p_modulus(material.voigt_max())
         self.c_max = math.sqrt(self.M_max / rho)
         # per element: the bound s_e of its largest wave modulus over the intact M_max (the step
