@@ -99,8 +99,9 @@ GRIFFITH = {
     "v_max": R(NUM, "crack growth speed limit (m/s)", positive=True),
     "dbeta_max": K(NUM, 0.01, "largest beta change per sub-step", positive=True),
     "band_length": K(NUM, None, "crack-band regularisation length L (m): an element of size h_e = sqrt(2 A_e) "
-                     "gets the surface energy T L / h_e, so the energy dissipated per unit crack length does not "
-                     "depend on the mesh; default none (T in every element)", positive=True, range=(1e-9, 1e6)),
+                     "gets the surface energy T L / h_e, so the surface energy charged per unit crack length does "
+                     "not depend on the mesh (the peak stress and the released energy do: docs/model.md section 6); "
+                     "default none (T in every element)", positive=True, range=(1e-9, 1e6)),
 }
 
 SCHEMA = {
