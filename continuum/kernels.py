@@ -369,11 +369,13 @@ def element_stage(tri, G, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params, cs, sn,
-                          w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, S_out, store):
-    """element_stage with the forces added straight into nodal arrays: the elements are cut
-    into fT.shape[0] contiguous chunks, one per thread, each adding into its own nodal array
-    fT[t] (no write conflicts; node_stage_scatter sums them).  Against the gather form this
-    saves the per-incidence array fe and the CSR read (48 + 48 + 12 bytes per element-cycle).
+                          w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, S_out, store, lo, hi):
+    """element_stage of the elements lo:hi (0, n_el: all of them) with the forces added straight
+    into nodal arrays: those elements are cut into fT.shape[0] contiguous chunks, one per thread,
+    each adding into its own nodal array fT[t] (no write conflicts; node_stage_scatter sums them).
+    Against the gather form this saves the per-incidence array fe and the CSR read (48 + 48 + 12
+    bytes per element-cycle).  A range lets a distributed run split the stage (the elements
+    touching shared nodes first, then the rest while the halo exchange travels).
 
     With one chunk the loop still sits inside a (one-iteration) prange, so that numba compiles
     it as a parallel-region body: as a plain njit loop the same body (with the granular branch
@@ -386,9 +388,9 @@ def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, pa
     w_frac = 0.0
     has_s0, visc, closure = stage_switches(n, S0, b1, b2, kind, params)
     for t in prange(n_chunks):
-        lo = (t * n) // n_chunks
-        hi = ((t + 1) * n) // n_chunks
-        bf, bd, pv, wf = scatter_loop(lo, hi, tri, G, u, v, fT[t], kind, voigt, beta, gvoigt, bound, params,
+        first = lo + (t * (hi - lo)) // n_chunks
+        last = lo + ((t + 1) * (hi - lo)) // n_chunks
+        bf, bd, pv, wf = scatter_loop(first, last, tri, G, u, v, fT[t], kind, voigt, beta, gvoigt, bound, params,
                                       cs, sn, w, S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab,
                                       m0inv, S_out, store)
         bad_finite += bf
@@ -689,8 +691,10 @@ def boundary_fixups(t, dt, kind, voigt, gvoigt, rho, minv, mass, X, u, v, vold, 
 
 
 @njit(cache=True)
-def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
-    """Run up to n_steps explicit cycles from time t0 in one compiled call.
+def run_steps(n_steps, t0, dt, geo, state, mat, bc, out, lo, hi):
+    """Run up to n_steps explicit cycles from time t0 in one compiled call; the element stage of
+    each step runs on the elements lo:hi (0, n_el: the whole cycle; a distributed run's split
+    step takes 0, n_boundary here and the other elements in a second call, Solver.advance_split).
 
     geo   = (tri, G, minv, mass, X, gravity), G = packed_gradients(gx, gy) for 3-node triangles,
             kernels_t6.reference_geometry for 6-node ones (tri.shape[1] decides the element stage;
@@ -717,11 +721,11 @@ def run_steps(n_steps, t0, dt, geo, state, mat, bc, out):
         if quadratic:
             status, pv, wf = kernels_t6.element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound,
                                                               params, cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2,
-                                                              stab, m0inv, S_out, s == n_steps - 1)
+                                                              stab, m0inv, S_out, s == n_steps - 1, lo, hi)
         else:
             status, pv, wf = element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params,
                                                    cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv,
-                                                   S_out, s == n_steps - 1)
+                                                   S_out, s == n_steps - 1, lo, hi)
         out[1] += pv * dt
         out[2] += wf
         done = s + 1

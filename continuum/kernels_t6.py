@@ -248,9 +248,10 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def element_stage_scatter(tri, G6, u, v, fT, kind, voigt, beta, gvoigt, bound, params, cs, sn,
-                          w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, S_out, store):
-    """The T6 element stage with the P1 stage's arguments (kernels.element_stage_scatter): one
-    contiguous chunk of elements per thread, each adding into its own nodal array fT[t].
+                          w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, S_out, store, lo, hi):
+    """The T6 element stage of the elements lo:hi with the P1 stage's arguments
+    (kernels.element_stage_scatter): one contiguous chunk of them per thread, each adding into
+    its own nodal array fT[t].
     Returns (status, viscous power, fracture energy released)."""
     n = tri.shape[0]
     has_s0, visc, closure = kernels.stage_switches(N_POINTS * n, S0, b1, b2, kind, params)   # S0 per point
@@ -260,7 +261,7 @@ def element_stage_scatter(tri, G6, u, v, fT, kind, voigt, beta, gvoigt, bound, p
     w_frac = 0.0
     for t in prange(fT.shape[0]):
         f = fT[t]
-        for e in range((t * n) // fT.shape[0], ((t + 1) * n) // fT.shape[0]):
+        for e in range(lo + (t * (hi - lo)) // fT.shape[0], lo + ((t + 1) * (hi - lo)) // fT.shape[0]):
             bf, bd, pv, wf = element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn,
                                             w, S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv,
                                             S_out, store)

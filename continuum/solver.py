@@ -390,14 +390,20 @@ class Solver:
         state = (self.u, self.v, self.fT, self.S, self.vold)
         return geo, state, mat
 
-    def _run(self, n):
-        geo, state, mat = self._tuples()
+    def _element_stage(self, dt, lo, hi):
+        """The element stage of the elements lo:hi at the current u, v, forces added into fT (one
+        compiled call of the order's element_stage_scatter): (status, viscous power, fracture work)."""
+        geo, _, mat = self._tuples()
+        stage = kernels_t6.element_stage_scatter if self.order == 2 else kernels.element_stage_scatter
+        return stage(*geo[:2], self.u, self.v, self.fT, *mat[:10], dt, *mat[10:], self.S, True, lo, hi)
+
+    def _run(self, n, hi=None):
+        """n compiled steps whose element stages run on the elements 0:hi (all by default)."""
         if n == 0 and self.order == 2:
             # one constitutive evaluation at the current state (no time advance) into fT
             self.fT[:] = 0.0
-            st, pv, wf = kernels_t6.element_stage_scatter(*geo[:2], self.u, self.v, self.fT, *mat[:10], 0.0,
-                                                          *mat[10:], self.S, True)
-            return 0, st
+            return 0, self._element_stage(0.0, 0, self.n_el)[0]
+        geo, state, mat = self._tuples()
         if n == 0:
             # one constitutive evaluation at the current state (no time advance), both force forms
             st, pv, wf = kernels.element_stage(*geo[:2], self.u, self.v, self.fe, *mat[:10], 0.0, *mat[10:],
@@ -405,7 +411,8 @@ class Solver:
             self.fT[:] = 0.0
             kernels.nodal_forces(self.ptr, self.idx, self.fe, self.fT[0])
             return 0, st
-        return kernels.run_steps(n, self.t, self.dt, geo, state, mat, self.bc, self.energy)
+        return kernels.run_steps(n, self.t, self.dt, geo, state, mat, self.bc, self.energy, 0,
+                                 self.n_el if hi is None else hi)
 
     # --- running -------------------------------------------------------------------------------
     @_on_solver_threads
@@ -414,6 +421,28 @@ class Solver:
         if not self._prepared:
             self._prepare()
         done, status = self._run(int(n))
+        return self._account(done, status)
+
+    @_on_solver_threads
+    def advance_split(self, split, between):
+        """One step, as advance(1), whose element stage runs in two compiled calls: the node
+        stage, the fix-ups and the elements 0:split (run_steps on that range), then between()
+        (a distributed run posts its halo exchange there: those elements hold every force of
+        the shared nodes), then the elements split:n_el.  With one thread the forces, stresses
+        and the law's state are bitwise advance(1)'s (the same elements added in the same
+        order); the viscous and fracture energies add the two parts' sums."""
+        if not self._prepared:
+            self._prepare()
+        done, status = self._run(1, int(split))
+        between()
+        rest, pv, wf = self._element_stage(self.dt, int(split), self.n_el)
+        self.energy[1] += pv * self.dt
+        self.energy[2] += wf
+        return self._account(done, status if status == kernels.NOT_FINITE or rest == kernels.OK else rest)
+
+    def _account(self, done, status):
+        """After a compiled call of `done` steps: time, step, periodic slaves, the instability
+        checks and the time step's re-evaluation (advance's bookkeeping)."""
         self.t += done * self.dt
         self.step += done
         self._sync_slaves()

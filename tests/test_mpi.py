@@ -78,6 +78,107 @@ def test_pieces_share_the_nodes_of_a_horizontal_cut():
     assert np.all(pcs[0]["owned"][pcs[0]["halo"][1]]) and not np.any(pcs[1]["owned"][pcs[1]["halo"][0]])
 
 
+def test_pieces_put_the_elements_touching_shared_nodes_first():
+    """A rank's local element order (the split step's): the elements touching a node shared with
+    another rank first, the interior ones after, each group ascending; the local connectivity
+    and the element -> global map follow the order."""
+    m = mesh_mod.rectangle(0, 1, 0, 1, 6, 8)
+    parts = (m.centroids()[:, 1] > 0.5).astype(np.int64)
+    pcs = partition.pieces(m.tri, m.tri, np.zeros((0, 2), np.int64), parts)
+    cut = np.flatnonzero(np.isclose(m.X[:, 1], 0.5))               # the shared nodes of a horizontal cut
+    for r, p in enumerate(pcs):
+        els, nb = p["elements"], p["n_boundary"]
+        assert np.array_equal(np.sort(els), np.flatnonzero(parts == r))
+        touch = np.isin(m.tri[els], cut).any(axis=1)
+        # one row of squares along the cut: 2 x 6 triangles, of which the 6 with an edge on it and
+        # the 6 with one corner on it (all 12 touch it)
+        assert nb == 12 and touch[:nb].all() and not touch[nb:].any()
+        assert np.all(np.diff(els[:nb]) > 0) and np.all(np.diff(els[nb:]) > 0)
+        assert not np.all(np.diff(els) > 0)          # numbered column by column: the cut row's come first, renumbered
+        assert np.array_equal(p["nodes"][p["tri"]], m.tri[els])
+
+
+class _OneRank:
+    """What distributed.Rank needs of a communicator for the look-ups (no MPI)."""
+
+    def Get_rank(self):
+        return 0
+
+    def Get_size(self):
+        return 1
+
+
+def test_rank_looks_elements_up_in_its_local_order():
+    """Probes and per-element answers: a global element number -> its position in the rank's
+    (boundary-first, not ascending) order."""
+    from continuum.parallel import distributed
+    rank = distributed.Rank(_OneRank(), {}, 0)
+    rank.elements = np.array([7, 9, 2, 3, 11, 5])
+    rank.element_order = np.argsort(rank.elements, kind="stable")
+    rank.elements_sorted = rank.elements[rank.element_order]
+    ids, pos, mine = rank._mine([11, 2, 4, 9], rank.elements_sorted, order=rank.element_order)
+    assert mine.tolist() == [True, True, False, True]
+    assert pos[mine].tolist() == [4, 2, 1]
+
+
+def _split_pulse():
+    """A granular column (Griffith on) with a tensile pulse above the threshold, P1, one thread."""
+    from constitutive import damage, law, theory
+    from continuum import materials, solver
+    h, ny = 2.5e-3, 40
+    m = mesh_mod.rectangle(0, 4 * h, 0, ny * h, 4, ny)
+    fabric = theory.BondFabric(alpha=0.5, delta=0.1, R=0.5e-3, E_b=5e9, nu_b=0.2,
+                               bond_density=5.58 * 0.78 / (2 * np.pi * 0.5e-3 ** 2))
+    gl = law.GranularLaw(fabric, m.n_elements, damage.isotropic(0.05), n_theta=36,
+                         griffith=law.GriffithParams(T=0.5, v_max=300.0, dbeta_max=0.01))
+    sim = solver.Solver(m, materials.Granular(gl, 2070.0), periodic=True, threads=1, bulk_viscosity=(0.06, 1.2))
+    y = np.clip((m.X[:, 1] - 5 * h) / (20 * h), 0, 1)
+    eps0 = 3.0 / np.sqrt(gl.voigt[0, 6])                       # three times the vertical bonds' threshold strain
+    sim.u[:, 1] = eps0 * 20 * h * (y / 2 - np.sin(2 * np.pi * y) / (4 * np.pi))
+    sim._prepare()
+    return sim, gl
+
+
+def test_split_step_does_the_one_step_call_in_two_parts():
+    """Solver.advance_split(k, between): when between() runs, the forces of the nodes that only
+    the elements 0:k touch are complete (what a rank may send) and the other nodes have no force
+    yet; after it, the step is advance(1)'s: the same elements added in the same order (one
+    thread), so nodal state, stress and the law's crack state are bitwise equal, through a
+    step in which cracks grow."""
+    a, gla = _split_pulse()
+    b, glb = _split_pulse()
+    split = a.n_el // 3
+    first = np.zeros(a.n_nodes, dtype=bool)
+    first[a.tri[:split].ravel()] = True
+    later = np.zeros(a.n_nodes, dtype=bool)
+    later[a.tri[split:].ravel()] = True
+    seen = {}
+    for _ in range(30):
+        a.advance(1)
+        b.advance_split(split, lambda: seen.update(f=b.fT[0].copy()))
+        assert np.array_equal(seen["f"][first & ~later], a.fT[0][first & ~later])
+        assert not np.any(seen["f"][~first])
+    for x, y in ((a.u, b.u), (a.v, b.v), (a.S, b.S), (a.fT, b.fT), (gla.beta, glb.beta)):
+        assert np.array_equal(x, y)
+    assert np.any(gla.beta != 0.05)                                # cracks grew in these steps
+    ea, eb = a.energies(), b.energies()
+    for k in ("kinetic", "internal", "viscous", "fracture"):
+        assert eb[k] == pytest.approx(ea[k], rel=1e-12)
+    assert ea["fracture"] > 0 and a.step == b.step == 30 and a.t == b.t
+
+
+def test_split_step_reports_an_unstable_element_of_either_part():
+    """An element of the second part (or of the first) that the step makes unstable stops the
+    split step with advance's message."""
+    from continuum import materials, solver
+    m = mesh_mod.rectangle(0, 0.01, 0, 0.01, 8, 8)
+    for split in (0, m.n_elements):
+        sim = solver.Solver(m, materials.Elastic(20e9, 0.25, 2300.0), safety=1.6)
+        sim.v[:, 0] = 1.0 * m.X[:, 1]
+        with pytest.raises(solver.InstabilityError, match="unstable at step 1, t = .*time step exceeds"):
+            sim.advance_split(split, lambda: None)
+
+
 def test_boundary_groups_stay_on_one_rank():
     m = mesh_mod.rectangle(0, 1, 0, 1, 8, 8)
     parts = (m.centroids()[:, 0] > 0.5).astype(np.int64)            # a vertical cut through the bottom row
@@ -155,6 +256,12 @@ def _compare(serial, par, ranks=2):
         assert g.n_cells == q.n_cells and np.array_equal(np.sort(g.cell_data["element_id"]), np.arange(q.n_cells))
         pairs.append((q.cell_data, g.cell_data, g.cell_data["element_id"]))
         pairs.append((q.point_data, g.point_data, g.point_data["node_id"]))
+    # the ranks' local element order is boundary-first: the pieces list their elements renumbered,
+    # so the comparison above and below by element_id checks the map back to global numbers
+    first = [pv.read(str(f)) for f in sorted((par / "vtu").glob(f"{name}_00000_r*.vtu"))]
+    assert len(first) == ranks and any(np.any(np.diff(f.cell_data["element_id"]) < 0) for f in first)
+    nb, ne = sp["parallel"]["boundary_elements_per_rank"], sp["parallel"]["elements_per_rank"]
+    assert all(0 < b < n for b, n in zip(nb, ne))
     stress = ("stress_xx", "stress_yy", "stress_xy")      # the stress tensor on one scale
     scale = {}
     for a, _, _ in pairs:

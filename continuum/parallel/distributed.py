@@ -9,11 +9,15 @@ Solver that runner.build makes on rank 0 gives the mesh, the material, the bound
 its elements with their nodes, the global mass of those nodes and its boundary conditions
 (pieces of partition.pieces).
 
-A step is one Solver.advance(1) per rank (node stage -> fix-ups -> element stage), then the
-halo exchange (exchange.Halo: the shared nodes' forces summed) together with the allreduce of
-the step's status, so an unstable rank stops every rank at the same step.  The critical step is
-re-evaluated as the serial Solver does (every dt_check_every steps once anything moved), with
-the global minimum.
+A step is one Solver.advance_split per rank: the node stage, the fix-ups and the element stage
+of the rank's boundary elements (those touching a shared node: partition.pieces puts them first
+in the rank's element order), then the halo messages of the shared nodes' forces are posted
+(exchange.Halo.post), then the interior elements are computed while they travel, then the
+allreduce of the step's status and the wait (Halo.finish: the shared nodes' forces summed), so
+an unstable rank stops every rank at the same step.  Per-element answers (stress, damage,
+fields, pieces, checkpoints) map the local order back to global numbers through `elements`.
+The critical step is re-evaluated as the serial Solver does (every dt_check_every steps once
+anything moved), with the global minimum.
 
 Any failure of a rank inside a command (an exception, e.g. a piece it cannot write) prints
 "error: rank R: ..." and aborts the world (MPI.COMM_WORLD.Abort).  Checkpoints and restarts
@@ -115,6 +119,7 @@ def local_solver(c, p):
 
 class Rank:
     """One rank's part of the run: its Solver, its halo and the commands rank 0 sends."""
+    overlap = True      # the split step (advance_split); False: advance(1), then the whole exchange (bench_mpi's A/B)
 
     def __init__(self, comm, case, n_nodes):
         self.comm, self.case, self.n_nodes = comm, case, n_nodes      # n_nodes: of the whole mesh
@@ -126,6 +131,10 @@ class Rank:
         p = self.comm.scatter(payloads, root=0)
         self.sim = local_solver(self.case, p)
         self.nodes, self.elements, self.owned = p["nodes"], p["elements"], p["owned"]
+        self.n_boundary = int(p["n_boundary"])
+        # the local element order is boundary-first, not ascending: a sorted copy to look global numbers up
+        self.element_order = np.argsort(self.elements, kind="stable")
+        self.elements_sorted = self.elements[self.element_order]
         self.owned_mass = np.where(self.owned, self.sim.mass, 0.0)
         self.halo = Halo(self.comm, p["halo"])
         self.since_dt_check = 0
@@ -153,12 +162,15 @@ class Rank:
             # dt's: a time table is read at that time, and one ulp can change the run)
             sim.t = t0 + s * sim.dt
             try:
-                sim.advance(1)
+                if self.overlap:
+                    sim.advance_split(self.n_boundary, lambda: self.halo.post(sim.fT))
+                else:
+                    sim.advance(1)
             except InstabilityError as exc:
                 message = str(exc)
             sim.t = t0 + (s + 1) * sim.dt
             status[0] = message is not None
-            if self.halo.sum_forces(sim.fT, status):
+            if self.halo.finish(sim.fT, status):
                 return next(m for m in self.comm.allgather(message) if m is not None)
         self.since_dt_check += int(n)
         if self.since_dt_check >= self.dt_check_every and self._sum(np.array([np.any(sim.u)]), "LOR")[0]:
@@ -198,10 +210,14 @@ class Rank:
             out[where] = v
         return out
 
-    def _mine(self, ids, table, owned=None):
+    def _mine(self, ids, table, owned=None, order=None):
+        """ids (global numbers), their local positions and which of them this rank answers for:
+        table sorted ascending (nodes), or table[order] (elements, in the local order)."""
         ids = np.asarray(ids, dtype=np.int64)
         pos = np.minimum(np.searchsorted(table, ids), table.size - 1)
         mine = table[pos] == ids
+        if order is not None:
+            pos = order[pos]
         if owned is not None:
             mine &= owned[pos]
         return ids, pos, mine
@@ -212,12 +228,12 @@ class Rank:
         return self._gather(ids, mine, self.sim.velocity_now(pos[mine]) if mine.any() else np.zeros((0, 2)))
 
     def cauchy_stress(self, elements):
-        ids, pos, mine = self._mine(elements, self.elements)
+        ids, pos, mine = self._mine(elements, self.elements_sorted, order=self.element_order)
         return self._gather(ids, mine, self.sim.cauchy_stress(pos[mine]) if mine.any() else np.zeros((0, 3)))
 
     def damage(self, elements):
         """Solver.element_damage of the given (global) elements, on rank 0."""
-        ids, pos, mine = self._mine(elements, self.elements)
+        ids, pos, mine = self._mine(elements, self.elements_sorted, order=self.element_order)
         vals = self.sim.element_damage(pos[mine]) if mine.any() else np.zeros(0)
         return self._gather(ids, mine, np.asarray(vals, dtype=np.float64))
 
@@ -265,7 +281,7 @@ class Rank:
         return ([e for e in errors if e], loop) if self.rank == 0 else None
 
     def exchange_seconds(self, _=None):
-        return self.comm.gather((self.halo.seconds, self.halo.calls), root=0)
+        return self.comm.gather((self.halo.seconds, self.halo.calls, self.halo.wait_seconds), root=0)
 
 
 def follow(comm):
@@ -399,6 +415,7 @@ def build(c, comm, method="auto"):
     comm.bcast(("setup", None), root=0)
     info = me.setup([payload(c, g, p) for p in pcs])
     info.update(partition=used, elements_per_rank=[int(len(p["elements"])) for p in pcs],
+                boundary_elements_per_rank=[int(p["n_boundary"]) for p in pcs],
                 shared_nodes_per_rank=[int(sum(len(v) for v in p["halo"].values())) for p in pcs])
     return Distributed(comm, g, me, info, parts), rec
 
@@ -433,7 +450,7 @@ def main(a, report):
     run = made["run"]
     times = run.command("exchange_seconds")
     s["ranks"] = comm.Get_size()
-    s["parallel"] = dict(run.info, exchange_s=[t for t, _ in times], exchanges=[n for _, n in times])
+    s["parallel"] = dict(run.info, exchange_s=[t for t, _, _ in times], exchanges=[n for _, n, _ in times])
     output.write_json(runner.prepare_out_dir(a.out if a.out else f"{c['_dir']}/results") / "summary.json", s)
     code = report(a, c, s)
     comm.bcast(("stop", code), root=0)

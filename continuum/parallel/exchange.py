@@ -3,7 +3,10 @@ the ranks that hold them, once per step, between two one-step calls of the solve
 element stage has added this rank's elements into fT, before the next node stage reads it).
 
 Each rank posts non-blocking receives and sends (Irecv / Isend) of its partial forces to every
-neighbour and the allreduce of the step's status (Iallreduce), then waits for them together.
+neighbour (post: as soon as the elements touching a shared node are done, so the messages travel
+while the rank computes its interior elements), then the allreduce of the step's status
+(Iallreduce: the status is known only once every element is done) and waits for them together
+(finish).
 The sum runs over the holders in ascending rank order starting from
 zero, on every holder, so the copies of a shared node stay bitwise equal on all its ranks
 (they then compute the same velocity and displacement, as the one node of a serial run).
@@ -28,39 +31,57 @@ class Halo:
         self.send = {q: np.zeros((halo[q].size, 2)) for q in self.neighbours}
         self.recv = {q: np.zeros((halo[q].size, 2)) for q in self.neighbours}
         self.idx = {q: halo[q] for q in self.neighbours}
-        self.seconds = 0.0         # time spent in exchanges (for the benchmark's communication share)
+        self.seconds = 0.0         # time spent in post and finish: the exchange's visible share of a step
+        self.wait_seconds = 0.0    # of which waiting (Waitall) for the messages and the status
         self.calls = 0
+        self._reqs = None          # the requests post() started, until finish()
 
-    def sum_forces(self, fT, status):
-        """fT (chunks, n_nodes, 2), this rank's element forces: on the shared nodes, the sum
-        over all holders into fT[0] (the other chunks zeroed there).  status (1,) int64, this
-        rank's step status, is reduced (max) over all ranks at the same time (one
-        non-blocking allreduce waited for with the halo messages: one synchronisation a step);
-        returns the global status."""
+    def post(self, fT):
+        """Post the receives and the sends of this rank's partial forces of the shared nodes
+        (fT (chunks, n_nodes, 2): final there, i.e. the elements touching them done; the other
+        elements may still add into fT elsewhere while the messages travel)."""
+        t0 = time.perf_counter()
+        self._reqs = []
+        if self.neighbours:
+            self._own = fT[:, self.nodes].sum(axis=0)
+            for q in self.neighbours:
+                self._reqs.append(self.comm.Irecv(self.recv[q], source=q, tag=11))
+            for q in self.neighbours:
+                self.send[q][:] = self._own[self.pos[q]]
+                self._reqs.append(self.comm.Isend(self.send[q], dest=q, tag=11))
+        self.seconds += time.perf_counter() - t0
+
+    def finish(self, fT, status):
+        """Complete the exchange post() began (posting it first if it was not): the allreduce
+        (max) of status (1,) int64, this rank's step status, then the wait for it and the halo
+        messages together (one synchronisation a step); on the shared nodes, the sum over all
+        holders into fT[0] (the other chunks zeroed there).  Returns the global status."""
+        if self._reqs is None:
+            self.post(fT)
         t0 = time.perf_counter()
         worst = np.zeros_like(status)
-        reqs = [self.comm.Iallreduce(status, worst, op=MPI.MAX)]
-        if not self.neighbours:
-            MPI.Request.Waitall(reqs)
-            self.seconds += time.perf_counter() - t0
-            return int(worst[0])
-        own = fT[:, self.nodes].sum(axis=0)
-        for q in self.neighbours:
-            reqs.append(self.comm.Irecv(self.recv[q], source=q, tag=11))
-        for q in self.neighbours:
-            self.send[q][:] = own[self.pos[q]]
-            reqs.append(self.comm.Isend(self.send[q], dest=q, tag=11))
-        total = np.zeros_like(own)
-        lower = [q for q in self.neighbours if q < self.rank]
+        reqs = [self.comm.Iallreduce(status, worst, op=MPI.MAX)] + self._reqs
+        t1 = time.perf_counter()
         MPI.Request.Waitall(reqs)
-        for q in lower:
-            total[self.pos[q]] += self.recv[q]
-        total += own
-        for q in self.neighbours:
-            if q > self.rank:
-                total[self.pos[q]] += self.recv[q]
-        fT[:, self.nodes] = 0.0
-        fT[0, self.nodes] = total
+        self.wait_seconds += time.perf_counter() - t1
+        self._reqs = None
+        if self.neighbours:
+            total = np.zeros_like(self._own)
+            for q in self.neighbours:
+                if q < self.rank:
+                    total[self.pos[q]] += self.recv[q]
+            total += self._own
+            for q in self.neighbours:
+                if q > self.rank:
+                    total[self.pos[q]] += self.recv[q]
+            fT[:, self.nodes] = 0.0
+            fT[0, self.nodes] = total
+            self.calls += 1
         self.seconds += time.perf_counter() - t0
-        self.calls += 1
         return int(worst[0])
+
+    def sum_forces(self, fT, status):
+        """post then finish: the exchange with nothing to overlap (the set-up evaluation, the
+        benchmark's exchange alone)."""
+        self.post(fT)
+        return self.finish(fT, status)

@@ -157,12 +157,21 @@ def node_holders(tri, parts):
     return pair // n_parts, pair % n_parts
 
 
+def boundary_first(els, tri_solver, shared):
+    """The elements els in the order of a rank's Solver: those touching a shared node (of the
+    boolean array `shared`) first, then the interior ones, each group in ascending global number;
+    returns (the ordered elements, the count of the first group)."""
+    touch = shared[tri_solver[els]].any(axis=1)
+    return np.concatenate([els[touch], els[~touch]]), int(np.count_nonzero(touch))
+
+
 def pieces(tri, tri_solver, slaves, parts):
-    """Each rank's piece: dict(elements, nodes (global ids, sorted), tri (local, reference
-    connectivity), slaves (local (master, slave) pairs), owned (local bool: this rank is the
-    lowest of the node's holders), halo {rank q: local indices of the nodes shared with q, in
-    global order}).  Slaves are local wherever their element is and never shared: they move
-    with their master (Solver._sync_slaves)."""
+    """Each rank's piece: dict(elements (global ids in the local order: boundary_first),
+    n_boundary (the first n_boundary of them touch a shared node), nodes (global ids, sorted),
+    tri (local, reference connectivity), slaves (local (master, slave) pairs), owned (local
+    bool: this rank is the lowest of the node's holders), halo {rank q: local indices of the
+    nodes shared with q, in global order}).  Slaves are local wherever their element is and
+    never shared: they move with their master (Solver._sync_slaves)."""
     tri = np.asarray(tri, dtype=np.int64)
     tri_solver = np.asarray(tri_solver, dtype=np.int64)
     n_nodes = int(max(tri.max(), tri_solver.max())) + 1
@@ -175,18 +184,20 @@ def pieces(tri, tri_solver, slaves, parts):
     np.minimum.at(owner, a_node, a_rank)
     out = []
     for r in range(n_parts):
-        els = np.flatnonzero(parts == r)
+        mine = h_node[shared & (h_rank == r)]
+        shared_here = np.zeros(n_nodes, dtype=bool)
+        shared_here[mine] = True
+        els, n_boundary = boundary_first(np.flatnonzero(parts == r), tri_solver, shared_here)
         nodes = np.unique(np.concatenate([tri[els].ravel(), tri_solver[els].ravel()]))
         g2l = np.full(n_nodes, -1, dtype=np.int64)
         g2l[nodes] = np.arange(nodes.size)
         sl = slaves[(g2l[slaves[:, 1]] >= 0)] if len(slaves) else np.zeros((0, 2), np.int64)
-        mine = h_node[shared & (h_rank == r)]
         halo = {}
         for q in range(n_parts):
             if q != r:
                 both = np.intersect1d(mine, h_node[shared & (h_rank == q)])
                 if both.size:
                     halo[q] = g2l[both]
-        out.append({"elements": els, "nodes": nodes, "tri": g2l[tri[els]].astype(np.int32),
+        out.append({"elements": els, "n_boundary": n_boundary, "nodes": nodes, "tri": g2l[tri[els]].astype(np.int32),
                     "slaves": g2l[sl].reshape(-1, 2), "owned": owner[nodes] == r, "halo": halo})
     return out
