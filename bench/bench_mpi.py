@@ -10,9 +10,13 @@ on: the law's fast path).  1 rank is the ordinary serial run (Solver.advance of 
 2 ranks are `mpiexec -n 2` (the venv's) of this script's --worker, built and stepped by
 continuum.parallel exactly as `python -m continuum run` does.  Each figure is the median of
 `repeats` timed calls after a warm-up call: ns per element-cycle = wall / (steps x elements).
-Exchange share: the time spent in exchange.Halo.sum_forces (posting, waiting, summing) over
-the wall time of the calls, the larger of the two ranks (waiting includes the other rank's
-imbalance).  Weak scaling: 1 rank at size / 2 against 2 ranks at size.
+A 2-rank step is the overlapped one (Solver.advance_split: the elements touching shared nodes,
+post the halo messages, the interior elements, then wait); the plain step (advance(1), then the
+whole exchange) is timed alternately with it on the same run, for the comparison.
+Exchange share: the time spent in exchange.Halo.post and .finish (posting, waiting, summing)
+over the wall time of the calls, the larger of the two ranks (waiting includes the other rank's
+imbalance), and the share of it spent waiting (Waitall).  Weak scaling: 1 rank at size / 2
+against 2 ranks at size.
 Cost model: t_step(P) = c_e N / P + c_h h(P) + c_0, with c_e the measured per-element cost of a
 rank (the serial one), c_h the cost of an exchange alone (200 exchanges of a scratch force array,
 the ranks started together) over its shared nodes, c_0 the rest of a 2-rank step (the one-step
@@ -79,35 +83,58 @@ def exchange_only(rank, k):
     return rank.comm.gather((time.perf_counter() - t0) / int(k), root=0)
 
 
+def set_overlap(rank, on):
+    """The step of this rank: split and overlapped (on) or advance(1) then the whole exchange."""
+    rank.overlap = bool(on)
+
+
+def timed_call(run, steps):
+    """One timed call of `steps` steps: (wall s, the larger rank's share of it in the exchange's
+    calls (posting, waiting, summing), the larger rank's share spent waiting)."""
+    before = run.command("exchange_seconds")
+    t0 = time.perf_counter()
+    run.advance(steps)
+    wall = time.perf_counter() - t0
+    after = run.command("exchange_seconds")
+    return (wall, max(a[0] - b[0] for a, b in zip(after, before)) / wall,
+            max(a[2] - b[2] for a, b in zip(after, before)) / wall)
+
+
 def worker(size, law, steps, repeats):
-    """Under mpiexec: every rank; rank 0 prints one JSON line."""
+    """Under mpiexec: every rank; rank 0 prints one JSON line.  The two steps (overlapped, and
+    plain: advance(1) then the whole exchange) are timed alternately on the same run, so that
+    both see the same machine load."""
     from mpi4py import MPI
     from continuum.parallel import distributed
-    distributed.Rank.exchange_only = exchange_only       # a benchmark command, on every rank
+    distributed.Rank.exchange_only = exchange_only       # benchmark commands, on every rank
+    distributed.Rank.set_overlap = set_overlap
     comm = MPI.COMM_WORLD
     if comm.Get_rank() != 0:
         distributed.follow(comm)
         return
     run, _ = distributed.build(case_dict(size, law), comm)
     run._prepare()
-    run.advance(steps)
-    walls, shares = [], []
-    for _ in range(repeats):
-        before = run.command("exchange_seconds")
-        t0 = time.perf_counter()
+    modes = {"plain": False, "overlap": True}
+    calls = {m: [] for m in modes}
+    for m, on in modes.items():                          # warm-up of both
+        run.command("set_overlap", on)
         run.advance(steps)
-        wall = time.perf_counter() - t0
-        after = run.command("exchange_seconds")
-        walls.append(wall)
-        shares.append(max(a[0] - b[0] for a, b in zip(after, before)) / wall)
+    for _ in range(repeats):
+        for m, on in modes.items():
+            run.command("set_overlap", on)
+            calls[m].append(timed_call(run, steps))
     exchange_s = max(run.command("exchange_only", 200))
     comm.bcast(("stop", 0), root=0)
     shared = run.info["shared_nodes_per_rank"]
-    print(json.dumps({"ranks": comm.Get_size(), "n_el": run.n_el, "ns": 1e9 * statistics.median(walls) / steps / run.n_el,
-                      "exchange_share": statistics.median(shares), "shared_nodes": max(shared),
-                      "exchange_alone_s": exchange_s,
-                      "elements_per_rank": run.info["elements_per_rank"], "partition": run.info["partition"]}),
-          flush=True)
+    out = {"ranks": comm.Get_size(), "n_el": run.n_el, "shared_nodes": max(shared), "exchange_alone_s": exchange_s,
+           "elements_per_rank": run.info["elements_per_rank"], "partition": run.info["partition"],
+           "boundary_elements_per_rank": run.info["boundary_elements_per_rank"]}
+    for m in modes:
+        suffix = "" if m == "overlap" else "_plain"
+        walls, shares, waits = zip(*calls[m])
+        out.update({"ns" + suffix: 1e9 * statistics.median(walls) / steps / run.n_el,
+                    "exchange_share" + suffix: statistics.median(shares), "wait_share" + suffix: statistics.median(waits)})
+    print(json.dumps(out), flush=True)
 
 
 def two_ranks(size, law, steps, repeats):
@@ -167,6 +194,11 @@ def main():
                   f"{m['exchange_alone_us']:.0f} us = c_h {m['c_h_ns']:.0f} ns/shared node, "
                   f"c_0 {m['c_0_us']:.0f} us/step -> speedup at 100 ranks {m['speedup_100']:.1f}x, "
                   f"at 1000 ranks {m['speedup_1000']:.1f}x")
+            print(f"          overlapped step ({two['boundary_elements_per_rank']} boundary elements first): "
+                  f"{two['ns']:.2f} ns/el-cycle, exchange {100 * two['exchange_share']:.1f} %, of which waiting "
+                  f"{100 * two['wait_share']:.1f} %; plain step (advance(1), then the exchange): "
+                  f"{two['ns_plain']:.2f} ns/el-cycle, exchange {100 * two['exchange_share_plain']:.1f} %, "
+                  f"waiting {100 * two['wait_share_plain']:.1f} %")
     print(f"load average after: {os.getloadavg()}")
 
 

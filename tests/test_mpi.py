@@ -121,15 +121,17 @@ def test_rank_looks_elements_up_in_its_local_order():
     assert pos[mine].tolist() == [4, 2, 1]
 
 
-def _split_pulse():
-    """A granular column (Griffith on) with a tensile pulse above the threshold, P1, one thread."""
+def _split_pulse(order):
+    """A granular column (Griffith on) with a tensile pulse above the threshold, 3- or 6-node
+    triangles, one thread."""
     from constitutive import damage, law, theory
     from continuum import materials, solver
     h, ny = 2.5e-3, 40
     m = mesh_mod.rectangle(0, 4 * h, 0, ny * h, 4, ny)
+    m = mesh_mod.to_quadratic(m) if order == 2 else m
     fabric = theory.BondFabric(alpha=0.5, delta=0.1, R=0.5e-3, E_b=5e9, nu_b=0.2,
                                bond_density=5.58 * 0.78 / (2 * np.pi * 0.5e-3 ** 2))
-    gl = law.GranularLaw(fabric, m.n_elements, damage.isotropic(0.05), n_theta=36,
+    gl = law.GranularLaw(fabric, 3 ** (order - 1) * m.n_elements, damage.isotropic(0.05), n_theta=36,
                          griffith=law.GriffithParams(T=0.5, v_max=300.0, dbeta_max=0.01))
     sim = solver.Solver(m, materials.Granular(gl, 2070.0), periodic=True, threads=1, bulk_viscosity=(0.06, 1.2))
     y = np.clip((m.X[:, 1] - 5 * h) / (20 * h), 0, 1)
@@ -139,14 +141,15 @@ def _split_pulse():
     return sim, gl
 
 
-def test_split_step_does_the_one_step_call_in_two_parts():
+@pytest.mark.parametrize("order", [1, 2])
+def test_split_step_does_the_one_step_call_in_two_parts(order):
     """Solver.advance_split(k, between): when between() runs, the forces of the nodes that only
     the elements 0:k touch are complete (what a rank may send) and the other nodes have no force
     yet; after it, the step is advance(1)'s: the same elements added in the same order (one
     thread), so nodal state, stress and the law's crack state are bitwise equal, through a
     step in which cracks grow."""
-    a, gla = _split_pulse()
-    b, glb = _split_pulse()
+    a, gla = _split_pulse(order)
+    b, glb = _split_pulse(order)
     split = a.n_el // 3
     first = np.zeros(a.n_nodes, dtype=bool)
     first[a.tri[:split].ravel()] = True
