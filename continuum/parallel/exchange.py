@@ -1,6 +1,7 @@
 """The halo exchange of a distributed run: the internal forces of the shared nodes summed over
-the ranks that hold them, once per step, between two one-step calls of the solver (after the
-element stage has added this rank's elements into fT, before the next node stage reads it).
+the ranks that hold them, once per step, inside a split step of the solver
+(Solver.advance_split: posted once this rank's boundary elements have added into fT, completed
+after its interior elements, before the next node stage reads fT).
 
 Each rank posts non-blocking receives and sends (Irecv / Isend) of its partial forces to every
 neighbour (post: as soon as the elements touching a shared node are done, so the messages travel
