@@ -15,8 +15,9 @@ post the halo messages, the interior elements, then wait); the plain step (advan
 whole exchange) is timed alternately with it on the same run, for the comparison.
 Exchange share: the time spent in exchange.Halo.post and .finish (posting, waiting, summing)
 over the wall time of the calls, the larger of the two ranks (waiting includes the other rank's
-imbalance), and the share of it spent waiting (Waitall).  Weak scaling: 1 rank at size / 2
-against 2 ranks at size.
+imbalance), and the share of it spent waiting (Waitall); and how often a rank's halo messages
+had already arrived when it was about to wait (Testall of its receives, counted by this script).
+Weak scaling: 1 rank at size / 2 against 2 ranks at size.
 Cost model: t_step(P) = c_e N / P + c_h h(P) + c_0, with c_e the measured per-element cost of a
 rank (the serial one), c_h the cost of an exchange alone (200 exchanges of a scratch force array,
 the ranks started together) over its shared nodes, c_0 the rest of a 2-rank step (the one-step
@@ -83,6 +84,28 @@ def exchange_only(rank, k):
     return rank.comm.gather((time.perf_counter() - t0) / int(k), root=0)
 
 
+def count_arrivals(halo_class):
+    """Halo.finish that first counts whether this rank's halo receives are already complete when
+    it is about to wait (MPI Testall of the Irecv requests: in the overlapped step the partner
+    sent before its interior elements; in the plain one after all of its elements)."""
+    from mpi4py import MPI
+    finish = halo_class.finish
+
+    def counted(self, fT, status):
+        if self._reqs is None:
+            self.post(fT)
+        if self.neighbours:
+            self.tested = getattr(self, "tested", 0) + 1
+            self.arrived = getattr(self, "arrived", 0) + int(MPI.Request.Testall(self._reqs[:len(self.neighbours)]))
+        return finish(self, fT, status)
+    halo_class.finish = counted
+
+
+def arrivals(rank, _=None):
+    """(finishes whose messages had arrived, finishes counted) of every rank, on rank 0."""
+    return rank.comm.gather((getattr(rank.halo, "arrived", 0), getattr(rank.halo, "tested", 0)), root=0)
+
+
 def set_overlap(rank, on):
     """The step of this rank: split and overlapped (on) or advance(1) then the whole exchange."""
     rank.overlap = bool(on)
@@ -90,14 +113,16 @@ def set_overlap(rank, on):
 
 def timed_call(run, steps):
     """One timed call of `steps` steps: (wall s, the larger rank's share of it in the exchange's
-    calls (posting, waiting, summing), the larger rank's share spent waiting)."""
-    before = run.command("exchange_seconds")
+    calls (posting, waiting, summing), the larger rank's share spent waiting, the fraction of the
+    ranks' waits whose halo messages had already arrived)."""
+    before, got = run.command("exchange_seconds"), run.command("arrivals")
     t0 = time.perf_counter()
     run.advance(steps)
     wall = time.perf_counter() - t0
-    after = run.command("exchange_seconds")
+    after, got_after = run.command("exchange_seconds"), run.command("arrivals")
+    arrived = sum(a[0] - b[0] for a, b in zip(got_after, got)) / max(sum(a[1] - b[1] for a, b in zip(got_after, got)), 1)
     return (wall, max(a[0] - b[0] for a, b in zip(after, before)) / wall,
-            max(a[2] - b[2] for a, b in zip(after, before)) / wall)
+            max(a[2] - b[2] for a, b in zip(after, before)) / wall, arrived)
 
 
 def worker(size, law, steps, repeats):
@@ -108,6 +133,8 @@ def worker(size, law, steps, repeats):
     from continuum.parallel import distributed
     distributed.Rank.exchange_only = exchange_only       # benchmark commands, on every rank
     distributed.Rank.set_overlap = set_overlap
+    distributed.Rank.arrivals = arrivals
+    count_arrivals(distributed.Halo)
     comm = MPI.COMM_WORLD
     if comm.Get_rank() != 0:
         distributed.follow(comm)
@@ -131,9 +158,10 @@ def worker(size, law, steps, repeats):
            "boundary_elements_per_rank": run.info["boundary_elements_per_rank"]}
     for m in modes:
         suffix = "" if m == "overlap" else "_plain"
-        walls, shares, waits = zip(*calls[m])
+        walls, shares, waits, arrived = zip(*calls[m])
         out.update({"ns" + suffix: 1e9 * statistics.median(walls) / steps / run.n_el,
-                    "exchange_share" + suffix: statistics.median(shares), "wait_share" + suffix: statistics.median(waits)})
+                    "exchange_share" + suffix: statistics.median(shares), "wait_share" + suffix: statistics.median(waits),
+                    "arrived" + suffix: statistics.median(arrived)})
     print(json.dumps(out), flush=True)
 
 
@@ -196,9 +224,10 @@ def main():
                   f"at 1000 ranks {m['speedup_1000']:.1f}x")
             print(f"          overlapped step ({two['boundary_elements_per_rank']} boundary elements first): "
                   f"{two['ns']:.2f} ns/el-cycle, exchange {100 * two['exchange_share']:.1f} %, of which waiting "
-                  f"{100 * two['wait_share']:.1f} %; plain step (advance(1), then the exchange): "
-                  f"{two['ns_plain']:.2f} ns/el-cycle, exchange {100 * two['exchange_share_plain']:.1f} %, "
-                  f"waiting {100 * two['wait_share_plain']:.1f} %")
+                  f"{100 * two['wait_share']:.1f} %, messages in before the wait {100 * two['arrived']:.0f} %; "
+                  f"plain step (advance(1), then the exchange): {two['ns_plain']:.2f} ns/el-cycle, exchange "
+                  f"{100 * two['exchange_share_plain']:.1f} %, waiting {100 * two['wait_share_plain']:.1f} %, "
+                  f"messages in before the wait {100 * two['arrived_plain']:.0f} %")
     print(f"load average after: {os.getloadavg()}")
 
 
