@@ -431,11 +431,14 @@ class Solver:
         the shared nodes), then the elements split:n_el.  With one thread the forces, stresses
         and the law's state are bitwise advance(1)'s (the same elements added in the same
         order); the viscous and fracture energies add the two parts' sums."""
+        split = int(split)
+        if not 0 <= split <= self.n_el:
+            raise ValueError(f"advance_split: split {split} is not an element count 0..{self.n_el}")
         if not self._prepared:
             self._prepare()
-        done, status = self._run(1, int(split))
+        done, status = self._run(1, split)
         between()
-        rest, pv, wf = self._element_stage(self.dt, int(split), self.n_el)
+        rest, pv, wf = self._element_stage(self.dt, split, self.n_el)
         self.energy[1] += pv * self.dt
         self.energy[2] += wf
         return self._account(done, status if status == kernels.NOT_FINITE or rest == kernels.OK else rest)

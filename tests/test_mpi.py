@@ -172,13 +172,17 @@ def test_split_step_does_the_one_step_call_in_two_parts(order):
 
 def test_split_step_reports_an_unstable_element_of_either_part():
     """An element of the second part (or of the first) that the step makes unstable stops the
-    split step with advance's message."""
+    split step with advance's message; a split outside 0..n_el is refused."""
     from continuum import materials, solver
     m = mesh_mod.rectangle(0, 0.01, 0, 0.01, 8, 8)
     for split in (0, m.n_elements):
         sim = solver.Solver(m, materials.Elastic(20e9, 0.25, 2300.0), safety=1.6)
         sim.v[:, 0] = 1.0 * m.X[:, 1]
         with pytest.raises(solver.InstabilityError, match="unstable at step 1, t = .*time step exceeds"):
+            sim.advance_split(split, lambda: None)
+    # a range beyond the elements is refused before any compiled call (the kernels do not check bounds)
+    for split in (-1, m.n_elements + 1):
+        with pytest.raises(ValueError, match=f"split {split} is not an element count 0..{m.n_elements}"):
             sim.advance_split(split, lambda: None)
 
 
