@@ -422,14 +422,21 @@ class Solver:
         state = (self.u, self.v, self.fT, self.S, self.vold)
         return geo, state, mat
 
-    def _run(self, n):
-        geo, state, mat = self._tuples()
+    def _element_stage(self, dt, lo, hi):
+        """The element stage of the elements lo:hi at the current u, v, forces added into fT (one
+        compiled call of the order's element_stage_scatter): (status, viscous power, fracture work,
+        the law's released energy, the surface energy charged)."""
+        geo, _, mat = self._tuples()
+        stage = kernels_t6.element_stage_scatter if self.order == 2 else kernels.element_stage_scatter
+        return stage(*geo[:2], self.u, self.v, self.fT, *mat[:10], dt, *mat[10:], self.S, True, lo, hi)
+
+    def _run(self, n, hi=None):
+        """n compiled steps whose element stages run on the elements 0:hi (all by default)."""
         if n == 0 and self.order == 2:
             # one constitutive evaluation at the current state (no time advance) into fT
             self.fT[:] = 0.0
-            st, *_ = kernels_t6.element_stage_scatter(*geo[:2], self.u, self.v, self.fT, *mat[:10], 0.0,
-                                                          *mat[10:], self.S, True)
-            return 0, st
+            return 0, self._element_stage(0.0, 0, self.n_el)[0]
+        geo, state, mat = self._tuples()
         if n == 0:
             # one constitutive evaluation at the current state (no time advance), both force forms
             st, *_ = kernels.element_stage(*geo[:2], self.u, self.v, self.fe, *mat[:10], 0.0, *mat[10:],
@@ -437,7 +444,8 @@ class Solver:
             self.fT[:] = 0.0
             kernels.nodal_forces(self.ptr, self.idx, self.fe, self.fT[0])
             return 0, st
-        return kernels.run_steps(n, self.t, self.dt, geo, state, mat, self.bc, self.energy)
+        return kernels.run_steps(n, self.t, self.dt, geo, state, mat, self.bc, self.energy, 0,
+                                 self.n_el if hi is None else hi)
 
     # --- running -------------------------------------------------------------------------------
     @_on_solver_threads
@@ -446,6 +454,33 @@ class Solver:
         if not self._prepared:
             self._prepare()
         done, status = self._run(int(n))
+        return self._account(done, status)
+
+    @_on_solver_threads
+    def advance_split(self, split, between):
+        """One step, as advance(1), whose element stage runs in two compiled calls: the node
+        stage, the fix-ups and the elements 0:split (run_steps on that range), then between()
+        (a distributed run posts its halo exchange there: those elements hold every force of
+        the shared nodes), then the elements split:n_el.  With one thread the forces, stresses
+        and the law's state are bitwise advance(1)'s (the same elements added in the same
+        order); the viscous, fracture, released and surface energies add the two parts' sums."""
+        split = int(split)
+        if not 0 <= split <= self.n_el:
+            raise ValueError(f"advance_split: split {split} is not an element count 0..{self.n_el}")
+        if not self._prepared:
+            self._prepare()
+        done, status = self._run(1, split)
+        between()
+        rest, pv, wf, wr, ws = self._element_stage(self.dt, split, self.n_el)
+        self.energy[1] += pv * self.dt
+        self.energy[2] += wf
+        self.energy[5] += wr
+        self.energy[6] += ws
+        return self._account(done, status if status == kernels.NOT_FINITE or rest == kernels.OK else rest)
+
+    def _account(self, done, status):
+        """After a compiled call of `done` steps: time, step, periodic slaves, the instability
+        checks and the time step's re-evaluation (advance's bookkeeping)."""
         self.t += done * self.dt
         self.step += done
         self._sync_slaves()
