@@ -23,7 +23,7 @@ def test_output_cadence_does_not_change_the_run(tmp_path):
     final state (the time step is re-evaluated on its own cadence, not at every row), and the
     same energies and probe velocities wherever both runs wrote a row."""
     dense, hd = run(tmp_path, "dense", ["output.history_every=2e-7", "output.energy_every=2e-7"])
-    sparse, hs = run(tmp_path, "sparse", ["output.history_every=6e-6"])
+    sparse, hs = run(tmp_path, "sparse", ["output.history_every=6e-6", "output.energy_every=6e-6"])
     assert dense["steps"] == sparse["steps"]
     assert dense["t_final_s"] == pytest.approx(sparse["t_final_s"], rel=1e-12)
     for col in ("kinetic", "internal", "external", "p0_vy"):
