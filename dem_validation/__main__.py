@@ -5,6 +5,9 @@
     python -m dem_validation study [--sample 1042|270] [--seeds 1,2,3] [--out DIR] [--workers N] [--executor local|mpi]
     python -m dem_validation compare [--sample 1042|270|FILE] [--patterns paper|FILE] [--seeds 1,2,3] [--refs N]
                                      [--no-continuum] [--out DIR] [--workers N] [--executor local|mpi]
+    python -m dem_validation fracture --test tension|compression|brazilian|spall [--rate R] [--seed N]
+                                      [--preset 1042|270] [--solvers dem,continuum] [--out DIR]
+                                      (dem_validation/fracture_compare.py, docs/fracture.md)
 
 `tables` loads DIR/sample.npz if present (its preset and seed must match the options given),
 otherwise builds the sample and saves it there; then runs the 42 rows and writes tables.csv,
@@ -332,11 +335,17 @@ def build_parser():
     c.add_argument("--executor", **executor)
     from .compare import add_parser
     add_parser(sub, seed_list, workers, executor, out)
+    # listed for --help; its options are parsed by fracture_compare (main routes to it)
+    sub.add_parser("fracture", help="a fracture test in the DEM and the continuum, compared "
+                                    "(python -m dem_validation fracture --help)", add_help=False)
     return ap
 
 
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
+    if argv[:1] == ["fracture"]:
+        from .fracture_compare import main as fracture_main
+        return fracture_main(argv[1:])
     args = build_parser().parse_args(argv)      # a bad option: one line, exit 2
     given = set(a.lstrip("-").split("=")[0] for a in argv if a.startswith("--"))
     explicit = {"preset": bool(given & {"preset", "sample"}), "seed": "seed" in given, "seeds": "seeds" in given}

@@ -21,7 +21,7 @@ import numpy as np
 from .dem import DEM
 from .errors import DEMInputError
 from .fracture_analysis import band_width, damage_profile
-from .fracture_run import LoadedRun, Platen, bond_virial_stress, smooth_ramp
+from .fracture_run import LoadedRun, Platen, smooth_ramp
 from .materials import Material
 from .sample import Sample, sample_window
 from .waves import affine_speeds
@@ -68,11 +68,13 @@ class FractureResult:
     energies: dict
     roses: list
     extra: dict = field(default_factory=dict)
+    dissipated_key: str = "dissipated_balance"     # the continuum's: "fracture" (fracture_continuum)
 
     @property
     def dissipated_j_per_m(self):
-        """The work balance: external work minus (stored elastic + kinetic) energy gained."""
-        return self.energies["dissipated_balance"]
+        """The DEM's work balance, external work minus (stored elastic + kinetic) energy gained;
+        the continuum's accumulated fracture energy (`dissipated_key`)."""
+        return self.energies[self.dissipated_key]
 
 
 def _bulk(smp: Sample):
@@ -114,14 +116,14 @@ class _Recorder:
     def add(self, t, strain, stress):
         run = self.run
         self.t.append(t), self.e.append(strain), self.s.append(stress)
-        if self.first_growth is None and run.books.growth_events > 0:
+        if self.first_growth is None and run.has_grown():
             self.first_growth = {"time": t, "strain": strain, "stress": stress,
-                                 "bond_stress": bond_virial_stress(run.dem, run.area),
+                                 "bond_stress": run.stress_state(),
                                  "bond_midpoints_m": run.grown_midpoints().tolist()}
             self._snap("first growth", t, strain, stress)
         if stress > self.peak[0]:
             self.peak = (stress, strain, dict(self._rose_entry("peak", t, strain, stress),
-                                              bond_stress=bond_virial_stress(run.dem, run.area)))
+                                              bond_stress=run.stress_state()))
         while self.snap_at and abs(strain) >= self.snap_at[0]:
             self.snap_at.pop(0)
             self._snap("strain", t, strain, stress)
@@ -143,14 +145,15 @@ class _Recorder:
 
 
 def _load(run: LoadedRun, rec: _Recorder, strain_of, stress_of, settings, stop_on_drop=True):
-    """Step until the stress has dropped below stop_fraction of the peak after it, or max_strain."""
-    dem = run.dem
+    """Step until the stress has dropped below stop_fraction of the peak after it, or max_strain.
+    `run` is a LoadedRun or any object with its step() -> reactions, time and the recorder's
+    readings (the continuum's, fracture_continuum.ContinuumRun)."""
     acc, k = 0.0, 0
     while True:
         acc += stress_of(run.step())
         k += 1
         if k == rec.window:
-            rec.add(dem.time, strain_of(dem.time), acc / k)
+            rec.add(run.time, strain_of(run.time), acc / k)
             acc, k = 0.0, 0
             eps = abs(rec.e[-1])
             peak = rec.peak[0]

@@ -25,9 +25,8 @@ def bounded_float(hi, what, closed=True):
                          lambda v: math.isfinite(v) and 0.0 < v and (v <= hi if closed else v < hi))
 
 
-def build_parser():
-    ap = OneLineParser(prog="python -m dem_validation.fracture",
-                       description="DEM fracture tests with Griffith crack growth")
+def build_parser(prog="python -m dem_validation.fracture", description="DEM fracture tests with Griffith crack growth"):
+    ap = OneLineParser(prog=prog, description=description)
     ap.add_argument("--test", choices=TESTS, required=True)
     ap.add_argument("--rate", type=bounded_float(MAX_RATE, f"{MAX_RATE:g} (1/s)"), default=None, metavar="R",
                     help="strain rate 1/s (spall: pulse velocity / height); default " +
@@ -84,17 +83,24 @@ def _figure(res, path):
     plt.close(fig)
 
 
+def prepare_run(args, argv, default_out):
+    """(out folder, sample, material, settings) of parsed options; DEMInputError for a bad --out
+    or a sample file that does not match the options."""
+    given = set(a.lstrip("-").split("=")[0] for a in argv if a.startswith("--"))
+    rate = DEFAULT_RATE[args.test] if args.rate is None else args.rate
+    out = prepare_out(default_out if args.out is None else args.out)
+    smp = get_sample(out / "sample.npz", args.preset, args.seed, {"preset": "preset" in given, "seed": "seed" in given})
+    material = replace(Material(), v_max_fraction=args.v_max_fraction)
+    return out, smp, material, FractureSettings(rate=rate, beta0=args.beta0)
+
+
 def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_parser().parse_args(argv)
-    given = set(a.lstrip("-").split("=")[0] for a in argv if a.startswith("--"))
-    rate = DEFAULT_RATE[args.test] if args.rate is None else args.rate
     try:
-        out = prepare_out(f"out/dem_fracture_{args.test}" if args.out is None else args.out)
-        smp = get_sample(out / "sample.npz", args.preset, args.seed,
-                         {"preset": "preset" in given, "seed": "seed" in given})
-        material = replace(Material(), v_max_fraction=args.v_max_fraction)
-        res = run_test(args.test, smp, material, FractureSettings(rate=rate, beta0=args.beta0))
+        out, smp, material, settings = prepare_run(args, argv, f"out/dem_fracture_{args.test}")
+        rate = settings.rate
+        res = run_test(args.test, smp, material, settings)
         write_outputs(res, out)
     except (DEMInputError, UnstableRunError) as exc:
         print(f"error: {exc}", file=sys.stderr)

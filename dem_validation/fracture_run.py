@@ -112,6 +112,18 @@ class LoadedRun:
         self.books.e0 = self.stored_energy() + self.kinetic_energy()
         self._before = (dem.pos.copy(), dem.rot.copy(), dem.bflt[K.B_US].copy())
 
+    @property
+    def time(self):
+        return self.dem.time
+
+    def has_grown(self):
+        """True once any bond's crack has grown."""
+        return self.books.growth_events > 0
+
+    def stress_state(self):
+        """(sxx, syy, sxy) carried by the bonds now (`bond_virial_stress`)."""
+        return bond_virial_stress(self.dem, self.area)
+
     def release(self, platen):
         """Give a platen's disks back their mass: they move freely from now on (their kinetic
         energy at the release joins the books' initial energy, their work so far stays in W)."""

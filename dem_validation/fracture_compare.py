@@ -1,0 +1,162 @@
+"""`python -m dem_validation fracture`: one fracture test in both solvers, side by side
+(docs/fracture.md section 6).
+
+    python -m dem_validation fracture --test tension|compression|brazilian|spall [--rate R] [--seed N]
+        [--preset 1042|270] [--beta0 B] [--v-max-fraction F] [--solvers dem,continuum]
+        [--element-diameters H] [--out DIR]
+
+runs the DEM test (`fracture.run_test`) and its continuum counterpart
+(`fracture_continuum.run_test`) on the same seeded sample and writes
+    DIR/comparison.json  a `dem` and a `continuum` block (strength_pa, strain_at_peak,
+                         dissipated_j_per_m, damage_rose over the 18 bins, rate_per_s, the first
+                         growth's bins, ...), the ratios continuum / dem and the rose correlation r
+    DIR/curves.csv       solver, time_s, strain, stress_pa of both curves
+    DIR/comparison.png   the curves and the roses side by side
+Exit status: 0 done; 2 a bad option (one line); 3 a run went unstable.
+"""
+import csv
+import json
+import math
+import sys
+
+import numpy as np
+
+from .__main__ import _atomic, _jsonable
+from .errors import DEMInputError, UnstableRunError
+from .fracture import run_test as dem_run_test
+from .fracture_cli import bounded_float, build_parser, prepare_run
+from .fracture_continuum import ContinuumSettings
+from .fracture_continuum import run_test as continuum_run_test
+from .fracture_run import bin_centres_deg
+
+SOLVERS = ("dem", "continuum")
+KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "damage_rose", "rate_per_s")
+RATIO_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m")
+
+
+def solver_list(text):
+    """argparse type of --solvers: a comma-separated, non-empty list of distinct names from SOLVERS."""
+    import argparse
+    items = [x.strip() for x in text.split(",")]
+    if not items or any(x not in SOLVERS for x in items) or len(set(items)) != len(items):
+        raise argparse.ArgumentTypeError(f"expected a comma-separated list of distinct names from "
+                                         f"{','.join(SOLVERS)}, got {text[:80]!r}")
+    return items
+
+
+def rose_correlation(a, b):
+    """Pearson correlation r of two roses over the bins finite in both (None if either is flat
+    or fewer than 3 bins are common)."""
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    ok = np.isfinite(a) & np.isfinite(b)
+    if ok.sum() < 3:
+        return None
+    x, y = a[ok] - a[ok].mean(), b[ok] - b[ok].mean()
+    den = math.sqrt(float(x @ x) * float(y @ y))
+    return float(x @ y) / den if den > 0 else None
+
+
+def first_growth_bins(res):
+    """The bins grown at the first growth (indices), or [] if nothing grew."""
+    first = next((r for r in res.roses if r["label"] == "first growth"), None)
+    return [] if first is None else np.flatnonzero(np.nan_to_num(np.asarray(first["grown_fraction"])) > 0).tolist()
+
+
+def solver_block(res):
+    """The documented keys of one solver's result (plus a few readings that explain them)."""
+    fg = res.extra.get("first_growth")
+    return {"strength_pa": res.strength_pa, "strain_at_peak": res.strain_at_peak,
+            "dissipated_j_per_m": res.dissipated_j_per_m, "dissipated_from": res.dissipated_key,
+            "damage_rose": res.roses[-1]["rose"], "rate_per_s": res.rate_per_s,
+            "first_growth_bins": first_growth_bins(res),
+            "first_growth_stress_pa": None if fg is None else fg["stress"],
+            "grown_fraction_rose": res.roses[-1]["grown_fraction"],
+            "band_width_diameters": res.extra.get("band_width_diameters"),
+            "energies_j_per_m": res.energies}
+
+
+def comparison(results, test, rate):
+    """The comparison document of {solver: FractureResult}."""
+    doc = {"test": test, "rate_per_s": rate, "damage_rose_bins_deg": bin_centres_deg().tolist(),
+           **{k: solver_block(r) for k, r in results.items()}}
+    if len(results) == 2:
+        d, c = doc["dem"], doc["continuum"]
+        doc["ratios_continuum_over_dem"] = {k: (c[k] / d[k] if d[k] else None) for k in RATIO_KEYS}
+        doc["rose_r"] = rose_correlation(d["damage_rose"], c["damage_rose"])
+    return doc
+
+
+def write_curves(results, path):
+    with open(path, "w", newline="") as fh:
+        w = csv.writer(fh)
+        w.writerow(["solver", "time_s", "strain", "stress_pa"])
+        for name, r in results.items():
+            for row in zip(r.time, r.strain, r.stress):
+                w.writerow([name] + [f"{x:.9g}" for x in row])
+
+
+def figure(results, doc, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    for name, r in results.items():
+        a.plot(r.strain, r.stress / 1e6, label=f"{name}: peak {r.strength_pa / 1e6:.3g} MPa")
+        b.plot(bin_centres_deg(), r.roses[-1]["rose"], marker=".", label=name)
+    a.set_xlabel("strain" if doc["test"] != "spall" else "slab strain")
+    a.set_ylabel("stress (MPa)")
+    a.set_title(f"{doc['test']}, rate {doc['rate_per_s']:g}/s", fontsize=9)
+    a.legend(fontsize=8)
+    b.set_xlabel("bond orientation (deg from horizontal)")
+    b.set_ylabel("mean beta per bin (end)")
+    r = doc.get("rose_r")
+    b.set_title("damage roses" + (f", r = {r:.3f}" if r is not None else ""), fontsize=9)
+    b.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, format="png", dpi=110)
+    plt.close(fig)
+
+
+def build_compare_parser():
+    ap = build_parser("python -m dem_validation fracture", "a fracture test in the DEM and the continuum, compared")
+    ap.add_argument("--solvers", type=solver_list, default=list(SOLVERS), metavar="LIST",
+                    help="comma-separated: dem, continuum (default both)")
+    ap.add_argument("--element-diameters", type=bounded_float(8.0, "8"), default=ContinuumSettings.element_diameters,
+                    metavar="H", help="continuum element size in mean grain diameters (default 1)")
+    return ap
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = build_compare_parser().parse_args(argv)
+    try:
+        out, smp, material, settings = prepare_run(args, argv, f"out/fracture_{args.test}")
+        cs = ContinuumSettings(element_diameters=args.element_diameters)
+        results = {}
+        for name in SOLVERS:
+            if name in args.solvers:
+                results[name] = (dem_run_test(args.test, smp, material, settings) if name == "dem"
+                                 else continuum_run_test(args.test, smp, material, settings, cs))
+        doc = comparison(results, args.test, settings.rate)
+        doc.update(preset=args.preset, seed=args.seed, beta0=settings.beta0, element_diameters=cs.element_diameters,
+                   v_max_m_per_s=material.v_max)
+        _atomic(out / "comparison.json", lambda p: p.write_text(json.dumps(doc, indent=1, default=_jsonable)))
+        _atomic(out / "curves.csv", lambda p: write_curves(results, p))
+        _atomic(out / "comparison.png", lambda p: figure(results, doc, p))
+    except (DEMInputError, UnstableRunError) as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 3 if isinstance(exc, UnstableRunError) else 2
+    for name, r in results.items():
+        print(f"{name}: {args.test} rate {settings.rate:g}/s: peak {r.strength_pa:.4g} Pa at strain "
+              f"{r.strain_at_peak:.4g}; dissipated {r.dissipated_j_per_m:.4g} J/m ({r.dissipated_key})")
+    if "ratios_continuum_over_dem" in doc:
+        q = doc["ratios_continuum_over_dem"]
+        r = doc["rose_r"]
+        print(f"continuum / dem: strength {q['strength_pa']:.3f}, energy {q['dissipated_j_per_m']:.3f}; rose r "
+              f"{'n/a' if r is None else f'{r:.3f}'}")
+    print(f"written {out}/comparison.json, curves.csv, comparison.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

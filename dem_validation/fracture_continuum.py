@@ -1,0 +1,335 @@
+"""The continuum counterparts of the DEM fracture tests (docs/fracture.md section 6): the same
+sample's constants in the granular law, the same geometry, drive, ramp and readings.
+
+Material (nothing fitted; the style of `compare.continuum_case`): the sample's fabric (bond
+orientation weights in the 18 rose bins, so the law's bins are the DEM's rose bins), bond
+density, mean radius and mean half-gap delta (floored at delta_min, as the DEM's stiffness),
+E_b, nu_b, the bond stiffness model, bond shear on, Griffith {T, v_max, dbeta_max} of
+`materials.Material`, density the sample's bulk density, every bin starting at beta0.
+
+Set-ups (P1 triangles of about `element_diameters` mean grain diameters; no bulk viscosity, as
+the DEM has no damping):
+    tension / compression  a block of the DEM's width and platen-to-platen height, periodic
+                           sides, bottom nodes held, top nodes moved at v = rate x H (x held),
+                           the DEM's (1 - cos) ramp over the same time; stress = -(sign) x the
+                           top nodes' internal force y / width, strain = top displacement / H;
+                           crack closure on in compression (a compressed cracked bond carries
+                           its intact stiffness, as the DEM's grain contacts carry compression)
+    brazilian              the disk mesh of the DEM's diameter D, caps = the nodes within
+                           (brazilian_cap + 1) mean radii of each pole (the extent of the DEM's
+                           cap disks), held in x, closing at rate x D / 2 each; stress =
+                           2 P / (pi D), P the mean of the caps' forces; crack closure on
+    spall                  the block of the DEM's spall height, free top; the bottom face
+                           loaded by the traction Z v(t), Z = sqrt(rho C22) of the intact law,
+                           v(t) the DEM's pulse (a plane wave of particle velocity v(t); the face
+                           is free after the pulse, as the DEM's released platen); curve = syy of
+                           the most damaged slab (one mean diameter) against time
+
+Readings: the same keys as the DEM's FractureResult (curve, strength, strain at peak, the
+damage rose = the law's beta per bin averaged over elements, the roses at first growth, peak,
+snapshots and end).  Dissipated energy: the continuum's accumulated `fracture` energy (the
+stiffness-drop release of the cracking elements, docs/continuum.md "Energy accounting"); the
+work balance W - (E + K - E_0 - K_0) is kept beside it.
+"""
+from dataclasses import dataclass
+
+import numpy as np
+
+from constitutive.fabric import bond_angles, orientation_weights
+
+from .errors import DEMInputError, UnstableRunError
+from .fracture import FractureResult, FractureSettings, _check_duration, _load, _Recorder, layered_setup
+from .fracture_analysis import band_width
+from .fracture_run import N_BINS, smooth_ramp
+from .materials import Material
+from .sample import Sample, bond_geometry, sample_window
+
+RAMP_POINTS = 33          # the (1 - cos) ramp as a piecewise-linear table of this many points
+
+
+@dataclass(frozen=True)
+class ContinuumSettings:
+    element_diameters: float = 1.0      # element size in mean grain diameters
+    b1: float = 0.0                     # bulk viscosity (the DEM has no damping)
+    b2: float = 0.0
+    safety: float = 0.8
+
+    def check(self):
+        if not (np.isfinite(self.element_diameters) and 0.1 <= self.element_diameters <= 20.0):
+            raise DEMInputError(f"continuum settings: 'element_diameters' must be in [0.1, 20], "
+                                f"got {self.element_diameters!r}")
+
+
+def granular_material(smp: Sample, material: Material, rho, beta0, closure=False):
+    """The case's [material] table from the sample and the DEM's material (nothing fitted)."""
+    _, _, delta = bond_geometry(smp)
+    weights = orientation_weights(bond_angles(smp.pos, smp.bonds, smp.width), N_BINS)
+    return {"model": "granular", "density": float(rho), "alpha": material.alpha,
+            "delta": float(np.mean(np.maximum(delta, material.delta_min))), "R": float(np.mean(smp.rad)),
+            "E_b": material.E_b, "nu_b": material.nu_b, "bond_density": float(smp.info["bond_density"]),
+            "fabric_weights": weights.tolist(), "n_theta": N_BINS, "stiffness": material.stiffness, "shear": True,
+            "damage": {"kind": "isotropic", "beta0": float(beta0)},
+            "griffith": {"T": material.T, "v_max": material.v_max, "dbeta_max": material.dbeta_max},
+            "crack_closure": bool(closure)}
+
+
+def ramp_table(value, t_ramp, t0=0.0):
+    """The DEM's (1 - cos) ramp from 0 to value over t_ramp, starting at t0, as a `table` function."""
+    t = np.linspace(0.0, t_ramp, RAMP_POINTS)
+    return [float(x) for x in t0 + t], [float(value * smooth_ramp(x, t_ramp)) for x in t]
+
+
+def _case(name, mesh, sets, material_table, bcs, cs: ContinuumSettings, periodic, t_end):
+    return {"case": {"name": name, "description": f"dem_validation fracture: the continuum {name}"},
+            "mesh": mesh, "sets": sets, "material": material_table,
+            "solver": {"t_end": float(t_end), "b1": cs.b1, "b2": cs.b2, "periodic": periodic, "safety": cs.safety},
+            "bc": bcs, "output": {"vtu": False}}
+
+
+def build_solver(raw):
+    """Validate a case dict and build its solver (continuum.runner.build); CaseError -> DEMInputError."""
+    from continuum import case as case_mod
+    from continuum import runner
+    from continuum.case import CaseError
+    try:
+        c = case_mod.from_dict(raw, base_dir=".", name=f"<{raw['case']['name']} case>")
+        sim, _ = runner.build(c)
+    except CaseError as exc:
+        raise DEMInputError(str(exc)) from None
+    return sim
+
+
+class ContinuumRun:
+    """A continuum solver stepped one step at a time with the LoadedRun interface the fracture
+    recorder reads (`fracture._load`, `fracture._Recorder`): step() -> the force the body puts on
+    each platen (the internal nodal forces of its nodes), time, the damage roses, the energies."""
+
+    def __init__(self, sim, platens, area):
+        self.sim = sim
+        self.platens = [np.unique(sim._to_master[np.asarray(p, np.int64)]) for p in platens]
+        self.area = float(area)
+        self.law = sim.material.law
+        self.beta0 = self.law.beta.copy()
+        self.centroids = sim.mesh.centroids()
+        self.e0 = sim.energies()
+
+    @property
+    def time(self):
+        return self.sim.t
+
+    def step(self):
+        try:
+            self.sim.advance(1)
+        except Exception as exc:
+            from continuum.solver import InstabilityError
+            if isinstance(exc, InstabilityError):
+                raise UnstableRunError(f"continuum: {exc}") from None
+            raise
+        f = self.sim.fT.sum(axis=0)
+        return [f[p].sum(axis=0) for p in self.platens]
+
+    def grown(self):
+        return self.law.beta > self.beta0
+
+    def has_grown(self):
+        return bool(np.any(self.grown()))
+
+    def stress_state(self):
+        """Area-weighted mean Cauchy stress (sxx, syy, sxy) of the elements."""
+        s = self.sim.cauchy_stress()
+        w = self.sim.area / self.sim.area.sum()
+        return tuple(float(x) for x in w @ s)
+
+    def grown_midpoints(self):
+        """(2, k) centroids of the elements with a grown bin."""
+        return self.centroids[np.any(self.grown(), axis=1)].T
+
+    def rose(self):
+        """The law's beta per bin averaged over the elements (area-weighted)."""
+        w = self.sim.area / self.sim.area.sum()
+        return w @ self.law.beta
+
+    def grown_fraction_rose(self):
+        w = self.sim.area / self.sim.area.sum()
+        return w @ self.grown().astype(float)
+
+    def energy_books(self):
+        """The continuum's energies (J/m): the accumulated fracture release (the dissipation
+        compared) and the work balance beside it."""
+        e = self.sim.energies()
+        balance = e["external"] - (e["internal"] + e["kinetic"] - self.e0["internal"] - self.e0["kinetic"])
+        return {"work": e["external"], "stored": e["internal"], "kinetic": e["kinetic"],
+                "fracture": e["fracture"], "viscous": e["viscous"], "dissipated_balance": balance,
+                "balance_error": e["balance"] - self.e0["balance"]}
+
+
+def _element_damage_profile(run, axis, lo, hi, slab):
+    """Area-weighted mean damage (law.damage_scalar) of the elements per slab along `axis`, the
+    slab centres, and the band width (slabs with at least half the largest mean damage)."""
+    from constitutive.law import damage_scalar
+    n = max(int(np.floor((hi - lo) / slab)), 1)
+    k = np.clip(((run.centroids[:, axis] - lo) / slab).astype(np.int64), 0, n - 1)
+    a = run.sim.area
+    d0 = np.asarray(damage_scalar(run.law), float)
+    grown = d0 - float(np.min(d0))
+    prof = np.bincount(k, weights=a * grown, minlength=n) / np.maximum(np.bincount(k, weights=a, minlength=n), 1e-300)
+    w, kk = band_width(prof, slab)
+    return prof, lo + slab * (np.arange(n) + 0.5), w, kk
+
+
+def _record(run, settings, dt, strain_of, stress_of, test, extra, axis, lo, hi, r0):
+    """The DEM's recorder and stepping loop on a continuum run; the result with its damage profile."""
+    _check_duration(settings, dt)
+    rec = _Recorder(run, settings.window_strain / (settings.rate * dt),
+                    np.linspace(0, settings.max_strain, settings.n_snapshots + 1)[1:])
+    _load(run, rec, strain_of, stress_of, settings)
+    res = rec.finish(test, settings.rate, dict(extra, dt=dt, elements=int(run.sim.n_el)))
+    res.dissipated_key = "fracture"
+    prof, centres, w, k = _element_damage_profile(run, axis, lo, hi, 2.0 * r0)
+    res.extra.update(damage_profile=prof.tolist(), profile_centres_m=centres.tolist(),
+                     band_width_diameters=w / (2.0 * r0), band_position_m=None if k is None else float(centres[k]))
+    return res
+
+
+def uniaxial(smp: Sample, material: Material, test="tension", settings: FractureSettings = FractureSettings(),
+             cs: ContinuumSettings = ContinuumSettings()):
+    """The continuum's uniaxial tension / compression (module docstring)."""
+    from .longwave import bulk_density
+    sign = {"tension": 1.0, "compression": -1.0}[test]
+    cs.check()
+    _, _, r0, surface, y, bottom, c_p = layered_setup(smp, material, settings)
+    top = y > surface - r0 - settings.layer * r0
+    height = float(y[top].mean() - y[bottom].mean())
+    width = float(smp.width)
+    h = cs.element_diameters * 2.0 * r0
+    nx, ny = max(int(round(width / h)), 1), max(int(round(height / h)), 2)
+    t_ramp = settings.ramp_transits * height / c_p
+    v = settings.rate * height
+    t, vals = ramp_table(sign * v, t_ramp)
+    mat = granular_material(smp, material, bulk_density(smp, material), settings.beta0, closure=test == "compression")
+    raw = _case(test, {"kind": "rectangle", "x_max": width, "y_max": height, "nx": nx, "ny": ny},
+                {"bottom": {"y_max": 0.0}, "top": {"y_min": height}}, mat,
+                [{"set": "bottom", "type": "fixed", "component": "both"},
+                 {"set": "top", "type": "fixed", "component": "x"},
+                 {"set": "top", "type": "velocity", "component": "y",
+                  "function": {"kind": "table", "t": t, "values": vals}}],
+                cs, True, settings.max_strain / settings.rate)
+    sim = build_solver(raw)
+    top_nodes = sim.mesh.node_sets["top"]
+    run = ContinuumRun(sim, [top_nodes], width * height)
+    masters = run.platens[0]
+    return _record(run, settings, sim.dt, lambda _t: float(sim.u[masters, 1].mean()) / height,
+                   lambda r: -sign * float(r[0][1]) / width, test,
+                   {"height_m": height, "width_m": width, "c_p_dem": c_p, "mesh": [nx, ny], "t_ramp_s": t_ramp},
+                   axis=1, lo=0.0, hi=height, r0=r0)
+
+
+def brazilian(smp: Sample, material: Material, settings: FractureSettings = FractureSettings(),
+              cs: ContinuumSettings = ContinuumSettings()):
+    """The continuum's Brazilian disk (module docstring)."""
+    from .fracture import _p_speed
+    from .longwave import bulk_density
+    settings.check(material.alpha)
+    cs.check()
+    r0 = float(np.mean(smp.rad))
+    _, _, surface = sample_window(smp)
+    D = settings.brazilian_diameter * min(smp.width, surface)
+    R = 0.5 * D
+    c_p = _p_speed(smp.to_dem(material), smp, material, float(smp.info["area"]))
+    t_ramp = settings.ramp_transits * D / c_p
+    v = 0.5 * settings.rate * D
+    cap = (settings.brazilian_cap + 1.0) * r0
+    n_rings = max(int(round(R / (cs.element_diameters * 2.0 * r0))), 3)
+    mat = granular_material(smp, material, bulk_density(smp, material), settings.beta0, closure=True)
+    bcs = []
+    for name, direction in (("top_cap", -1.0), ("bottom_cap", 1.0)):
+        t, vals = ramp_table(direction * v, t_ramp)
+        bcs += [{"set": name, "type": "fixed", "component": "x"},
+                {"set": name, "type": "velocity", "component": "y", "function": {"kind": "table", "t": t, "values": vals}}]
+    raw = _case("brazilian", {"kind": "disk", "radius": R, "n_rings": n_rings},
+                {"top_cap": {"y_min": R - cap}, "bottom_cap": {"y_max": -(R - cap)}}, mat, bcs, cs, False,
+                settings.max_strain / settings.rate)
+    sim = build_solver(raw)
+    run = ContinuumRun(sim, [sim.mesh.node_sets["top_cap"], sim.mesh.node_sets["bottom_cap"]], np.pi * R * R)
+    top, bot = run.platens
+    return _record(run, settings, sim.dt,
+                   lambda _t: float(sim.u[bot, 1].mean() - sim.u[top, 1].mean()) / D,
+                   lambda r: 2.0 * (0.5 * (float(r[0][1]) - float(r[1][1]))) / (np.pi * D), "brazilian",
+                   {"diameter_m": D, "c_p_dem": c_p, "n_rings": n_rings, "n_top": int(top.size), "n_bottom": int(bot.size),
+                    "t_ramp_s": t_ramp}, axis=0, lo=-R, hi=R, r0=r0)
+
+
+def spall(smp: Sample, material: Material, settings: FractureSettings = FractureSettings(),
+          cs: ContinuumSettings = ContinuumSettings()):
+    """The continuum's plate-impact spall (module docstring)."""
+    from continuum.solver import InstabilityError
+    from .longwave import bulk_density
+    cs.check()
+    _, _, r0, surface, y, bottom, c_p = layered_setup(smp, material, settings)
+    height = surface - float(y[bottom].mean())
+    width = float(smp.width)
+    t_rise = settings.ramp_transits * 2.0 * r0 / c_p
+    t_pulse = settings.spall_pulse * height / c_p
+    v0 = settings.rate * height
+    slab = 2.0 * r0
+    h = cs.element_diameters * slab
+    nx, ny = max(int(round(width / h)), 1), max(int(round(height / h)), 3)
+    rho = bulk_density(smp, material)
+    raw = _case("spall", {"kind": "rectangle", "x_max": width, "y_max": height, "nx": nx, "ny": ny},
+                {"bottom": {"y_max": 0.0}}, granular_material(smp, material, rho, settings.beta0), [], cs, True,
+                t_pulse + 2.0 * t_rise + 2.5 * height / c_p)
+    sim = build_solver(raw)
+    Z = float(np.sqrt(rho * sim.material.law.voigt[0, 1]))
+    t_up, v_up = ramp_table(1.0, t_rise)
+    t_dn, v_dn = ramp_table(1.0, t_rise, t_pulse)
+    sim.traction(sim.mesh.edge_sets["bottom"], [0.0, Z * v0], (t_up + t_dn, v_up + [1.0 - x for x in v_dn]))
+    run = ContinuumRun(sim, [], width * height)
+    n_slabs = max(int(np.floor(height / slab)), 3)
+    el_slab = np.clip((run.centroids[:, 1] / slab).astype(np.int64), 0, n_slabs - 1)
+    X = sim.mesh.X
+    nd_slab = np.clip((X[:, 1] / slab).astype(np.int64), 0, n_slabs - 1)
+    a = sim.area
+    a_slab = np.bincount(el_slab, weights=a, minlength=n_slabs)
+    cnt = np.maximum(np.bincount(nd_slab, minlength=n_slabs), 1)
+    every = max(int(round(slab / c_p / sim.dt)), 1)
+    t_end = raw["solver"]["t_end"]
+    times, stresses, heights = [], [], []
+    while sim.t < t_end:
+        try:
+            sim.advance(every)
+        except InstabilityError as exc:
+            raise UnstableRunError(f"continuum: {exc}") from None
+        times.append(sim.t)
+        syy = sim.cauchy_stress()[:, 1]
+        stresses.append(np.bincount(el_slab, weights=a * syy, minlength=n_slabs) / a_slab)
+        heights.append(np.bincount(nd_slab, weights=X[:, 1] + sim.u[:, 1], minlength=n_slabs) / cnt)
+    S, Hs = np.array(stresses), np.array(heights)
+    prof, centres, w, k = _element_damage_profile(run, 1, 0.0, n_slabs * slab, slab)
+    k = int(np.argmax(S.max(axis=0))) if k is None else k
+    lo, hi = max(k - 1, 0), min(k + 1, n_slabs - 1)
+    strain = (Hs[:, hi] - Hs[:, lo]) / (Hs[0, hi] - Hs[0, lo]) - 1.0
+    curve = S[:, k]
+    p = int(np.argmax(curve))
+    rose = {"label": "end", "time": float(sim.t), "strain": float(strain[-1]), "stress": float(curve[-1]),
+            "rose": run.rose().tolist(), "grown_fraction": run.grown_fraction_rose().tolist()}
+    extra = {"height_m": height, "c_p_dem": c_p, "dt": sim.dt, "v0_m_per_s": v0, "pulse_s": t_pulse,
+             "impedance_pa_s_per_m": Z, "expected_depth_m": 0.5 * c_p * t_pulse, "spall_position_m": float(centres[k]),
+             "spall_depth_m": float(height - centres[k]), "damage_profile": prof.tolist(),
+             "profile_centres_m": centres.tolist(), "band_width_diameters": w / slab, "elements": int(sim.n_el),
+             "peak_slab_stress_pa": S.max(axis=0).tolist()}
+    res = FractureResult("spall", settings.rate, np.array(times), strain, curve, float(curve[p]), float(strain[p]),
+                         run.energy_books(), [rose], extra)
+    res.dissipated_key = "fracture"
+    return res
+
+
+def run_test(test, smp: Sample, material: Material = Material(), settings: FractureSettings = FractureSettings(),
+             cs: ContinuumSettings = ContinuumSettings()):
+    """The continuum counterpart of `fracture.run_test`."""
+    if test in ("tension", "compression"):
+        return uniaxial(smp, material, test, settings, cs)
+    if test == "brazilian":
+        return brazilian(smp, material, settings, cs)
+    if test == "spall":
+        return spall(smp, material, settings, cs)
+    raise DEMInputError(f"fracture: --test must be one of tension|compression|brazilian|spall, got {test!r}")
