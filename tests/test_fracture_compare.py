@@ -1,0 +1,112 @@
+"""The continuum counterparts of the DEM fracture tests and `python -m dem_validation fracture`
+(docs/fracture.md section 6), on the small seeded sample of tests/test_dem_fracture.py."""
+import csv
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from dem_validation.fracture import FractureSettings, uniaxial
+from dem_validation.fracture_compare import KEYS, first_growth_bins, main, rose_correlation
+from dem_validation.fracture_continuum import uniaxial as continuum_uniaxial
+from dem_validation.fracture_run import N_BINS, bin_centres_deg
+from dem_validation.materials import Material
+from dem_validation.sample import SampleSettings, build_sample
+
+MAT = Material()
+LOAD_AXIS_BINS = {0, 1, 16, 17}        # bond orientation within 20 degrees of the vertical load axis
+HORIZONTAL_BINS = {7, 8, 9, 10}         # within 20 degrees of the horizontal
+
+
+@pytest.fixture(scope="module")
+def smp():
+    return build_sample(SampleSettings(n=200, width_diameters=12.0, delta_max=0.5, seed=3))
+
+
+@pytest.fixture(scope="module")
+def continuum_tension(smp):
+    return {rate: continuum_uniaxial(smp, MAT, "tension", FractureSettings(rate=rate)) for rate in (1.0, 100.0)}
+
+
+def _peak(res):
+    return next(r for r in res.roses if r["label"] == "peak")
+
+
+def test_rose_correlation_of_analytic_pairs():
+    th = np.deg2rad(bin_centres_deg())
+    a = np.cos(2 * th)
+    assert rose_correlation(a, 3.0 * a + 1.0) == pytest.approx(1.0, abs=1e-12)
+    assert rose_correlation(a, -0.5 * a) == pytest.approx(-1.0, abs=1e-12)
+    # cos 2t and sin 2t over the 18 bins of the half circle (one period of 2t): orthogonal
+    assert rose_correlation(a, np.sin(2 * th)) == pytest.approx(0.0, abs=1e-12)
+    # x = (-1, 0, 1), y = (-1, 1, 0): r = 1 / 2; a NaN bin (an empty one) is left out
+    assert rose_correlation([1.0, 2.0, 3.0, np.nan], [1.0, 3.0, 2.0, 5.0]) == pytest.approx(0.5, abs=1e-12)
+    assert rose_correlation(a, np.ones(N_BINS)) is None
+
+
+def test_continuum_tension_damages_the_bins_along_the_load_first(smp, continuum_tension):
+    """Vertical pull: the continuum's first growing bins are the bonds along the load (the normal
+    of their crack plane along the pull), none near the horizontal grows by the peak, and the
+    DEM's first growing bonds lie in the same cone, each within one bin (10 degrees, the rose's
+    resolution: the DEM's first growth is one or a few bonds) of a continuum's first bin."""
+    c = continuum_tension[1.0]
+    first_c = set(first_growth_bins(c))
+    assert first_c and first_c <= LOAD_AXIS_BINS
+    g = np.array(_peak(c)["grown_fraction"])
+    assert all(g[k] == 0.0 for k in HORIZONTAL_BINS)
+    d = uniaxial(smp, MAT, "tension", FractureSettings(rate=1.0))
+    first_d = set(first_growth_bins(d))
+    assert first_d and first_d <= LOAD_AXIS_BINS
+    def gap(a, b):
+        return min(abs(a - b), N_BINS - abs(a - b))
+    assert all(min(gap(k, j) for j in first_c) <= 1 for k in first_d)
+
+
+def test_continuum_strength_rises_with_rate(continuum_tension):
+    """Two decades of rate: the finite crack speed (Eq. 2 growth at <= v_max) and inertia raise
+    the continuum's tensile strength."""
+    s1, s100 = continuum_tension[1.0].strength_pa, continuum_tension[100.0].strength_pa
+    assert s100 > 1.01 * s1
+
+
+def test_command_writes_the_documented_keys(smp, tmp_path):
+    smp.save(tmp_path / "sample.npz")
+    assert main(["--test", "tension", "--rate", "100", "--out", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "comparison.json").read_text())
+    for solver in ("dem", "continuum"):
+        for k in KEYS:
+            assert k in doc[solver], (solver, k)
+        assert len(doc[solver]["damage_rose"]) == N_BINS
+        assert doc[solver]["rate_per_s"] == 100.0
+    ratios = doc["ratios_continuum_over_dem"]
+    assert ratios["strength_pa"] == pytest.approx(doc["continuum"]["strength_pa"] / doc["dem"]["strength_pa"])
+    assert ratios["dissipated_j_per_m"] == pytest.approx(doc["continuum"]["dissipated_j_per_m"]
+                                                         / doc["dem"]["dissipated_j_per_m"])
+    assert doc["rose_r"] == pytest.approx(rose_correlation(doc["dem"]["damage_rose"], doc["continuum"]["damage_rose"]))
+    with open(tmp_path / "curves.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert set(rows[0]) == {"solver", "time_s", "strain", "stress_pa"}
+    assert {r["solver"] for r in rows} == {"dem", "continuum"}
+    assert (tmp_path / "comparison.png").stat().st_size > 1000
+
+
+@pytest.mark.parametrize("bad", [["--solvers", "dem,fem"], ["--solvers", "dem,dem"], ["--solvers", ""],
+                                 ["--rate", "-1"], ["--rate", "nan"], ["--element-diameters", "0"],
+                                 ["--element-diameters", "1e9"], ["--test", "shear"], ["--seed", "-3"]])
+def test_hostile_options_refused(bad, tmp_path, capsys):
+    argv = (["--test", "tension"] if "--test" not in bad else []) + bad + ["--out", str(tmp_path / "o")]
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "error" in err[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_the_subcommand_routes_to_the_comparison(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "dem_validation", "fracture", "--test", "tension", "--solvers", "x"],
+                       capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 2
+    assert "python -m dem_validation fracture" in r.stderr and "--solvers" in r.stderr
