@@ -31,7 +31,7 @@ from .fracture_run import bin_centres_deg
 
 SOLVERS = ("dem", "continuum")
 KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "damage_rose", "rate_per_s")
-RATIO_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m")
+RATIO_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "first_growth_stress_pa")
 
 
 def solver_list(text):
@@ -81,7 +81,8 @@ def comparison(results, test, rate):
            **{k: solver_block(r) for k, r in results.items()}}
     if len(results) == 2:
         d, c = doc["dem"], doc["continuum"]
-        doc["ratios_continuum_over_dem"] = {k: (c[k] / d[k] if d[k] else None) for k in RATIO_KEYS}
+        doc["ratios_continuum_over_dem"] = {k: (c[k] / d[k] if d[k] and c[k] is not None else None)
+                                            for k in RATIO_KEYS}
         doc["rose_r"] = rose_correlation(d["damage_rose"], c["damage_rose"])
     return doc
 

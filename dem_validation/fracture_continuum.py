@@ -111,7 +111,13 @@ class ContinuumRun:
         self.law = sim.material.law
         self.beta0 = self.law.beta.copy()
         self.centroids = sim.mesh.centroids()
+        self.damage0 = self.damage()
         self.e0 = sim.energies()
+
+    def damage(self):
+        """The law's damage scalar per element (fabric-weighted mean beta / alpha)."""
+        from constitutive.law import damage_scalar
+        return np.asarray(damage_scalar(self.law), float)
 
     @property
     def time(self):
@@ -164,14 +170,13 @@ class ContinuumRun:
 
 
 def _element_damage_profile(run, axis, lo, hi, slab):
-    """Area-weighted mean damage (law.damage_scalar) of the elements per slab along `axis`, the
-    slab centres, and the band width (slabs with at least half the largest mean damage)."""
-    from constitutive.law import damage_scalar
+    """Area-weighted mean damage grown (law.damage_scalar now minus at the start) of the elements
+    per slab along `axis`, the slab centres, and the band width (slabs with at least half the
+    largest)."""
     n = max(int(np.floor((hi - lo) / slab)), 1)
     k = np.clip(((run.centroids[:, axis] - lo) / slab).astype(np.int64), 0, n - 1)
     a = run.sim.area
-    d0 = np.asarray(damage_scalar(run.law), float)
-    grown = d0 - float(np.min(d0))
+    grown = run.damage() - run.damage0
     prof = np.bincount(k, weights=a * grown, minlength=n) / np.maximum(np.bincount(k, weights=a, minlength=n), 1e-300)
     w, kk = band_width(prof, slab)
     return prof, lo + slab * (np.arange(n) + 0.5), w, kk

@@ -54,6 +54,7 @@ def block(name, *sources):
 
 def load_all():
     """Import every producer and renderer module (they register themselves)."""
-    from . import (p_bench, p_compare, p_constitutive, p_continuum, p_dem, p_longwave, p_project,  # noqa: F401
-                   r_bench, r_compare, r_constitutive, r_continuum, r_dem, r_longwave, r_project)
+    from . import (p_bench, p_compare, p_constitutive, p_continuum, p_dem, p_fracture, p_longwave,  # noqa: F401
+                   p_project, r_bench, r_compare, r_constitutive, r_continuum, r_dem, r_fracture, r_longwave,
+                   r_project)
     return PRODUCERS, BLOCKS
