@@ -41,6 +41,7 @@ from .errors import DEMInputError, UnstableRunError
 from .fracture import FractureResult, FractureSettings, _check_duration, _load, _Recorder, layered_setup
 from .fracture_analysis import band_width
 from .fracture_run import N_BINS, smooth_ramp
+from .fracture_spall import end_rose, slab_curve
 from .materials import Material
 from .sample import Sample, bond_geometry, sample_window
 
@@ -310,13 +311,8 @@ def spall(smp: Sample, material: Material, settings: FractureSettings = Fracture
         heights.append(np.bincount(nd_slab, weights=X[:, 1] + sim.u[:, 1], minlength=n_slabs) / cnt)
     S, Hs = np.array(stresses), np.array(heights)
     prof, centres, w, k = _element_damage_profile(run, 1, 0.0, n_slabs * slab, slab)
-    k = int(np.argmax(S.max(axis=0))) if k is None else k
-    lo, hi = max(k - 1, 0), min(k + 1, n_slabs - 1)
-    strain = (Hs[:, hi] - Hs[:, lo]) / (Hs[0, hi] - Hs[0, lo]) - 1.0
-    curve = S[:, k]
-    p = int(np.argmax(curve))
-    rose = {"label": "end", "time": float(sim.t), "strain": float(strain[-1]), "stress": float(curve[-1]),
-            "rose": run.rose().tolist(), "grown_fraction": run.grown_fraction_rose().tolist()}
+    k, strain, curve, p = slab_curve(S, Hs, k)
+    rose = end_rose(run, sim.t, strain, curve)
     extra = {"height_m": height, "c_p_dem": c_p, "dt": sim.dt, "v0_m_per_s": v0, "pulse_s": t_pulse,
              "impedance_pa_s_per_m": Z, "expected_depth_m": 0.5 * c_p * t_pulse, "spall_position_m": float(centres[k]),
              "spall_depth_m": float(height - centres[k]), "damage_profile": prof.tolist(),

@@ -24,6 +24,23 @@ def slab_stress(dem, slab_of_bond, n_slabs, slab_area):
     return np.bincount(slab_of_bond, weights=fy * dy, minlength=n_slabs) / slab_area
 
 
+def slab_curve(S, Hs, k):
+    """The spall curve from the slabs' stress S (times, slabs) and mean heights Hs: the slab k
+    (None: the slab of the largest stress), its strain from the slabs either side, its stress
+    and the index of its peak."""
+    k = int(np.argmax(S.max(axis=0))) if k is None else k
+    lo, hi = max(k - 1, 0), min(k + 1, S.shape[1] - 1)
+    strain = (Hs[:, hi] - Hs[:, lo]) / (Hs[0, hi] - Hs[0, lo]) - 1.0
+    curve = S[:, k]
+    return k, strain, curve, int(np.argmax(curve))
+
+
+def end_rose(run, t, strain, curve):
+    """The rose entry at the end of a spall run (a LoadedRun or a continuum run)."""
+    return {"label": "end", "time": float(t), "strain": float(strain[-1]), "stress": float(curve[-1]),
+            "rose": run.rose().tolist(), "grown_fraction": run.grown_fraction_rose().tolist()}
+
+
 def spall(smp: Sample, material: Material, settings: FractureSettings = FractureSettings()):
     area, dem, r0, surface, y, bottom, c_p = layered_setup(smp, material, settings)
     height = surface - float(y[bottom].mean())
@@ -62,13 +79,8 @@ def spall(smp: Sample, material: Material, settings: FractureSettings = Fracture
     S, Hs = np.array(stresses), np.array(heights)
     frac, centres = damage_profile(mid, ~dem.intact, 0.0, n_slabs * slab, slab)
     w, k = band_width(frac, slab)
-    k = int(np.argmax(S.max(axis=0))) if k is None else k
-    lo, hi = max(k - 1, 0), min(k + 1, n_slabs - 1)
-    strain = (Hs[:, hi] - Hs[:, lo]) / (Hs[0, hi] - Hs[0, lo]) - 1.0
-    curve = S[:, k]
-    p = int(np.argmax(curve))
-    rose = {"label": "end", "time": float(dem.time), "strain": float(strain[-1]), "stress": float(curve[-1]),
-            "rose": run.rose().tolist(), "grown_fraction": run.grown_fraction_rose().tolist()}
+    k, strain, curve, p = slab_curve(S, Hs, k)
+    rose = end_rose(run, dem.time, strain, curve)
     extra = {"height_m": height, "c_p": c_p, "dt": dt, "v0_m_per_s": v0, "pulse_s": t_pulse,
              "expected_depth_m": 0.5 * c_p * t_pulse, "spall_position_m": float(centres[k]),
              "spall_depth_m": float(surface - centres[k]), "spall_severed_fraction": float(frac[k]),

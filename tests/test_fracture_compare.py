@@ -12,17 +12,8 @@ from dem_validation.fracture import FractureSettings, uniaxial
 from dem_validation.fracture_compare import KEYS, first_growth_bins, main, rose_correlation
 from dem_validation.fracture_continuum import uniaxial as continuum_uniaxial
 from dem_validation.fracture_run import N_BINS, bin_centres_deg
-from dem_validation.materials import Material
-from dem_validation.sample import SampleSettings, build_sample
-
-MAT = Material()
-LOAD_AXIS_BINS = {0, 1, 16, 17}        # bond orientation within 20 degrees of the vertical load axis
-HORIZONTAL_BINS = {7, 8, 9, 10}         # within 20 degrees of the horizontal
-
-
-@pytest.fixture(scope="module")
-def smp():
-    return build_sample(SampleSettings(n=200, width_diameters=12.0, delta_max=0.5, seed=3))
+# the DEM tests' sample (fixture `smp`), material and bin sets: the same seeded 200-disk sample
+from test_dem_fracture import HORIZONTAL_BINS, LOAD_AXIS_BINS, MAT, smp  # noqa: F401
 
 
 @pytest.fixture(scope="module")
