@@ -42,12 +42,12 @@ def fracture_compare_table(e):
                      "" if r["rose_r"] is None else f"{r['rose_r']:.2f}",
                      " ".join(k for k, ok in met.items() if ok) or "none"))
     t = e["values"]["timing"]
-    return (table(("test", "rate (1/s)", "strength DEM / continuum (MPa)", "ratio", "strain at peak DEM / continuum",
+    return ("\n" + table(("test", "rate (1/s)", "strength DEM / continuum (MPa)", "ratio", "strain at peak DEM / continuum",
                    "dissipated DEM / continuum (J/m)", "ratio", "first growth DEM / continuum (MPa)",
                    "first bins DEM / continuum", "rose r", "aims met"), rows)
             + f"\n\n(270 preset, seed 1; the DEM's dissipation is its work balance, the continuum's its accumulated "
               f"fracture energy; spall: peak slab stress; {len(t)} runs, {sum(t.values()) / 60:.0f} minutes on one "
-              f"core; {provenance(e)}.)")
+              f"core; {provenance(e)}.)\n")
 
 
 @block("fracture_compare_figures", "fracture_compare")
