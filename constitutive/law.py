@@ -222,9 +222,10 @@ def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, T)
     """Step 3 of the constitutive cycle: Griffith growth (Eq. 2, subcycled, surface energy T: the
     element's own, `element_surface_energy`) in every bin of e, from the cached bin stiffnesses; a
     bin that grows gets its new stiffnesses in kbins (so only the moduli sum is left to refresh:
-    `refresh_moduli`).  Returns (changed, released, surface): whether any beta changed, and per
-    unit reference area the energy the growth released (`bin_release`) and the surface energy it
-    was charged (`bin_surface_charge`), summed over the bins.
+    `refresh_moduli`).  Returns (changed, surface): whether any beta changed, and per unit
+    reference area the surface energy the growth was charged (`bin_surface_charge`, summed over
+    the bins); the energy it released is the drop of the stored energy at the step's strain
+    (`granular_stress_bins`).
 
     A bin below the threshold costs one Eq.-2 ratio (`grow_crack_from_stiffness` is inlined
     here); a severed bin has a zero ratio."""
@@ -234,10 +235,7 @@ def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, T)
     model, k0n, k0s, k0b = params[P_STIFFNESS], params[P_KN0], params[P_KS0], params[P_KB0]
     table = params[N_PARAMS:int(params[P_RELAXED_AT])] if params[P_MODULI] > 0.5 else params[N_PARAMS:]
     shear = 1.0 if params[P_SHEAR] > 0.5 else 0.0
-    # with crack closure a compressed bin carries k_n0 whatever its crack: its normal spring releases nothing
-    open_only = params[P_CLOSURE] > 0.5
     changed = False
-    released = 0.0
     grown = 0.0
     for k in range(n):
         c, s = cs[k], sn[k]
@@ -248,27 +246,12 @@ def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, T)
                                                         k0n, k0s, k0b, table)
         if nsub > 0:
             ks *= shear
-            eo = 0.0 if open_only and en < 0.0 else en
-            released += w[k] * bin_release(kbins[e, k] - kn, kbins[e, n + k] - ks, eo, gam)
             grown += w[k] * (nb - beta[e, k])
             beta[e, k] = nb
             kbins[e, k] = kn
             kbins[e, n + k] = ks
             changed = True
-    scale = params[P_NB] * d * d
-    return changed, scale * released, bin_surface_charge(grown, T, R, params[P_NB])
-
-
-@njit(cache=True, inline="always")
-def bin_release(dk_n, dk_s, eps_n, gamma):
-    """The energy one bond of a bin releases, over d^2, when its stiffnesses drop by (dk_n, dk_s)
-    at held strain: the work of the Griffith driving force G = -dW/dbeta on the growth, W the
-    bond's springs' energy  W = (k_n (d eps_n)^2 + k_s (d gamma)^2) / 2 at the step's strain
-    (held within the step, so the sub-steps' G dbeta sum to the drop of W from the step's first
-    to its last stiffness):  (dk_n eps_n^2 + dk_s gamma^2) / 2.  (Eq. 2's growth, paper after
-    Eq. 2: "exact compatibility within a time step between the imposed strain and the stiffness
-    reduction".)  Times n_b d^2 p_k it is the bin's release per unit area."""
-    return 0.5 * (dk_n * eps_n * eps_n + dk_s * gamma * gamma)
+    return changed, bin_surface_charge(grown, T, R, params[P_NB])
 
 
 @njit(cache=True, inline="always")
@@ -293,6 +276,31 @@ def strain_energy(voigt, e, E11, E22, G12):
     return 0.5 * (S11 * E11 + S22 * E22 + S12 * G12)
 
 
+@njit(cache=True, inline="always")
+def stored_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
+    """Element e's stored energy per reference area S:E/2 at strain E: its cached moduli, or with
+    crack closure the bin sum in which a compressed bin carries the intact k_n (`closure_stress`;
+    the bins' springs are linear, so S:E/2 is their energy).
+
+    The energy a step's growth releases is its drop at the step's strain (held within the step,
+    as Eq. 2's growth holds it): the work of the Griffith driving force G = -dW/dbeta on the
+    growth, per bin n_b d^2 p_k (dk_n eps_n^2 + dk_s gamma^2) / 2 for the bin's stiffness drop,
+    summed here through the moduli (two 3x3 products: a sum in the growth loop was measured to
+    cost 115 ns of a ~900 ns growing update).  With relaxed moduli it is the drop of the relaxed
+    energy, the one the stress stores."""
+    if params[P_CLOSURE] > 0.5:
+        return closure_energy(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
+    return strain_energy(voigt, e, E11, E22, G12)
+
+
+@njit(cache=True)
+def closure_energy(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
+    """S:E/2 with the crack-closure stress (`closure_stress`); a call, not inlined: kept out of the
+    growth path's code when closure is off (inlined twice it cost ~40 ns a growing update)."""
+    S11, S22, S12 = closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
+    return 0.5 * (S11 * E11 + S22 * E22 + S12 * G12)
+
+
 @njit(cache=True)
 def needs_bins(e, E11, E22, G12, voigt, params):
     """True if element e must loop over its bins: crack closure on, or its Griffith bound above 1."""
@@ -305,10 +313,12 @@ def granular_stress_bins(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, s
     (S11, S22, S12, released, surface), the energies per reference area of `grow_element_cracks`."""
     released = surface = 0.0
     if params[P_GRIFFITH] > 0.5 and griffith_bound(voigt, e, E11, E22, G12) > 1.0:
-        changed, released, surface = grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w,
-                                                         element_surface_energy(voigt, e, params))
+        before = stored_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w)
+        changed, surface = grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w,
+                                               element_surface_energy(voigt, e, params))
         if changed:
             refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w)
+            released = before - stored_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w)
     if params[P_CLOSURE] > 0.5:
         S11, S22, S12 = closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
     else:
