@@ -105,6 +105,33 @@ def file_patterns(path, alpha):
     return rows
 
 
+EXAMPLE_FILE = Path(__file__).with_name("beyond_paper.toml")
+
+
+def example_patterns(seed=7, n_modes=3, amplitude=0.08, beta_mean=0.2):
+    """The text of the shipped patterns file `beyond_paper.toml`: three patterns the paper has
+    not, for `--patterns`: a smooth random beta(theta) (a Fourier series of n_modes harmonics in
+    2 theta with seeded amplitudes and phases about beta_mean, tabulated every 5 degrees), a
+    two-cone pattern (cracks in two cones about +-45 degrees) and case 2 turned by 30 degrees."""
+    rng = np.random.default_rng(seed)
+    th = np.arange(-90.0, 90.1, 5.0)
+    beta = np.full(th.shape, beta_mean)
+    for m in range(1, n_modes + 1):
+        beta += rng.uniform(0.0, amplitude) / m * np.cos(2 * m * np.deg2rad(th) - rng.uniform(0.0, 2 * np.pi))
+    beta = np.clip(beta, 0.0, 0.45)
+    fmt = lambda v: "[" + ", ".join(f"{x:g}" for x in v) + "]"
+    return (f"# Damage patterns beyond the paper's tables, for python -m dem_validation compare --patterns FILE.\n"
+            f"# Written by dem_validation.compare.example_patterns(seed={seed}); each [[pattern]] is a name plus\n"
+            f"# the keys of a case's damage table (docs/continuum.md).\n\n"
+            f"[[pattern]]\nname = \"smooth_random_{seed}\"\nkind = \"tabulated\"\ntheta_deg = {fmt(th)}\n"
+            f"beta = {fmt(np.round(beta, 4))}\n\n"
+            "[[pattern]]\nname = \"two_cone\"\nkind = \"tabulated\"\n"
+            "theta_deg = [-90, -65, -60, -30, -25, 25, 30, 60, 65, 90]\n"
+            "beta = [0.05, 0.05, 0.4, 0.4, 0.05, 0.05, 0.4, 0.4, 0.05, 0.05]\n\n"
+            "[[pattern]]\nname = \"case2_turned_30\"\nkind = \"rotated\"\npsi_deg = 30.0\n"
+            "of = { kind = \"case2\", beta0 = 0.05, beta1 = 0.4, phi_deg = 45.0 }\n")
+
+
 def load_patterns(text, alpha):
     """--patterns: "paper" or a patterns file."""
     return paper_patterns() if text == "paper" else file_patterns(text, alpha)

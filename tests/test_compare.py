@@ -169,3 +169,14 @@ def test_the_continuum_runs_the_law_it_is_given(small, tmp_path):
     for r in res["rows"]:
         assert abs(r["continuum_m_s"] / r["law_m_s"] - 1) < 0.01, r
     assert res["continuum_vs_law_max_abs_pct"] < 1.0
+
+
+def test_the_shipped_patterns_file_is_what_its_generator_writes_and_loads():
+    """dem_validation/beyond_paper.toml (a smooth random pattern, two cones, case 2 turned) is
+    reproducible from its seed and passes the patterns file's checks."""
+    assert compare.EXAMPLE_FILE.read_text() == compare.example_patterns()
+    rows = compare.file_patterns(compare.EXAMPLE_FILE, 0.5)
+    assert [(r.name, r.wave) for r in rows][::2] == [("smooth_random_7", "p"), ("two_cone", "p"),
+                                                     ("case2_turned_30", "p")]
+    two = rows[2].pattern(np.deg2rad(np.array([-45.0, 0.0, 45.0, 90.0])))
+    np.testing.assert_allclose(two, [0.4, 0.05, 0.4, 0.05])

@@ -6,6 +6,7 @@ import shutil
 from .registry import producer
 
 SEEDS = "1,2,3,4,5"
+BEYOND = "dem_validation/beyond_paper.toml"
 COMMAND = f"python -m dem_validation compare --seeds {SEEDS}; python -m dem_validation compare --sample 270"
 FIG = "docs/figures"
 
@@ -33,3 +34,13 @@ def dem_compare(ctx):
               f"continuum vs law {s['continuum_vs_law_max_abs_pct']}")
     out["timing"] = {k: out[k]["summary"].pop("wall_s") for k in ("1042", "270")}
     return out
+
+
+@producer("dem_compare_beyond", f"python -m dem_validation compare --patterns {BEYOND}", expensive=True)
+def dem_compare_beyond(ctx):
+    """The shipped patterns beyond the paper on the seed-1 1042 sample."""
+    d = ctx.out("dem_compare_beyond")
+    ctx.run(["-m", "dem_validation", "compare", "--patterns", BEYOND, "--out", d])
+    s = ctx.read_json(d / "summary.json")
+    return {"summary": {k: v for k, v in s.items() if k not in ("material", "code_version", "wall_s")},
+            "rows": _rows(d / "compare.csv"), "timing": {"wall_s": s["wall_s"]}}

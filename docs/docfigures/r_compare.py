@@ -84,3 +84,20 @@ def readme_compare(e):
             f"The 270-disk sample: law {s270['law']['mean_abs_rel_err_pct']:.2f} % / "
             f"{s270['law']['spread_pct']:.2f} %. Wall time of the five-seed comparison (building the samples, the "
             f"law's tensors, the statics and {n * s['rows']} continuum runs on 2 workers): {v['timing']['1042']:.0f} s.")
+
+
+@block("compare_beyond", "dem_compare_beyond")
+def compare_beyond(e):
+    v = e["values"]
+    out = []
+    for r in v["rows"]:
+        d = r["dem_m_s"]
+        out.append((r["pattern"], r["wave"], f"{d:.0f}", *(f"{r[f'{m}_m_s'] / d:.3f}" for m in METHODS)))
+    s = v["summary"]
+    return (table(("pattern", "wave", "DEM long-wave (m/s)", "paper's theory / DEM", "Eq. 8 sample / DEM",
+                   "law / DEM", "continuum / DEM"), out)
+            + f"\n\n(seed-1 1042 sample, `{BEYOND_FILE}`; the paper's K refitted to these six rows; law: mean error "
+              f"{s['law']['mean_abs_rel_err_pct']:.2f} %, spread {s['law']['spread_pct']:.2f} %; {provenance(e)}.)")
+
+
+BEYOND_FILE = "dem_validation/beyond_paper.toml"
