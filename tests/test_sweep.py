@@ -11,7 +11,7 @@ from continuum import case, runner, sweep
 from continuum.__main__ import main
 
 ROOT = Path(__file__).resolve().parents[1]
-WAVE = ["mesh.ny=100", "solver.t_end=2e-4", "output.every=5e-5", "output.history_every=2e-6"]
+WAVE = ["mesh.ny=100", "solver.t_end=4.5e-4", "output.every=1.5e-4", "output.history_every=2e-6"]
 
 
 def sweep_args(out, *vary, case_dir="plane_wave_p", extra=()):
