@@ -163,10 +163,12 @@ def _load(run: LoadedRun, rec: _Recorder, strain_of, stress_of, settings, stop_o
                 return
 
 
-def uniaxial(smp: Sample, material: Material, test="tension", settings: FractureSettings = FractureSettings()):
+def uniaxial(smp: Sample, material: Material, test="tension", settings: FractureSettings = FractureSettings(),
+             run_class=LoadedRun):
     """Uniaxial tension (test='tension') or compression: periodic sides, bottom layer held, top
     layer moved at v = rate x height (ramped); stress = reaction on the top layer / width,
-    strain = displacement / height."""
+    strain = displacement / height.  run_class(dem, platens, area) builds the LoadedRun (a
+    subclass that logs more: fracture_analysis.GrowthLoadsRun)."""
     sign = {"tension": 1.0, "compression": -1.0}[test]
     area, dem, r0, surface, y, bottom, c_p = layered_setup(smp, material, settings)
     top = y > surface - r0 - settings.layer * r0
@@ -177,7 +179,7 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
     def top_velocity(t):
         return (0.0, sign * v * smooth_ramp(t, t_ramp))
 
-    run = LoadedRun(dem, [Platen(bottom, lambda t: (0.0, 0.0), "bottom"), Platen(top, top_velocity, "top")], area)
+    run = run_class(dem, [Platen(bottom, lambda t: (0.0, 0.0), "bottom"), Platen(top, top_velocity, "top")], area)
     y_top0 = float(dem.pos[1, top].mean())
     dt = dem.set_time_step(safety=settings.safety)
     _check_duration(settings, dt)

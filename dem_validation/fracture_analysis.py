@@ -8,12 +8,17 @@ A; summing (F_n n + F_s t) (x) d n over an isotropic fabric gives back sigma, Ro
 1989).  A bond of the mean radius with the initial crack beta0 then carries the ligament stresses of
 `constitutive.griffith.ligament_stresses`, and Eq. 2 (`griffith_ratio`) says whether its crack can
 grow: the orientations with f >= 1 are the critical cone.
+
+Bending (docs/model.md section 3): `GrowthLoadsRun` keeps the normal force and moment each growing
+bond carried when Eq. 2 let it grow, and `bending_over_tension` compares a parallel bond's bending
+term with the tensile term Eq. 2 uses.
 """
 import numpy as np
 
 from constitutive.griffith import griffith_ratio, ligament_stresses
 
-from .fracture_run import bin_centres_deg
+from . import kernels as K
+from .fracture_run import LoadedRun, bin_centres_deg
 
 
 def eq2_ratio_by_orientation(sigma, theta, a, alpha, beta0, R, material):
@@ -74,3 +79,88 @@ def rose_peak_bins(rose):
     r = np.nan_to_num(np.asarray(rose, float), nan=-np.inf)
     return np.flatnonzero(r == r.max())
 
+
+
+def bending_over_tension(F_n, M, alpha, beta, R):
+    """The parallel-bond ligament stress sigma = F_n / a + M y / I (Potyondy & Cundall 2004) on a
+    ligament of width a = 2 R (alpha - beta), I = a^3 / 12 per unit thickness: the ratio of its
+    bending term at the edge, |M| (a / 2) / I, to the tensile term F_n / a that Eq. 2 uses,
+    6 |M| / (a F_n); inf where F_n <= 0 (a bond grown by its shear alone)."""
+    a = 2.0 * np.asarray(R, float) * (np.asarray(alpha, float) - np.asarray(beta, float))
+    F_n, M = np.asarray(F_n, float), np.abs(np.asarray(M, float))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(F_n > 0.0, 6.0 * M / (a * np.where(F_n > 0.0, F_n, 1.0)), np.inf)
+
+
+class GrowthLoadsRun(LoadedRun):
+    """A LoadedRun that logs every step in which cracks grew: (time after the step, bonds grown,
+    their F_n, M and beta before the step).  The kernel evaluates forces and Eq. 2 at the state the
+    step starts from, so these are the loads that made the cracks grow."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self.growth_log = []
+
+    def step(self):
+        dem = self.dem
+        fn, _, m = dem.bond_loads()
+        beta = dem.beta.copy()
+        reactions = super().step()
+        g = np.flatnonzero(dem.beta != beta)
+        if g.size:
+            self.growth_log.append((dem.time, g, fn[g], m[g], beta[g]))
+        return reactions
+
+
+def bending_in_window(run: GrowthLoadsRun, t0, t1):
+    """`bending_over_tension` of each bond that grew in a step ending in (t0, t1], at its first such
+    step: {bonds, ratios (sorted; None where F_n <= 0), median, max (of the finite ones),
+    share_above_1 (F_n <= 0 counted above), tension_free (how many have F_n <= 0)}."""
+    f = run.dem.bflt
+    seen = {}
+    for t, g, fn, m, beta in run.growth_log:
+        if t0 < t <= t1:
+            for b, x, y, z in zip(g, fn, m, beta):
+                seen.setdefault(int(b), (x, y, z))
+    b = np.array(sorted(seen), np.int64)
+    if b.size == 0:
+        return {"bonds": 0, "ratios": [], "median": None, "max": None, "share_above_1": None, "tension_free": 0}
+    fn, m, beta = (np.array([seen[k][i] for k in b]) for i in range(3))
+    r = np.sort(bending_over_tension(fn, m, f[K.B_ALPHA, b], beta, np.minimum(f[K.B_RI, b], f[K.B_RJ, b])))
+    fin = np.isfinite(r)
+    return {"bonds": int(b.size), "ratios": [float(x) if ok else None for x, ok in zip(r, fin)],
+            "median": float(np.median(r)), "max": float(r[fin].max()) if fin.any() else None,
+            "share_above_1": float(np.mean(r > 1.0)), "tension_free": int(np.count_nonzero(~fin))}
+
+
+def bending_at_first_growth_and_peak(smp, material, settings):
+    """Run uniaxial tension logging the growing bonds' loads; `bending_in_window` over the curve's
+    window that holds the first growth and over the one of the peak, and for every bond that began
+    to grow by the peak and over the whole run (at its onset).  Returns (FractureResult,
+    {first_growth, peak, onset_by_peak, onset_whole_run})."""
+    from .fracture import uniaxial
+    runs = []
+
+    def make(*args):
+        runs.append(GrowthLoadsRun(*args))
+        return runs[-1]
+
+    res = uniaxial(smp, material, "tension", settings, run_class=make)
+    w = float(res.time[1] - res.time[0])
+    t_fg = res.extra["first_growth"]["time"]
+    t_pk = next(r["time"] for r in res.roses if r["label"] == "peak")
+    return res, {"first_growth": bending_in_window(runs[0], t_fg - w, t_fg),
+                 "peak": bending_in_window(runs[0], t_pk - w, t_pk),
+                 "onset_by_peak": bending_in_window(runs[0], -np.inf, t_pk),
+                 "onset_whole_run": bending_in_window(runs[0], -np.inf, np.inf)}
+
+
+def threshold_energy_over_charge(dem):
+    """Per intact bond: the spring energy 1/2 F^2 / k_n it stores at Eq. 2's threshold in pure
+    tension (f = GN F^2 = 1) over what Eq. 2 charges for cutting it from its crack beta, 2 T x the
+    crack length 2 (alpha - beta) R_min."""
+    f = dem.bflt
+    ok = dem.intact & (f[K.B_GN] > 0.0)
+    stored = 0.5 / (f[K.B_GN, ok] * f[K.B_KN, ok])
+    charge = 4.0 * dem.material.T * (f[K.B_ALPHA, ok] - dem.beta[ok]) * np.minimum(f[K.B_RI, ok], f[K.B_RJ, ok])
+    return stored / charge

@@ -8,7 +8,7 @@ import pytest
 
 from dem_validation.errors import DEMInputError
 from dem_validation.fracture import FractureSettings, brazilian, run_test, uniaxial
-from dem_validation.fracture_analysis import critical_cone, static_force_factor
+from dem_validation.fracture_analysis import bending_over_tension, critical_cone, static_force_factor
 from dem_validation.fracture_cli import main as cli_main
 from dem_validation.fracture_run import rose_bins
 from dem_validation.materials import Material
@@ -200,3 +200,18 @@ def test_cli_bad_options_exit_2(argv, word, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err
     assert word in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_bending_over_tension_is_a_linear_ligament_stress_edge_over_mean():
+    """A linear stress s0 + s1 y across the ligament (width a = 2 R (alpha - beta)), integrated
+    numerically into F_n and M: the bending term over the tensile one is the edge's s1 a / 2 over the
+    mean s0; a bond without tension (F_n <= 0) gives inf."""
+    R, alpha, beta = 1.3e-3, 0.45, 0.12
+    a = 2.0 * R * (alpha - beta)
+    y, w = np.polynomial.legendre.leggauss(8)
+    y, w = 0.5 * a * y, 0.5 * a * w
+    s0 = 2.0e6
+    for s1 in (0.0, 3.0e9, -7.5e9):
+        F, M = np.sum(w * (s0 + s1 * y)), np.sum(w * (s0 + s1 * y) * y)
+        assert bending_over_tension(F, M, alpha, beta, R) == pytest.approx(abs(s1) * 0.5 * a / s0, rel=1e-12, abs=1e-12)
+    assert np.isinf(bending_over_tension(-1.0, 0.1, alpha, beta, R))

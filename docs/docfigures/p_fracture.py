@@ -41,3 +41,138 @@ def fracture_compare(ctx):
         print(f"  {test} {rate:g}/s: strength ratio {q['strength_pa']:.3f}, energy ratio "
               f"{q['dissipated_j_per_m']:.3f}, rose r {doc['rose_r']}")
     return {"runs": runs, "timing": timing}
+
+
+# --- sections 1-5: the DEM alone (`python -m dem_validation.fracture`) -------------------------------
+
+DEM_RUNS = (("tension", 0.1, 1, None), ("tension", 1.0, 1, None), ("tension", 10.0, 1, None),
+            ("tension", 100.0, 1, None), ("tension", 1.0, 2, None), ("tension", 1.0, 3, None),
+            ("tension", 1.0, 1, 3.0), ("tension", 100.0, 1, 3.0),
+            ("compression", 1.0, 1, None), ("brazilian", 1.0, 1, None), ("spall", 200.0, 1, None))
+BRAZILIAN_CAPS = (1.2, 2.0)          # mean radii; 3 is the CLI's default (the run above)
+DEM_COMMAND = ("python -m dem_validation.fracture --test TEST --rate R --seed N --preset 270 [--v-max-fraction F] "
+               "--out DIR (" + ", ".join(f"{t} {r:g} seed {s}" + (f" F {v:g}" if v else "") for t, r, s, v in DEM_RUNS)
+               + "); from Python: fracture.run_test('brazilian', ..., FractureSettings(brazilian_cap=C)), C = "
+               + ", ".join(f"{c:g}" for c in BRAZILIAN_CAPS)
+               + "; fracture_analysis.bending_at_first_growth_and_peak (tension 1/s, seed 1)")
+
+
+def run_key(test, rate, seed, vmf):
+    return f"{test}_{rate:g}_s{seed}" + (f"_v{vmf:g}" if vmf else "")
+
+
+def _grown_bins(rose):
+    return [k for k, g in enumerate(rose["grown_fraction"]) if g is not None and g > 0]
+
+
+def _cone(doc, smp, first):
+    """Eq. 2's mean-field ratio over orientation at the first growth (fracture_analysis.critical_cone):
+    its maximum, the smallest f / f_max over the bins grown by the peak, and the angle above the
+    horizontal from which f >= 0.5 f_max."""
+    import numpy as np
+    from dem_validation.fracture_analysis import critical_cone, eq2_ratio_by_orientation, static_force_factor
+    from dem_validation.materials import Material
+    from dem_validation.sample import bond_geometry
+    mat = Material()
+    fg = doc["first_growth"]
+    sign = 1.0 if doc["test"] == "tension" else -1.0
+    sig = (fg["bond_stress"][0], sign * fg["stress"], fg["bond_stress"][2])
+    _, d, _ = bond_geometry(smp)
+    args = (doc["area_m2"], smp.n_bonds, float(d.mean()))
+    _, f = critical_cone(sig, *args, mat.alpha, 0.05, float(smp.rad.mean()), mat)
+    peak = next(r for r in doc["damage_roses"] if r["label"] == "peak")
+    grown = _grown_bins(peak)
+    theta = np.deg2rad(np.arange(0.0, 90.01, 0.25))
+    ft = eq2_ratio_by_orientation(sig, theta, static_force_factor(*args), mat.alpha, 0.05, float(smp.rad.mean()), mat)
+    edge = float(np.rad2deg(theta[np.argmax(ft >= 0.5 * ft.max())]))
+    return {"sxx_over_syy": sig[0] / sig[1], "f_max": float(f.max()), "f_max_bin": int(np.argmax(f)),
+            "f_over_fmax_grown_min": float(min(f[k] for k in grown) / f.max()) if grown else None,
+            "half_fmax_from_deg": edge, "first_bins": _grown_bins(first), "peak_bins": grown}
+
+
+def _dem_run(doc, smp, wall):
+    first = next((r for r in doc["damage_roses"] if r["label"] == "first growth"), None)
+    peak = next((r for r in doc["damage_roses"] if r["label"] == "peak"), None)
+    c = doc["curve"]
+    s = c["stress_pa"]
+    ip = max(range(len(s)), key=lambda i: s[i])
+    out = {k: doc.get(k) for k in ("test", "rate_per_s", "strength_pa", "strain_at_peak", "dissipation_j_per_m",
+                                   "band_width_diameters", "band_position_m", "band_severed_fraction",
+                                   "severed_bonds", "bonds", "c_p", "height_m", "diameter_m", "particles",
+                                   "bonds_kept", "n_top", "n_bottom", "v0_m_per_s", "pulse_s", "expected_depth_m",
+                                   "spall_depth_m", "spall_severed_fraction")}
+    out.update(kinetic_j_per_m=doc["energies_j_per_m"]["kinetic"], steps=round(c["time_s"][-1] / doc["dt"]),
+               wall_s=wall, time_at_peak_s=c["time_s"][ip],
+               post_peak_min_fraction=min(s[ip:]) / s[ip], end_fraction=s[-1] / s[ip],
+               profile_lo_m=doc["profile_centres_m"][0] - 0.5 * (doc["profile_centres_m"][1] - doc["profile_centres_m"][0]),
+               first_growth=None if first is None else {"stress_pa": first["stress"], "strain": first["strain"],
+                                                         "bins": _grown_bins(first)},
+               peak_grown_bins=None if peak is None else _grown_bins(peak))
+    if first is not None and doc["test"] in ("tension", "compression"):
+        out["cone"] = _cone(doc, smp, first)
+    return out
+
+
+def _brazilian_caps(smp):
+    """The Brazilian disk with shallower caps: peak, caps' disks, the first growth's distance from
+    the centre over D/2 (nearest grown bond)."""
+    import numpy as np
+    from dem_validation.fracture import FractureSettings, run_test
+    out = []
+    for cap in BRAZILIAN_CAPS:
+        res = run_test("brazilian", smp, settings=FractureSettings(brazilian_cap=cap))
+        x = res.extra
+        mid = np.asarray(x["first_growth"]["bond_midpoints_m"])
+        r = np.hypot(mid[0] - 0.5 * smp.width, mid[1] - x["centre_y_m"]) / (0.5 * x["diameter_m"])
+        out.append({"cap_radii": cap, "strength_pa": res.strength_pa, "n_top": x["n_top"], "n_bottom": x["n_bottom"],
+                    "first_growth_r_over_radius": float(r.min())})
+    return out
+
+
+def _threshold_energy(smp):
+    """Median over the bonds (crack beta0 = 0.05) of the threshold energy over Eq. 2's charge."""
+    import numpy as np
+    from dem_validation.fracture_analysis import threshold_energy_over_charge
+    from dem_validation.materials import Material
+    dem = smp.to_dem(Material())
+    dem.set_beta(0.05)
+    return float(np.median(threshold_energy_over_charge(dem)))
+
+
+def _bending(smp):
+    """The bending term over the tensile one of the growing bonds (tension 1/s, seed 1)."""
+    from dem_validation.fracture import FractureSettings
+    from dem_validation.fracture_analysis import bending_at_first_growth_and_peak
+    from dem_validation.materials import Material
+    res, b = bending_at_first_growth_and_peak(smp, Material(), FractureSettings(rate=1.0))
+    return {"strength_pa": res.strength_pa, **b}
+
+
+@producer("fracture_dem", DEM_COMMAND, expensive=True)
+def fracture_dem(ctx):
+    """The DEM fracture runs sections 1-5 of docs/fracture.md quote (270 preset), the Brazilian caps
+    study, the bonds' threshold energy and the bending measurement."""
+    runs, timing = {}, {}
+    for test, rate, seed, vmf in DEM_RUNS:
+        key = run_key(test, rate, seed, vmf)
+        smp = ctx.dem_sample(270, seed)
+        d = ctx.out(f"dem_fracture_{key}")
+        if not (d / "sample.npz").exists():
+            smp.save(d / "sample.npz")
+        t0 = time.perf_counter()
+        ctx.run(["-m", "dem_validation.fracture", "--test", test, "--rate", rate, "--seed", seed, "--preset", 270,
+                 *(["--v-max-fraction", vmf] if vmf else []), "--out", d])
+        timing[key] = time.perf_counter() - t0
+        runs[key] = _dem_run(ctx.read_json(d / "dem_fracture.json"), smp, timing[key])
+        print(f"  {key}: peak {runs[key]['strength_pa'] / 1e6:.3g} MPa, {timing[key]:.0f} s")
+    smp = ctx.dem_sample(270, 1)
+    t0 = time.perf_counter()
+    caps = _brazilian_caps(smp)
+    timing["brazilian_caps"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    bending = _bending(smp)
+    timing["bending"] = time.perf_counter() - t0
+    print(f"  bending: share above 1 at first growth {bending['first_growth']['share_above_1']}, "
+          f"at the peak {bending['peak']['share_above_1']}")
+    return {"runs": runs, "brazilian_caps": caps, "threshold_energy_over_charge_median": _threshold_energy(smp),
+            "bending": bending, "timing": timing}
