@@ -110,22 +110,28 @@ def _dem_run(doc, smp, wall):
                peak_grown_bins=None if peak is None else _grown_bins(peak))
     if first is not None and doc["test"] in ("tension", "compression"):
         out["cone"] = _cone(doc, smp, first)
+    if doc["test"] == "brazilian":
+        out["first_growth_r_over_radius"] = _from_centre(doc, smp.width)
     return out
+
+
+def _from_centre(doc, width):
+    """The first growth's distance from the Brazilian disk's centre over D/2 (nearest grown bond)."""
+    import numpy as np
+    mid = np.asarray(doc["first_growth"]["bond_midpoints_m"])
+    return float(np.min(np.hypot(mid[0] - 0.5 * width, mid[1] - doc["centre_y_m"])) / (0.5 * doc["diameter_m"]))
 
 
 def _brazilian_caps(smp):
     """The Brazilian disk with shallower caps: peak, caps' disks, the first growth's distance from
     the centre over D/2 (nearest grown bond)."""
-    import numpy as np
     from dem_validation.fracture import FractureSettings, run_test
     out = []
     for cap in BRAZILIAN_CAPS:
         res = run_test("brazilian", smp, settings=FractureSettings(brazilian_cap=cap))
         x = res.extra
-        mid = np.asarray(x["first_growth"]["bond_midpoints_m"])
-        r = np.hypot(mid[0] - 0.5 * smp.width, mid[1] - x["centre_y_m"]) / (0.5 * x["diameter_m"])
         out.append({"cap_radii": cap, "strength_pa": res.strength_pa, "n_top": x["n_top"], "n_bottom": x["n_bottom"],
-                    "first_growth_r_over_radius": float(r.min())})
+                    "first_growth_r_over_radius": _from_centre(x, smp.width)})
     return out
 
 
@@ -144,8 +150,13 @@ def _bending(smp):
     from dem_validation.fracture import FractureSettings
     from dem_validation.fracture_analysis import bending_at_first_growth_and_peak
     from dem_validation.materials import Material
-    res, b = bending_at_first_growth_and_peak(smp, Material(), FractureSettings(rate=1.0))
-    return {"strength_pa": res.strength_pa, **b}
+    settings, mat = FractureSettings(rate=1.0), Material()
+    res, b = bending_at_first_growth_and_peak(smp, mat, settings)
+    al, be = mat.alpha, settings.beta0
+    # the crack is central (|y| < beta R): the intact fibres' I = 2 R^3 (alpha^3 - beta^3) / 3, and the
+    # bending stress at the crack tip y = beta R over the edge stress of the brief's solid ligament
+    tip = be * (al - be) ** 2 / (al ** 3 - be ** 3)
+    return {"strength_pa": res.strength_pa, "alpha": al, "beta0": be, "crack_tip_over_edge": tip, **b}
 
 
 @producer("fracture_dem", DEM_COMMAND, expensive=True)

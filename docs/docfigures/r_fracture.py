@@ -1,6 +1,6 @@
 """Blocks of docs/fracture.md section 6: the DEM against the continuum, test by test."""
 from .fmt import provenance, table
-from .p_fracture import figure_name
+from .p_fracture import figure_name, run_key
 from .registry import block
 
 AIMS = {"strength": 0.15, "energy": 0.25, "rose_r": 0.9}
@@ -54,3 +54,266 @@ def fracture_compare_table(e):
 def fracture_compare_figures(e):
     return "\n" + "\n".join(f"![{r['test']}, {r['rate_per_s']:g}/s](docs/figures/{figure_name(r['test'], r['rate_per_s'])})"
                             for r in e["values"]["runs"] if r["rate_per_s"] in (1.0, 200.0)) + "\n"
+
+
+# --- sections 1-5: the DEM alone (producer fracture_dem) ----------------------------------------------
+
+def _runs(e):
+    return e["values"]["runs"]
+
+
+def _tension(e, rate, seed=1, vmf=None):
+    return _runs(e)[run_key("tension", rate, seed, vmf)]
+
+
+def _deg(bins):
+    """Bins as degree ranges from the horizontal: bin k is (-90 + 10 k, -80 + 10 k]."""
+    return ", ".join(f"{k} ({-90 + 10 * k}..{-80 + 10 * k} deg)" for k in bins)
+
+
+def _mm(x):
+    return f"{x * 1e3:.1f} mm"
+
+
+def _span(xs, fmt="{:.2f}"):
+    xs = [x for x in xs if x is not None]
+    lo, hi = min(xs), max(xs)
+    return fmt.format(lo) if fmt.format(lo) == fmt.format(hi) else f"{fmt.format(lo)} .. {fmt.format(hi)}"
+
+
+def _books(r):
+    return r["dissipation_j_per_m"]
+
+
+TENSION_RATES = (0.1, 1.0, 10.0, 100.0)
+
+
+@block("fracture_dem_runs", "fracture_dem")
+def fracture_dem_runs(e):
+    t = e["values"]["timing"]
+    slow, r1 = _tension(e, 0.1), _tension(e, 1.0)
+    per_step = (slow["wall_s"] - r1["wall_s"]) / (slow["steps"] - r1["steps"])
+    return (f"{len(_runs(e))} runs of the command, two Brazilian disks and a logged tension run from Python, "
+            f"{sum(t.values()):.0f} s on one core of a shared machine; the step costs about {1e6 * per_step:.0f} us "
+            f"on the 270-disk sample (tension at 0.1/s against 1/s: {slow['steps']:,} against {r1['steps']:,} steps "
+            f"in {slow['wall_s']:.1f} against {r1['wall_s']:.1f} s, process start included); {provenance(e)}")
+
+
+@block("fracture_tension_table", "fracture_dem")
+def fracture_tension_table(e):
+    rows = []
+    for rate in TENSION_RATES:
+        r = _tension(e, rate)
+        b = _books(r)
+        fg = r["first_growth"]
+        rows.append((f"{rate:g}", _mpa(r["strength_pa"]), f"{r['strain_at_peak']:.3g}", _mpa(fg["stress_pa"]),
+                     f"{b['work_balance']:.3g}", f"{b['surface_energy']:.3g}",
+                     f"{b['work_balance'] / b['surface_energy']:.2g}", r["severed_bonds"],
+                     f"{r['band_width_diameters']:g}"))
+    return "\n" + table(("rate (1/s)", "peak (MPa)", "strain at peak", "stress at first growth (MPa)",
+                         "work balance (J/m)", "2T x crack length (J/m)", "ratio", "severed bonds",
+                         "band (diameters)"), rows) + "\n"
+
+
+def _rise(e, lo, hi):
+    return 100.0 * (_tension(e, hi)["strength_pa"] / _tension(e, lo)["strength_pa"] - 1.0)
+
+
+def _above_bottom(r):
+    return _mm(r["band_position_m"] - r["profile_lo_m"])
+
+
+@block("fracture_tension_notes", "fracture_dem")
+def fracture_tension_notes(e):
+    s2, s3 = (_tension(e, 1.0, s) for s in (2, 3))
+    r100, r1 = _tension(e, 100.0), _tension(e, 1.0)
+    v1, v100 = _tension(e, 1.0, 1, 3.0), _tension(e, 100.0, 1, 3.0)
+    rise = r100["strength_pa"] - r1["strength_pa"]
+    speed = rise - (v100["strength_pa"] - v1["strength_pa"])
+    early = [f"{rate:g}/s" for rate in TENSION_RATES
+             if _tension(e, rate)["first_growth"]["strain"] > _tension(e, rate)["strain_at_peak"]]
+    text = (f"Seeds 2 and 3 at 1/s (`--seed 2|3`): peaks {_mpa(s2['strength_pa'])} and {_mpa(s3['strength_pa'])} MPa "
+            f"at strains {s2['strain_at_peak']:.3g} and {s3['strain_at_peak']:.3g}, bands "
+            f"{s2['band_width_diameters']:g} and {s3['band_width_diameters']:g} diameters. The strength rises by "
+            f"{_rise(e, 0.1, 1.0):.0f} % from 0.1 to 1/s, {_rise(e, 1.0, 10.0):.0f} % from 1 to 10/s and "
+            f"{_rise(e, 10.0, 100.0):.0f} % from 10 to 100/s, where the time to the peak "
+            f"({1e6 * r100['time_at_peak_s']:.0f} us) is {r100['time_at_peak_s'] * r100['c_p'] / r100['height_m']:.1f} "
+            f"p-wave transits of the sample. **What the crack speed contributes**: with v_max ten times higher "
+            f"(`--v-max-fraction 3`) the peaks are {_mpa(v1['strength_pa'])} (1/s) and {_mpa(v100['strength_pa'])} MPa "
+            f"(100/s), so of the {rise / 1e6:.2f} MPa rise from 1 to 100/s, {speed / 1e6:.2f} MPa "
+            f"({100 * speed / rise:.0f} %) is the finite crack speed and the rest the inertia of a sample loaded "
+            f"within a few transits. The band's centre is {_above_bottom(r100)} above the held bottom at 100/s and "
+            + ", ".join(f"{_above_bottom(_tension(e, rate))} at {rate:g}/s" for rate in (0.1, 1.0, 10.0)) + ".")
+    if early:
+        text += (f" At {', '.join(early)} the window-mean peak comes before the first growth (the ringing of the "
+                 f"sample is larger than the rise per window there), so that run's peak rose is empty.")
+    return "\n" + text + "\n"
+
+
+OTHER = (("compression", 1.0), ("brazilian", 1.0), ("spall", 200.0))
+
+
+def _other(e, test, rate):
+    return _runs(e)[run_key(test, rate, 1, None)]
+
+
+@block("fracture_other_table", "fracture_dem")
+def fracture_other_table(e):
+    rows = []
+    for test, rate in OTHER:
+        r = _other(e, test, rate)
+        b, fg = _books(r), r["first_growth"]
+        label = {"compression": f"compression, {rate:g}/s",
+                 "brazilian": (f"Brazilian, {rate:g}/s (D = {_mm(r['diameter_m'] or 0)}, {r['particles']} disks, "
+                               f"{r['bonds_kept']} bonds, caps of {r['n_top']} and {r['n_bottom']} disks)"),
+                 "spall": f"spall, {rate:g}/s (v0 = {r['v0_m_per_s'] or 0:.2g} m/s)"}[test]
+        peak = _mpa(r["strength_pa"]) + {"compression": "", "brazilian": " (2P/(pi D))", "spall": " (slab syy)"}[test]
+        first = "" if fg is None or test == "spall" else f"{_mpa(fg['stress_pa'])} MPa, bins {_deg(fg['bins'])}"
+        rows.append((label, peak, f"{abs(r['strain_at_peak']):.3g}", first,
+                     f"{b['work_balance']:.3g} / {b['surface_energy']:.3g}", f"{r['severed_bonds']} of {r['bonds']}"))
+    return "\n" + table(("test", "peak (MPa)", "strain at peak", "first growth", "work balance / 2T x crack (J/m)",
+                         "severed bonds"), rows) + "\n"
+
+
+@block("fracture_other_notes_compression", "fracture_dem")
+def fracture_other_notes_compression(e):
+    c, t = _other(e, "compression", 1.0), _tension(e, 1.0)
+    return (f"Compression is {c['strength_pa'] / t['strength_pa']:.1f}x the tensile strength (1/s)")
+
+
+@block("fracture_other_notes_post_peak", "fracture_dem")
+def fracture_other_notes_post_peak(e):
+    c = _other(e, "compression", 1.0)
+    return (f"after the peak the stress falls only to {100 * c['post_peak_min_fraction']:.0f} % of it and is at "
+            f"{100 * c['end_fraction']:.0f} % at the run's end (the 1 % strain limit), carried by the contacts, "
+            f"damage is diffuse (a {c['band_width_diameters']:g}-diameter band)")
+
+
+@block("fracture_brazilian_caps", "fracture_dem")
+def fracture_brazilian_caps(e):
+    caps = e["values"]["brazilian_caps"]
+    b = _other(e, "brazilian", 1.0)
+    return ("with caps " + " / ".join(f"{c['cap_radii']:g}" for c in caps) + " / 3 mean radii deep ("
+            + " / ".join(f"{c['n_top']}+{c['n_bottom']}" for c in caps) + f" / {b['n_top']}+{b['n_bottom']} disks) "
+            "the same disk gave " + " / ".join(_mpa(c["strength_pa"]) for c in caps) + f" / {_mpa(b['strength_pa'])} MPa "
+            "(`FractureSettings.brazilian_cap`, from Python; 3 is the default), and the first crack was at "
+            + " / ".join(f"{c['first_growth_r_over_radius']:.2f}" for c in caps)
+            + f" / {b['first_growth_r_over_radius']:.2f} of the disk's radius from its centre")
+
+
+@block("fracture_spall_notes", "fracture_dem")
+def fracture_spall_notes(e):
+    s = _other(e, "spall", 200.0)
+    return (f"the most damaged slab is {_mm(s['spall_depth_m'])} below the free top (severed fraction "
+            f"{s['spall_severed_fraction']:.2f}) where half the pulse length c_p t0 / 2 is {_mm(s['expected_depth_m'])}")
+
+
+@block("fracture_cone", "fracture_dem")
+def fracture_cone(e):
+    runs = [_tension(e, r) for r in TENSION_RATES]
+    cones = [r["cone"] for r in runs]
+    near_horizontal = sorted({k for c in cones for k in c["peak_bins"] if 5 <= k <= 12})
+    f = [c["f_max"] for c in cones]
+    comp = _other(e, "compression", 1.0)["cone"]
+    lines = [table(("rate (1/s)", "first bins", "sxx / syy", "f_max", "1 / sqrt(f_max)", "min f / f_max, bins grown by the peak",
+                    "f >= 0.5 f_max from (deg)"),
+                   [(f"{r['rate_per_s']:g}", ",".join(map(str, c["first_bins"])), f"{c['sxx_over_syy']:.2f}",
+                     f"{c['f_max']:.2f}", f"{c['f_max'] ** -0.5:.2f}",
+                     "-" if c["f_over_fmax_grown_min"] is None else f"{c['f_over_fmax_grown_min']:.2f}",
+                     f"{c['half_fmax_from_deg']:.0f}") for r, c in zip(runs, cones)]),
+             "",
+             (f"Tension, seed 1: the first growth's stress gives sxx / syy = {_span(c['sxx_over_syy'] for c in cones)}, "
+              f"Eq. 2's mean-field ratio at its maximum f_max = {_span(f)}, so the first bond to crack carries "
+              f"{_span([x ** -0.5 for x in f], '{:.1f}')} times the mean-field force; every bin grown by the peak has "
+              f"f / f_max >= {min(c['f_over_fmax_grown_min'] for c in cones if c['f_over_fmax_grown_min'] is not None):.2f}; "
+              + ("no bin within 40 degrees of the horizontal (bins 5 .. 12) grows by the peak"
+                 if not near_horizontal else f"bins {near_horizontal}, within 40 degrees of the horizontal, grow by the peak")
+              + f". Compression, 1/s: first growth in bins {_deg(comp['first_bins'])}, f_max in bin {comp['f_max_bin']}.")]
+    return "\n" + "\n".join(lines) + "\n"
+
+
+def _pct_of_release(r):
+    b = _books(r)
+    return f"{100 * b['balance_minus_release'] / b['stiffness_drop_release']:+.1f} %"
+
+
+@block("fracture_energy_friction", "fracture_dem")
+def fracture_energy_friction(e):
+    return (", ".join(f"{_pct_of_release(_tension(e, rate))} ({rate:g}/s)" for rate in TENSION_RATES)
+            + f" in tension, {_pct_of_release(_other(e, 'brazilian', 1.0))} in the Brazilian disk")
+
+
+def _ratio_ws(r):
+    b = _books(r)
+    return b["work_balance"] / b["surface_energy"]
+
+
+@block("fracture_energy_ratio", "fracture_dem")
+def fracture_energy_ratio(e):
+    return f"{_span((_ratio_ws(_tension(e, r)) for r in TENSION_RATES), '{:.1f}')} times"
+
+
+@block("fracture_energy_threshold", "fracture_dem")
+def fracture_energy_threshold(e):
+    v = e["values"]
+    return (f"{v['threshold_energy_over_charge_median']:.2f} times that charge (median over the "
+            f"{_tension(e, 1.0)['bonds']} bonds of seed 1, from the bonds' GN and k_n: 1/2 F^2 / k_n at f = 1 against "
+            f"4 T (alpha - beta0) R, `fracture_analysis.threshold_energy_over_charge`)")
+
+
+@block("fracture_energy_vmax", "fracture_dem")
+def fracture_energy_vmax(e):
+    return (f"with v_max ten times higher the ratio falls to {_ratio_ws(_tension(e, 1.0, 1, 3.0)):.1f} (1/s) and "
+            f"{_ratio_ws(_tension(e, 100.0, 1, 3.0)):.1f} (100/s). The kinetic energy radiated by the snapping bonds "
+            f"is not in either route (it is K: {_tension(e, 1.0)['kinetic_j_per_m']:.2f} J/m at the end of the 1/s run)")
+
+
+@block("fracture_bands", "fracture_dem")
+def fracture_bands(e):
+    w = lambda r: f"{r['band_width_diameters']:g}"
+    ten = [w(_tension(e, r)) for r in TENSION_RATES] + [w(_tension(e, 1.0, s)) for s in (2, 3)]
+    allw = [_tension(e, r)["band_width_diameters"] for r in TENSION_RATES] + \
+        [_tension(e, 1.0, s)["band_width_diameters"] for s in (2, 3)]
+    return (f"Tension, preset 270: **{min(allw):g} to {max(allw):g} grain diameters** ({', '.join(ten[:4])} over the "
+            f"four rates, {ten[4]} and {ten[5]} on seeds 2 and 3), the slab size being the resolution: the tensile "
+            f"fracture is one rough crack across the width. Compression {w(_other(e, 'compression', 1.0))}, "
+            f"Brazilian {w(_other(e, 'brazilian', 1.0))}, spall {w(_other(e, 'spall', 200.0))} diameters "
+            f"(diffuse damage)")
+
+
+def _bend_row(label, b):
+    fmt = lambda x: "-" if x is None else f"{x:.2f}"
+    return (label, b["bonds"], fmt(b["median"]), fmt(b["max"]),
+            "-" if b["share_above_1"] is None else f"{100 * b['share_above_1']:.0f} %", b["tension_free"])
+
+
+@block("fracture_bending", "fracture_dem")
+def fracture_bending(e):
+    b = e["values"]["bending"]
+    rows = [_bend_row("the window of the first growth", b["first_growth"]), _bend_row("the window of the peak", b["peak"]),
+            _bend_row("every bond grown by the peak, at its onset", b["onset_by_peak"]),
+            _bend_row("every bond grown in the run, at its onset", b["onset_whole_run"])]
+    return ("\n" + table(("growing bonds in", "bonds", "median ratio", "largest", "share with ratio > 1",
+                          "F_n <= 0"), rows)
+            + f"\n\n(ratio = |M| (a/2) / I over F_n / a, a = 2 (alpha - beta) R_min, I = a^3 / 12, at the step whose "
+              f"loads Eq. 2 let grow, `fracture_analysis.bending_at_first_growth_and_peak`: uniaxial tension at 1/s, "
+              f"preset 270, seed 1, peak {_mpa(b['strength_pa'])} MPa; `python docs/regenerate.py --only fracture_dem`, "
+              f"{e['date']}.)\n")
+
+
+@block("fracture_bending_effect", "fracture_dem")
+def fracture_bending_effect(e):
+    b = e["values"]["bending"]
+    r = b["onset_whole_run"]["median"]
+    return (f"entered as measured, at the median growing bond (ratio {r:.2f}) the edge stress would be {1 + r:.2f} times the mean, "
+            f"Eq. 2's normal term {(1 + r) ** 2:.2f} times larger and the bond's tensile threshold force "
+            f"{1 / (1 + r):.2f} of today's; but with the crack in the middle of the cement (|y| < beta R) the intact "
+            f"fibres' second moment is 2 R^3 (alpha^3 - beta^3) / 3 and the bending stress at the crack's tip, "
+            f"where Eq. 2 acts, is {b['crack_tip_over_edge']:.3f} of the solid ligament's edge value above "
+            f"(alpha = {b['alpha']:g}, beta = beta0 = {b['beta0']:g})")
+
+
+@block("fracture_sample", "fracture_dem")
+def fracture_sample(e):
+    r = _tension(e, 1.0)
+    return f"{r['bonds']} bonds, platen to platen H = {_mm(r['height_m'])}"
