@@ -46,7 +46,7 @@ def fracture_compare_table(e):
                    "dissipated DEM / continuum (J/m)", "ratio", "first growth DEM / continuum (MPa)",
                    "first bins DEM / continuum", "rose r", "aims met"), rows)
             + f"\n\n(270 preset, seed 1; the DEM's dissipation is its work balance, the continuum's its accumulated "
-              f"fracture energy; spall: peak slab stress; {len(t)} runs, {sum(t.values()) / 60:.0f} minutes on one "
+              f"fracture energy; spall: peak slab stress; {len(t)} runs, {sum(t.values()):.0f} s on one "
               f"core; {provenance(e)}.)\n")
 
 
