@@ -174,3 +174,19 @@ def t6_dispersion(ctx):
         raise ValueError(f"python tests/test_continuum_t6.py: unexpected output:\n{out}")
     return {"per_wavelength": [2, 4, 8, 16], "phase_speed": speeds, "standing_wave_ny": [5, 10, 20, 40],
             "standing_wave": l2}
+
+
+@producer("objectivity", "python -m continuum.objectivity", expensive=True)
+def objectivity(ctx):
+    """The crack-band refinement study (continuum.objectivity.study, the function the command
+    prints): a periodic tension bar on four mesh kinds and three spacings, with and without
+    band_length; per run the peak stress and the released and surface energies."""
+    import time
+
+    from continuum import objectivity as obj
+    t = time.perf_counter()
+    rows = obj.study((1e-3, 0.5e-3, 0.25e-3), obj.MESH_KINDS, obj.Bar(), (None, 2e-3))
+    keep = ("band_length", "kind", "h", "elements", "peak_pa", "released", "surface", "damaged_rows")
+    return {"bar": {k: v for k, v in obj.Bar().__dict__.items() if isinstance(v, (int, float))},
+            "rows": [{k: (float(r[k]) if isinstance(r[k], (float, np.floating)) else r[k]) for k in keep}
+                     for r in rows], "timing": {"wall_s": time.perf_counter() - t}}

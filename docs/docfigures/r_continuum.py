@@ -114,3 +114,25 @@ def t6_dispersion_table(e):
             + table(("elements per wavelength",) + tuple(str(n) for n in v["per_wavelength"]), rows)
             + "\n\n**Convergence**: relative L2 error of a standing p-wave after a quarter period, ny = "
             + ", ".join(str(n) for n in v["standing_wave_ny"]) + f": {conv}.\n")
+
+
+@block("objectivity_table", "objectivity")
+def objectivity_table(e):
+    """The refinement study: per band length and mesh kind, the three spacings side by side."""
+    rows = e["values"]["rows"]
+    groups = {}
+    for r in rows:
+        groups.setdefault((r["band_length"], r["kind"]), []).append(r)
+    out = []
+    for (L, kind), rs in groups.items():
+        rs = sorted(rs, key=lambda r: -r["h"])
+        out.append(("none" if L is None else f"{L * 1e3:g} mm", kind, " / ".join(f"{r['h'] * 1e3:g}" for r in rs),
+                    " / ".join(f"{r['peak_pa'] / 1e6:.2f}" for r in rs),
+                    " / ".join(f"{r['released']:.2f}" for r in rs), " / ".join(f"{r['surface']:.2f}" for r in rs),
+                    " / ".join(f"{r['damaged_rows']:.1f}" for r in rs)))
+    b = e["values"]["bar"]
+    return (table(("band_length", "mesh", "h (mm)", "peak (MPa)", "released (J/m^2)", "surface (J/m^2)",
+                   "damaged element rows"), out)
+            + f"\n\n(tension bar {b['width'] * 1e3:g} x {b['height'] * 1e3:g} mm, periodic sides, T = {b['T']:g} J/m^2, "
+              f"beta0 = {b['beta0']:g} with a weak row at {b['beta_weak']:g}; energies per unit width; "
+              f"{provenance(e)}.)")
