@@ -23,13 +23,14 @@ predicted against measured speed).
 """
 import csv
 import math
+import re
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from constitutive import theory
+from constitutive import damage, theory
 
 from .errors import DEMInputError
 from .longwave import (bulk_density, eq8_moduli, long_wave_moduli, measure_tensors, random_patterns, sample_reference,
@@ -68,7 +69,6 @@ def file_patterns(path, alpha):
     (docs/continuum.md); every pattern gives a p and an s row.  DEMInputError naming the file,
     the table and the key for anything wrong."""
     from continuum.case import NAME_PATTERN, CaseError, check_damage, read_case_text
-    import re
     path = Path(path)
     try:
         raw = tomllib.loads(read_case_text(path))
@@ -99,7 +99,6 @@ def file_patterns(path, alpha):
             spec = check_damage(p, where, str(path), alpha)
         except CaseError as exc:
             raise DEMInputError(str(exc)) from None
-        from constitutive import damage
         pat = damage.from_spec(spec)
         rows += [Row(name, pat, w) for w in ("p", "s")]
     return rows

@@ -1,5 +1,6 @@
 """Blocks of docs/validation.md (the comparison against the DEM's long-wave reference)."""
 from .fmt import provenance, table
+from .p_compare import BEYOND
 from .registry import block
 
 NAMES = {"theory_paper": "the paper's theory (Eq. 8 linear, isotropic fabric, one K fitted)",
@@ -96,8 +97,6 @@ def compare_beyond(e):
     s = v["summary"]
     return (table(("pattern", "wave", "DEM long-wave (m/s)", "paper's theory / DEM", "Eq. 8 sample / DEM",
                    "law / DEM", "continuum / DEM"), out)
-            + f"\n\n(seed-1 1042 sample, `{BEYOND_FILE}`; the paper's K refitted to these six rows; law: mean error "
+            + f"\n\n(seed-1 1042 sample, `{BEYOND}`; the paper's K refitted to these six rows; law: mean error "
               f"{s['law']['mean_abs_rel_err_pct']:.2f} %, spread {s['law']['spread_pct']:.2f} %; {provenance(e)}.)")
 
-
-BEYOND_FILE = "dem_validation/beyond_paper.toml"
