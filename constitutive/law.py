@@ -311,18 +311,20 @@ def needs_bins(e, E11, E22, G12, voigt, params):
 def granular_stress_bins(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w):
     """The slow path of `granular_stress`: Griffith growth in the bins, then the stress; returns
     (S11, S22, S12, released, surface), the energies per reference area of `grow_element_cracks`."""
-    released = surface = 0.0
+    released = surface = before = 0.0
+    changed = False
     if params[P_GRIFFITH] > 0.5 and griffith_bound(voigt, e, E11, E22, G12) > 1.0:
         before = stored_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w)
         changed, surface = grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w,
                                                element_surface_energy(voigt, e, params))
         if changed:
             refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w)
-            released = before - stored_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w)
     if params[P_CLOSURE] > 0.5:
         S11, S22, S12 = closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
     else:
         S11, S22, S12 = voigt_stress(voigt, e, E11, E22, G12)
+    if changed:     # the stored energy after the growth is the returned stress's S:E/2 (`stored_energy`)
+        released = before - 0.5 * (S11 * E11 + S22 * E22 + S12 * G12)
     return S11, S22, S12, released, surface
 
 
