@@ -44,7 +44,6 @@ METHODS = ("theory_paper", "theory_sample", "law", "continuum")
 N_BINS = 36
 MAX_PATTERNS = 200            # a patterns file: each pattern costs two continuum runs
 MAX_PATTERN_BYTES = 1 << 20
-T_95 = {1: 12.706, 2: 4.303, 3: 3.182, 4: 2.776, 5: 2.571, 6: 2.447, 7: 2.365, 8: 2.306, 9: 2.262}
 
 
 @dataclass(frozen=True)
@@ -265,7 +264,8 @@ def confidence(values):
     v = np.asarray(values, dtype=np.float64)
     if v.size < 2:
         return {"mean": float(v.mean()), "ci95": None, "n": int(v.size)}
-    t = T_95.get(v.size - 1, 1.96 + 2.5 / (v.size - 1))
+    from scipy.stats import t as student_t
+    t = float(student_t.ppf(0.975, v.size - 1))
     return {"mean": float(v.mean()), "ci95": float(t * v.std(ddof=1) / math.sqrt(v.size)), "n": int(v.size)}
 
 

@@ -78,10 +78,12 @@ def test_paper_theory_follows_the_closed_form_angular_integrals():
 
 
 def test_confidence_interval_is_students_t():
-    """Three values 1, 2, 3: mean 2, sample std 1, t(0.975, 2) = 4.303: half-width 4.303/sqrt(3)."""
+    """Three values 1, 2, 3: mean 2, sample std 1; with 2 degrees of freedom Student's quantile has
+    the closed form t_p = (2p - 1) / sqrt(2 p (1 - p)), 4.3027 at p = 0.975: half-width t / sqrt(3)."""
     ci = compare.confidence([1.0, 2.0, 3.0])
     assert ci["mean"] == pytest.approx(2.0)
-    assert ci["ci95"] == pytest.approx(4.303 / math.sqrt(3), rel=1e-12)
+    t = 0.95 / math.sqrt(2 * 0.975 * 0.025)
+    assert ci["ci95"] == pytest.approx(t / math.sqrt(3), rel=1e-12)
     ens = compare.ensemble([{"errors": {"law": {"mean_abs_rel_err_pct": a, "spread_pct": a},
                                         "theory_sample": {"mean_abs_rel_err_pct": a + 5, "spread_pct": a + 1}}}
                             for a in (1.0, 2.0, 3.0)])
