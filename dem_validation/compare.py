@@ -195,19 +195,15 @@ def continuum_case(smp, material, rho, pattern_spec, wave, law_speed, tensor_fil
     """A plane-wave block (docs/continuum.md; the shipped plane_wave_p/s cases' protocol): the
     pattern in every element, the relaxed law from `tensor_file`, the sample's bulk density;
     the pulse spans about 30 elements and the run lasts until the wave has crossed the block."""
-    from .sample import bond_geometry
+    from .sample import continuum_material
     h = height_m / n_cells
     duration = 30.0 * h / law_speed
-    _, _, delta = bond_geometry(smp)
     return {
         "case": {"name": f"compare_{wave}", "description": "dem_validation compare: one pattern, one wave"},
         "mesh": {"kind": "rectangle", "x_max": 4 * h, "y_max": height_m, "nx": 4, "ny": n_cells},
         "sets": {"bottom": {"y_max": 0.0}, "top": {"y_min": height_m}},
-        "material": {"model": "granular", "density": rho, "alpha": material.alpha,
-                     "delta": float(np.mean(np.maximum(delta, material.delta_min))), "R": float(np.mean(smp.rad)),
-                     "E_b": material.E_b, "nu_b": material.nu_b, "bond_density": float(smp.info["bond_density"]),
-                     "n_theta": N_BINS, "stiffness": material.stiffness, "shear": True, "damage": pattern_spec,
-                     "griffith": "off", "stiffness_model": "relaxed", "relaxed_tensors": str(tensor_file)},
+        "material": {**continuum_material(smp, material, rho, N_BINS), "damage": pattern_spec, "griffith": "off",
+                     "stiffness_model": "relaxed", "relaxed_tensors": str(tensor_file)},
         "solver": {"t_end": 1.05 * height_m / law_speed + duration, "b1": 0.0, "b2": 0.0, "periodic": True},
         "bc": [{"set": "bottom", "type": "velocity", "component": "y" if wave == "p" else "x",
                 "function": {"kind": "pulse", "value": -0.01, "duration": duration, "rise": 0.34 * duration}},

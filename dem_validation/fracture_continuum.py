@@ -35,15 +35,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from constitutive.fabric import bond_angles, orientation_weights
-
 from .errors import DEMInputError, UnstableRunError
 from .fracture import FractureResult, FractureSettings, _check_duration, _load, _Recorder, layered_setup
 from .fracture_analysis import band_width
 from .fracture_run import N_BINS, smooth_ramp
 from .fracture_spall import end_rose, slab_curve
 from .materials import Material
-from .sample import Sample, bond_geometry, sample_window
+from .sample import Sample, continuum_material, sample_window
 
 RAMP_POINTS = 33          # the (1 - cos) ramp as a piecewise-linear table of this many points
 
@@ -62,14 +60,9 @@ class ContinuumSettings:
 
 
 def granular_material(smp: Sample, material: Material, rho, beta0, closure=False):
-    """The case's [material] table from the sample and the DEM's material (nothing fitted)."""
-    _, _, delta = bond_geometry(smp)
-    weights = orientation_weights(bond_angles(smp.pos, smp.bonds, smp.width), N_BINS)
-    return {"model": "granular", "density": float(rho), "alpha": material.alpha,
-            "delta": float(np.mean(np.maximum(delta, material.delta_min))), "R": float(np.mean(smp.rad)),
-            "E_b": material.E_b, "nu_b": material.nu_b, "bond_density": float(smp.info["bond_density"]),
-            "fabric_weights": weights.tolist(), "n_theta": N_BINS, "stiffness": material.stiffness, "shear": True,
-            "damage": {"kind": "isotropic", "beta0": float(beta0)},
+    """The case's [material] table from the sample and the DEM's material (nothing fitted:
+    `sample.continuum_material`), isotropic initial damage beta0 and the DEM's crack growth."""
+    return {**continuum_material(smp, material, rho, N_BINS), "damage": {"kind": "isotropic", "beta0": float(beta0)},
             "griffith": {"T": material.T, "v_max": material.v_max, "dbeta_max": material.dbeta_max},
             "crack_closure": bool(closure)}
 

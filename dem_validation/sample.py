@@ -301,3 +301,19 @@ def sample_statistics(smp: Sample):
         "mean_centre_distance": float(np.mean(d)),
     }
 
+
+
+def continuum_material(smp: Sample, material: Material, rho, n_theta):
+    """A continuum case's granular [material] constants taken from a sample and the DEM's
+    material, nothing fitted: bulk density rho, alpha, the mean half-gap over R (floored at
+    delta_min, as the DEM's stiffnesses), the mean radius, E_b, nu_b, the bond density, the
+    measured orientation fabric on n_theta bins, the stiffness model, bond shear on.  Callers add
+    the damage and the crack growth (dem_validation.compare, dem_validation.fracture_continuum)."""
+    from constitutive.fabric import bond_angles, orientation_weights
+    _, _, delta = bond_geometry(smp)
+    weights = orientation_weights(bond_angles(smp.pos, smp.bonds, smp.width), n_theta)
+    return {"model": "granular", "density": float(rho), "alpha": material.alpha,
+            "delta": float(np.mean(np.maximum(delta, material.delta_min))), "R": float(np.mean(smp.rad)),
+            "E_b": material.E_b, "nu_b": material.nu_b, "bond_density": float(smp.info["bond_density"]),
+            "fabric_weights": weights.tolist(), "n_theta": int(n_theta), "stiffness": material.stiffness,
+            "shear": True}
