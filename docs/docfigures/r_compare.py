@@ -83,8 +83,10 @@ def readme_compare(e):
             f"{f(tp['spread_pct'])}; Eq. 8 from the sample with nothing fitted {f(ts['mean_abs_rel_err_pct'])} and "
             f"{f(ts['spread_pct'])}. The law is calibrated on random damage patterns of the same sample only. "
             f"The 270-disk sample: law {s270['law']['mean_abs_rel_err_pct']:.2f} % / "
-            f"{s270['law']['spread_pct']:.2f} %. Wall time of the five-seed comparison (building the samples, the "
-            f"law's tensors, the statics and {n * s['rows']} continuum runs on 2 workers): {v['timing']['1042']:.0f} s.")
+            f"{s270['law']['spread_pct']:.2f} %. Wall time of the five-seed comparison (the statics and "
+            f"{n * s['rows']} continuum runs on 2 workers; the samples and the law's tensors "
+            f"{'measured' if min(p['wall_s']['tensors'] for p in s['per_sample']) > 1.0 else 'reloaded from its output folder'}"
+            f"): {v['timing']['1042']:.0f} s; one sample stage by stage: `python bench/bench_compare.py`.")
 
 
 @block("compare_beyond", "dem_compare_beyond")
