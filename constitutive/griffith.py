@@ -102,15 +102,43 @@ def grow_crack_subcycled(beta, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max
     """
     k_n, k_s, k_b = model_stiffnesses(stiffness, alpha, beta, R_i, R_j, d, E, nu)
     nan = math.nan
-    beta, n_sub, k_n, k_s, k_b = grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d,
-                                                           E, nu, T, v_max, dbeta_max, stiffness, nan, nan, nan,
-                                                           NO_TABLE)
+    beta, n_sub, k_n, k_s, k_b, _ = grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d,
+                                                              E, nu, T, v_max, dbeta_max, stiffness, nan, nan, nan,
+                                                              NO_TABLE, 0.0, 0.0, 0.0, 0.0)
     return beta, n_sub
 
 
 @njit(cache=True, error_model="numpy", inline="always")
+def crack_band_factor(r, lam, beta, beta_c, k_n, k_nc, alpha):
+    """The crack band's surface-energy factor T_eff / T of a bin at crack beta (docs/model.md
+    section 6): an R-curve that turns Eq. 2's brittle drop into a bilinear softening of the bond
+    force F with r times the drop's work, at Eq. 2's own strength.
+
+    From the bin's initial crack beta_c (normal stiffness k_nc, threshold force F_c at stretch
+    u_c) the crack grows as Eq. 2 has it (factor 1: unstable at held stretch, the brittle drop)
+    until the stiffness ratio s = k_n / k_nc reaches lam; there it arrests at F = lam F_c, and
+    beyond it Eq. 2's equilibrium f = 1 traces a tail, linear in the crack opening
+    u - F / k_nc, down to F = 0 at an opening omega u_c with lam (omega - lam) = r - 1, so the
+    work of the force through failure is r x 1/2 F_c u_c.  On the tail F / F_c = phi = s X,
+        X = u / u_c = lam (1 + (1 - lam) / omega) / (s + lam (1 - s) / omega),
+    and, Eq. 2's ratio being f ~ beta F^2 / (T (alpha - beta)^2) (`griffith_force_coefficients`),
+        T_eff / T = (beta / beta_c) ((alpha - beta_c) / (alpha - beta))^2 phi^2,
+    floored at 1 (growth never cheaper than Eq. 2's threshold).  r <= 1: the brittle drop."""
+    if r <= 1.0 or beta <= beta_c or beta_c <= 0.0 or k_nc <= 0.0 or beta >= alpha:
+        return 1.0
+    s = k_n / k_nc
+    if s > lam:
+        return 1.0
+    omega = lam + (r - 1.0) / lam
+    phi = s * lam * (1.0 + (1.0 - lam) / omega) / (s + lam * (1.0 - s) / omega)
+    q = (alpha - beta_c) / (alpha - beta)
+    g = beta / beta_c * q * q * phi * phi
+    return g if g > 1.0 else 1.0
+
+
+@njit(cache=True, error_model="numpy", inline="always")
 def grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
-                              stiffness, k0n, k0s, k0b, table):
+                              stiffness, k0n, k0s, k0b, table, band_r, band_tail, beta_c, k_nc):
     """`grow_crack_subcycled` for a caller that already holds the bond's stiffnesses (k_n, k_s, k_b)
     at beta (a solver's cache): a bond below the threshold costs one Eq.-2 ratio without division
     and no stiffness evaluation (this function is small, so a caller's loop over bonds or bins inlines it; the
@@ -119,26 +147,39 @@ def grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j
     (k0n, k0s, k0b) when the caller keeps them (NaN otherwise) and the bond's `bond.fibre_table`
     when it holds one (bond.NO_TABLE otherwise).
 
-    Returns (beta_new, n_substeps, k_n, k_s, k_b), the stiffnesses at beta_new (zero once severed),
-    so the caller's cache needs no second evaluation."""
+    band_r > 0 (the continuum's crack band, `crack_band_factor`; the DEM passes 0): the surface
+    energy is T x crack_band_factor(band_r, band_tail, beta, beta_c, k_n, k_nc, alpha), re-evaluated every
+    sub-step; the threshold test with T comes first (T_eff >= T, so a bin below it is below).
+
+    Returns (beta_new, n_substeps, k_n, k_s, k_b, charged), the stiffnesses at beta_new (zero once
+    severed), so the caller's cache needs no second evaluation, and charged = sum over the
+    sub-steps of T_eff x their growth (T (beta_new - beta) without a crack band)."""
     R = min(R_i, R_j)
     p, q = bond_griffith_terms(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)
     if not (p > q and q > 0.0):          # f = p / q <= 1, or severed
-        return beta, 0, k_n, k_s, k_b
-    return subcycled_growth(p / q, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
-                            stiffness, k0n, k0s, k0b, table)
+        return beta, 0, k_n, k_s, k_b, 0.0
+    f = p / q
+    if band_r > 0.0:
+        f /= crack_band_factor(band_r, band_tail, beta, beta_c, k_n, k_nc, alpha)
+        if f <= 1.0:
+            return beta, 0, k_n, k_s, k_b, 0.0
+    return subcycled_growth(f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
+                            stiffness, k0n, k0s, k0b, table, band_r, band_tail, beta_c, k_nc)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
 def subcycled_growth(f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
-                     stiffness, k0n, k0s, k0b, table):
+                     stiffness, k0n, k0s, k0b, table, band_r, band_tail, beta_c, k_nc):
     """The sub-steps of `grow_crack_from_stiffness` from a bond whose Eq.-2 ratio f > 1: each grows
     beta at the rate law by at most dbeta_max (the rest of the step in one sub-step when that is
-    less, the common case, with no division), then re-evaluates the stiffnesses and the ratio."""
+    less, the common case, with no division), then re-evaluates the stiffnesses and the ratio
+    (with a crack band, at the new T_eff).  Returns (beta, n_sub, k_n, k_s, k_b, charged)."""
     R = min(R_i, R_j)
     inv_R = 1.0 / R
     t = 0.0
     n_sub = 0
+    t_eff = T * crack_band_factor(band_r, band_tail, beta, beta_c, k_n, k_nc, alpha) if band_r > 0.0 else T
+    charged = 0.0
     while True:
         rate = crack_growth_rate(f, v_max) * inv_R  # d(beta)/dt
         left = dt - t
@@ -151,12 +192,15 @@ def subcycled_growth(f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E
             t += dbeta_max / rate
         n_sub += 1
         if beta >= alpha:
-            return alpha, n_sub, 0.0, 0.0, 0.0
+            return alpha, n_sub, 0.0, 0.0, 0.0, charged + t_eff * (alpha - before)
+        charged += t_eff * (beta - before)
         k_n, k_s, k_b = stiffnesses_after_growth(stiffness, alpha, before, beta, k_n, k_s, k_b, R_i, R_j, d, E, nu,
                                                  k0n, k0s, k0b, table)
         if t >= dt:
             break
-        f = bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)
+        if band_r > 0.0:
+            t_eff = T * crack_band_factor(band_r, band_tail, beta, beta_c, k_n, k_nc, alpha)
+        f = bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, t_eff)
         if f <= 1.0:
             break
-    return beta, n_sub, k_n, k_s, k_b
+    return beta, n_sub, k_n, k_s, k_b, charged

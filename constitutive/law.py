@@ -30,10 +30,12 @@ State per element (structure of arrays, float64, C-contiguous):
     beta   (n_el, n_theta)      crack half-width over R per bin
     voigt  (n_el, 9)            C11, C22, C33, C12, C13, C23 of S = C [E11, E22, 2 E12], then the
                                 Griffith bound's A, B: everything the fast path reads, in one row;
-                                then (V_TFAC) the element's surface-energy factor T_e / T (1, or the
-                                crack-band regularisation's L / h_e: `GranularLaw.scale_surface_energy`)
+                                then (V_TFAC) the element's crack-band ratio r = max(1, L / h_e), 0
+                                without a crack band (`GranularLaw.set_crack_band`)
     kbins  (n_el, 2 n_theta)    k_n then k_s per bin (a cache for the bin loops); `GranularLaw.bound`
-                                is the same array (the name the continuum's kernels pass it by)
+                                is the same array (the name the continuum's kernels pass it by); with
+                                a crack band (n_el, 4 n_theta): then each bin's initial crack beta_c
+                                and its normal stiffness there (`griffith.crack_band_factor`)
 """
 import math
 from dataclasses import dataclass
@@ -52,16 +54,17 @@ from .theory import BondFabric
 # P_KN0, P_KS0, P_KB0: the intact bond's stiffnesses (a closed crack carries k_n0; the growth starts from them)
 # P_MODULI holds the moduli model's code (MODULI_AFFINE / MODULI_RELAXED), P_RELAXED_AT where the
 # relaxed tensors' block (nonaffine.pack_tensors) starts in params (0: none)
+# P_BAND_TAIL: the crack band's tail start lam (`griffith.crack_band_factor`)
 (P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_STIFFNESS, P_DELTA,
- P_KN0, P_KS0, P_KB0, P_MODULI, P_RELAXED_AT) = range(19)
-N_PARAMS = 19
+ P_KN0, P_KS0, P_KB0, P_MODULI, P_RELAXED_AT, P_BAND_TAIL) = range(20)
+N_PARAMS = 20
 # params[N_PARAMS:]: with the "exact" stiffness model, the representative bond's `bond.fibre_table`
 # (the crack growth reads Eq. 1 from it: one table lookup per sub-step instead of an arcsine and
 # an arctangent); empty for "linear".  Then, with "relaxed" moduli, the tensors' block.
 MODULI_AFFINE = 0.0
 MODULI_RELAXED = 1.0
 MODULI_MODELS = {"affine": MODULI_AFFINE, "relaxed": MODULI_RELAXED}
-# the voigt row: 6 moduli, the Griffith bound's A and B, then the element's factor on T
+# the voigt row: 6 moduli, the Griffith bound's A and B, then the element's crack-band ratio
 V_TFAC = 8
 N_VOIGT = 9
 
@@ -70,18 +73,25 @@ N_VOIGT = 9
 class GriffithParams:
     """Crack growth: T surface energy (J/m^2), v_max growth speed (m/s), dbeta_max sub-step size;
     band_length (m, optional) the crack-band regularisation's length L: an element of size h_e
-    then has T_e = T L / h_e (docs/model.md section 6; the solver sets h_e,
-    `GranularLaw.scale_surface_energy`)."""
+    < L then softens along an R-curve that makes its cracks dissipate L / h_e times the brittle
+    drop's work, at the same strength (`griffith.crack_band_factor`; docs/model.md section 6; the
+    solver sets h_e, `GranularLaw.set_crack_band`); band_tail (lam) the fraction of the
+    threshold force at which the brittle drop arrests and the tail that carries the extra work
+    starts (below 3/4: bins in parallel on a tail at lam F_c carry at most 4/3 lam of the
+    element's brittle strength, so the strength stays Eq. 2's)."""
     T: float
     v_max: float
     dbeta_max: float = 0.01
     band_length: float = None
+    band_tail: float = 0.25
 
     def __post_init__(self):
         for k in ("T", "v_max", "dbeta_max") + (("band_length",) if self.band_length is not None else ()):
             v = getattr(self, k)
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"griffith.{k} must be a positive number, got {v!r}")
+        if not (np.isfinite(self.band_tail) and 0.0 < self.band_tail < 0.75):
+            raise ValueError(f"griffith.band_tail must lie in (0, 0.75), got {self.band_tail!r}")
 
 
 def elastic_voigt(E, nu):
@@ -121,7 +131,7 @@ def refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w):
     n = cs.shape[0]
     scale = params[P_NB] * params[P_D] * params[P_D]
     alpha, R, d = params[P_ALPHA], params[P_R], params[P_D]
-    E_b, nu_b, T = params[P_EB], params[P_NUB], params[P_T] * voigt[e, V_TFAC]
+    E_b, nu_b, T = params[P_EB], params[P_NUB], params[P_T]      # a crack band only raises T: the bound holds
     c11 = c22 = c33 = c12 = c13 = c23 = 0.0
     for k in range(n):
         kn, ks = kbins[e, k], kbins[e, n + k]
@@ -218,20 +228,21 @@ def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
 
 
 @njit(cache=True, error_model="numpy")
-def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, T):
-    """Step 3 of the constitutive cycle: Griffith growth (Eq. 2, subcycled, surface energy T: the
-    element's own, `element_surface_energy`) in every bin of e, from the cached bin stiffnesses; a
+def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, r):
+    """Step 3 of the constitutive cycle: Griffith growth (Eq. 2, subcycled, surface energy T; with
+    the element's crack-band ratio r > 0 the R-curve `griffith.crack_band_factor` from each bin's
+    initial crack, kbins' last two blocks) in every bin of e, from the cached bin stiffnesses; a
     bin that grows gets its new stiffnesses in kbins (so only the moduli sum is left to refresh:
     `refresh_moduli`).  Returns (changed, surface): whether any beta changed, and per unit
-    reference area the surface energy the growth was charged (`bin_surface_charge`, summed over
-    the bins); the energy it released is the drop of the stored energy at the step's strain
-    (`granular_stress_bins`).
+    reference area the surface energy the growth was charged (`bin_surface_charge` of the
+    sub-steps' T_eff x growth, summed over the bins); the energy it released is the drop of the
+    stored energy at the step's strain (`granular_stress_bins`).
 
     A bin below the threshold costs one Eq.-2 ratio (`grow_crack_from_stiffness` is inlined
     here); a severed bin has a zero ratio."""
     n = cs.shape[0]
     alpha, R, d = params[P_ALPHA], params[P_R], params[P_D]
-    E_b, nu_b, v_max, dbeta_max = params[P_EB], params[P_NUB], params[P_VMAX], params[P_DBETA]
+    E_b, nu_b, T, v_max, dbeta_max = params[P_EB], params[P_NUB], params[P_T], params[P_VMAX], params[P_DBETA]
     model, k0n, k0s, k0b = params[P_STIFFNESS], params[P_KN0], params[P_KS0], params[P_KB0]
     table = params[N_PARAMS:int(params[P_RELAXED_AT])] if params[P_MODULI] > 0.5 else params[N_PARAMS:]
     shear = 1.0 if params[P_SHEAR] > 0.5 else 0.0
@@ -241,17 +252,20 @@ def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, T)
         c, s = cs[k], sn[k]
         en = c * c * E11 + s * s * E22 + c * s * G12
         gam = shear * (-c * s * E11 + c * s * E22 + 0.5 * (c * c - s * s) * G12)
-        nb, nsub, kn, ks, _ = grow_crack_from_stiffness(beta[e, k], kbins[e, k], kbins[e, n + k], 0.0, alpha, d * en,
-                                                        d * gam, dt, R, R, d, E_b, nu_b, T, v_max, dbeta_max, model,
-                                                        k0n, k0s, k0b, table)
+        beta_c = kbins[e, 2 * n + k] if r > 0.0 else 0.0
+        k_nc = kbins[e, 3 * n + k] if r > 0.0 else 0.0
+        nb, nsub, kn, ks, _, charged = grow_crack_from_stiffness(beta[e, k], kbins[e, k], kbins[e, n + k], 0.0, alpha,
+                                                                 d * en, d * gam, dt, R, R, d, E_b, nu_b, T, v_max,
+                                                                 dbeta_max, model, k0n, k0s, k0b, table, r,
+                                                                 params[P_BAND_TAIL], beta_c, k_nc)
         if nsub > 0:
             ks *= shear
-            grown += w[k] * (nb - beta[e, k])
+            grown += w[k] * charged
             beta[e, k] = nb
             kbins[e, k] = kn
             kbins[e, n + k] = ks
             changed = True
-    return changed, bin_surface_charge(grown, T, R, params[P_NB])
+    return changed, bin_surface_charge(grown, 1.0, R, params[P_NB])
 
 
 @njit(cache=True, inline="always")
@@ -261,13 +275,6 @@ def bin_surface_charge(dbeta, T, R, n_b):
     -beta R .. beta R (length 2 beta R; Eq. 2's c = beta R is its half-length), so 4 T R dbeta a
     bond, the convention of the DEM's energy books (dem_validation.fracture_run)."""
     return 4.0 * T * R * n_b * dbeta
-
-
-@njit(cache=True, inline="always")
-def element_surface_energy(voigt, e, params):
-    """Element e's surface energy T_e = T x its factor voigt[e, V_TFAC] (1, or L / h_e with the
-    crack-band regularisation)."""
-    return params[P_T] * voigt[e, V_TFAC]
 
 
 @njit(cache=True)
@@ -315,8 +322,7 @@ def granular_stress_bins(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, s
     changed = False
     if params[P_GRIFFITH] > 0.5 and griffith_bound(voigt, e, E11, E22, G12) > 1.0:
         before = stored_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w)
-        changed, surface = grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w,
-                                               element_surface_energy(voigt, e, params))
+        changed, surface = grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, voigt[e, V_TFAC])
         if changed:
             refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w)
     if params[P_CLOSURE] > 0.5:
@@ -407,6 +413,7 @@ class GranularLaw:
                                                          fabric.centre_distance, fabric.E_b, fabric.nu_b)
         if griffith is not None:
             p[P_GRIFFITH], p[P_T], p[P_VMAX], p[P_DBETA] = 1.0, griffith.T, griffith.v_max, griffith.dbeta_max
+            p[P_BAND_TAIL] = griffith.band_tail
         else:
             p[P_T] = p[P_VMAX] = p[P_DBETA] = 1.0
         if p[P_STIFFNESS] == STIFFNESS_EXACT:
@@ -416,13 +423,11 @@ class GranularLaw:
             p = np.concatenate([p, pack_tensors(relaxed)])
         self.params = p
         self.voigt = np.zeros((beta.shape[0], N_VOIGT))
-        self.voigt[:, V_TFAC] = 1.0
         self.kbins = np.zeros((beta.shape[0], 2 * n_theta))
         self.bound = self.kbins
         _refresh_all(self.beta, self.voigt, self.kbins, self.params, self.cos, self.sin, self.weights)
         intact = np.zeros((1, n_theta))
         v1, b1 = np.zeros((1, N_VOIGT)), np.zeros((1, 2 * n_theta))
-        v1[0, V_TFAC] = 1.0
         refresh_element(0, intact, v1, b1, self.params, self.cos, self.sin, self.weights)
         self.voigt_max = _voigt_matrix(v1[0])
         # every moduli the law can reach lie below one of these (damage only softens each tangent)
@@ -434,14 +439,20 @@ class GranularLaw:
     def n_elements(self):
         return self.beta.shape[0]
 
-    def scale_surface_energy(self, factor):
-        """Give every law point its own surface energy T_e = T x factor (n_elements values > 0:
-        the crack-band regularisation's L / h_e) and refresh the Griffith bounds that depend on it."""
-        factor = np.asarray(factor, dtype=np.float64)
-        if factor.shape != (self.n_elements,) or not np.all(np.isfinite(factor) & (factor > 0)):
-            raise ValueError(f"the surface-energy factors must be {self.n_elements} positive numbers")
-        self.voigt[:, V_TFAC] = factor
-        _refresh_all(self.beta, self.voigt, self.kbins, self.params, self.cos, self.sin, self.weights)
+    def set_crack_band(self, ratio):
+        """The crack band (`griffith.crack_band_factor`): every law point's ratio L / h_e
+        (n_elements values > 0), stored as r = max(1, L / h_e) (an element larger than L keeps the
+        brittle drop: it dissipates more than L's band would, docs/model.md section 6), and each
+        bin's current crack and normal stiffness as the R-curve's start (kbins grows to 4 n_theta
+        columns).  Returns the number of law points with L / h_e < 1."""
+        ratio = np.asarray(ratio, dtype=np.float64)
+        if ratio.shape != (self.n_elements,) or not np.all(np.isfinite(ratio) & (ratio > 0)):
+            raise ValueError(f"the crack-band ratios L / h_e must be {self.n_elements} positive numbers")
+        n = self.n_theta
+        self.voigt[:, V_TFAC] = np.maximum(ratio, 1.0)
+        self.kbins = np.ascontiguousarray(np.concatenate([self.kbins[:, :2 * n], self.beta, self.kbins[:, :n]], axis=1))
+        self.bound = self.kbins
+        return int(np.count_nonzero(ratio < 1.0))
 
 
 def check_relaxed(relaxed: NonAffineTensors, fabric: BondFabric, n_theta, crack_closure):

@@ -26,12 +26,16 @@ import numpy as np
 from constitutive import damage, law, theory
 
 from . import bcs, materials, mesh as mesh_mod
-from .solver import Solver
+from .solver import InstabilityError, Solver
 
 FABRIC = theory.BondFabric(alpha=0.5, delta=0.1, R=0.5e-3, E_b=5e9, nu_b=0.2,
                            bond_density=5.58 * 0.78 / (2 * np.pi * 0.5e-3 ** 2))
 RHO = 2070.0
 MESH_KINDS = ("diagonal", "crossed", "rotated", "jittered")
+END_STRAIN = 15.0                          # the bar's final strain over the intact threshold strain
+SETTLED_STRAIN = 2.0                       # ... or the released energy settled over this much pull
+SPACINGS = (1e-3, 0.5e-3, 0.25e-3, 0.125e-3)   # the refinement study's element sizes h
+BAND_LENGTHS = (None, 2e-3)                # without and with the crack band (L: docs/model.md section 6)
 
 
 @dataclass(frozen=True)
@@ -98,9 +102,13 @@ def bar_mesh(kind, bar: Bar, h, folder=None):
 
 
 def run_bar(msh, bar: Bar, h):
-    """Pull the bar to 2.5x the intact threshold strain, or until the mean axial stress has fallen
-    below 5 % of its peak (the band has cut the bar); returns dict(peak_pa, released, surface
-    (J/m^2, per unit width), elements, steps, damaged_rows (the height of the damaged zone over h))."""
+    """Pull the bar to END_STRAIN times the intact threshold strain eps_c (far enough for a crack
+    band's tail, which opens its bins to ~L / band_tail times the threshold stretch, to cut the
+    bar), or until the released energy has grown by less than 0.1 % over the last SETTLED_STRAIN
+    eps_c of pull (a brittle band has cut the bar: stop before its severed elements fold), or until
+    a severed element folds (InstabilityError: the energies of the last check are kept and `stop`
+    says so).  Returns dict(peak_pa, released, surface (J/m^2, per unit width), elements, steps,
+    damaged_rows (the height of the damaged zone over h), end_strain (over eps_c), stop)."""
     cen = msh.centroids()
     weak = np.abs(cen[:, 1] - 0.5 * bar.height) < 0.5 * h
     beta = np.tile(damage.isotropic(bar.beta0).bins(36)[1], (msh.n_elements, 1))
@@ -108,12 +116,10 @@ def run_bar(msh, bar: Bar, h):
     g = law.GriffithParams(T=bar.T, v_max=bar.v_max, dbeta_max=0.01, band_length=bar.band_length)
     gl = law.GranularLaw(FABRIC, msh.n_elements, beta, n_theta=36, griffith=g)
     sim = Solver(msh, materials.Granular(gl, RHO), periodic=True)
-    # the threshold strain of the intact, unregularised elements (f = A eps^2 in the vertical bins)
+    # the threshold strain of the intact elements (f = A eps^2 in the vertical bins)
     intact = law.GranularLaw(FABRIC, 1, damage.isotropic(bar.beta0), n_theta=36,
                              griffith=law.GriffithParams(T=bar.T, v_max=bar.v_max))
     eps_c = 1.0 / math.sqrt(intact.voigt[0, 6])
-    if bar.band_length is not None:
-        eps_c *= math.sqrt(max(1.0, bar.band_length / h))
     y = msh.X[:, 1]
     bottom, top = np.nonzero(y < 1e-9 * bar.height)[0], np.nonzero(y > bar.height * (1 - 1e-9))[0]
     for comp in "xy":
@@ -122,21 +128,31 @@ def run_bar(msh, bar: Bar, h):
     v = bar.strain_rate * bar.height
     t_rise = 2.0 * bar.height / sim.c_max * 4
     sim.velocity_bc(top, "y", bcs.ramp(v, t_rise))
-    t_end = 2.5 * eps_c / bar.strain_rate + 0.5 * t_rise
+    t_end = END_STRAIN * eps_c / bar.strain_rate + 0.5 * t_rise
+    window = SETTLED_STRAIN * eps_c / bar.strain_rate
     area = sim.area
     peak = 0.0
+    books = []                      # (t, released, surface) every 10 steps
+    stop = "end strain"
     sim.run(0.0)
-    while sim.t < t_end:
-        sim.advance(10)
-        stress = float(np.sum(area * sim.cauchy_stress()[:, 1]) / np.sum(area))
-        peak = max(peak, stress)
-        if stress < 0.05 * peak:     # the band has cut the bar: stop before severed elements distort
-            break
-    e = sim.energies()
+    try:
+        while sim.t < t_end:
+            sim.advance(10)
+            peak = max(peak, float(np.sum(area * sim.cauchy_stress()[:, 1]) / np.sum(area)))
+            e = sim.energies()
+            books.append((sim.t, e["released"], e["surface"]))
+            past = [b for b in books if b[0] <= sim.t - window]
+            if past and books[-1][1] > 0 and books[-1][1] - past[-1][1] < 1e-3 * books[-1][1]:
+                stop = "released settled"
+                break
+    except InstabilityError as exc:   # a severed element folds: the energies of the last good check
+        stop = f"stopped: {exc}"
     grown = law.damage_scalar(gl) - law.damage_scalar(gl).min()
     rows = cen[grown > 0.5 * grown.max(), 1] if grown.max() > 0 else np.zeros(1)
-    return {"peak_pa": peak, "released": e["released"] / bar.width, "surface": e["surface"] / bar.width,
-            "elements": msh.n_elements, "steps": sim.step, "damaged_rows": float(np.ptp(rows) / h + 1)}
+    t, released, surface = books[-1]
+    return {"peak_pa": peak, "released": released / bar.width, "surface": surface / bar.width,
+            "elements": msh.n_elements, "steps": sim.step, "damaged_rows": float(np.ptp(rows) / h + 1),
+            "end_strain": (t - 0.5 * t_rise) * bar.strain_rate / eps_c, "stop": stop}
 
 
 def study(spacings, kinds, bar: Bar, lengths):
@@ -153,19 +169,19 @@ def study(spacings, kinds, bar: Bar, lengths):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m continuum.objectivity", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true", help="two spacings only")
+    ap.add_argument("--quick", action="store_true", help="the two coarsest spacings only")
     a = ap.parse_args(argv)
-    spacings = (1e-3, 0.5e-3) if a.quick else (1e-3, 0.5e-3, 0.25e-3)
+    spacings = SPACINGS[:2] if a.quick else SPACINGS
     bar = Bar()
     print(f"tension bar {bar.width * 1e3:g} x {bar.height * 1e3:g} mm, periodic sides, rate {bar.strain_rate:g}/s, "
           f"T = {bar.T:g} J/m^2, beta0 = {bar.beta0:g}, weak row beta0 = {bar.beta_weak:g}")
     print("band_length_mm  mesh      h_mm  elements  peak_MPa  released_J/m2  surface_J/m2  released/surface  "
-          "damaged_rows")
-    for r in study(spacings, MESH_KINDS, bar, (None, 2e-3)):
+          "damaged_rows  end_strain  stop")
+    for r in study(spacings, MESH_KINDS, bar, BAND_LENGTHS):
         L = "none" if r["band_length"] is None else f"{r['band_length'] * 1e3:g}"
         print(f"{L:>14}  {r['kind']:8s}  {r['h'] * 1e3:4.2f}  {r['elements']:8d}  {r['peak_pa'] / 1e6:8.3f}  "
               f"{r['released']:13.4f}  {r['surface']:12.4f}  {r['released'] / max(r['surface'], 1e-300):16.2f}  "
-              f"{r['damaged_rows']:12.1f}")
+              f"{r['damaged_rows']:12.1f}  {r['end_strain']:10.1f}  {r['stop']}")
 
 
 if __name__ == "__main__":

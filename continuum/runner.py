@@ -140,6 +140,10 @@ def build(c):
                      initial_stress=initial_stress(c, msh, material.density))
     except mesh_mod.MeshError as exc:          # the periodic sides do not pair
         raise CaseError(f"{c['_file']}: [solver] key 'periodic': {exc}") from None
+    if sim.band_coarse:
+        print(f"warning: {c['_file']}: [material.griffith] band_length: {sim.band_coarse} law points are larger "
+              "than the crack band's length (h_e = sqrt(2 A_e) > L); they keep the brittle drop and dissipate more "
+              "than a band of width L (refine the mesh there)", file=sys.stderr)
     check_steps(c, sim)
     if pairs is not None:
         sim.contact(pairs, normals)

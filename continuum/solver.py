@@ -80,16 +80,18 @@ def _on_solver_threads(method):
 
 def band_regularisation(granular_law, area, n_points):
     """The crack-band regularisation (docs/model.md section 6): with [material.griffith]
-    band_length = L, every law point of an element of reference area A_e gets the surface energy
-    T_e = T L / h_e, h_e = sqrt(2 A_e) (the side of the square two right triangles of area A_e
-    make: the grid spacing of a "diagonal" rectangle mesh; a measure of the element's size that
-    does not depend on the band's direction), so that the energy a band of one element's width
-    dissipates per unit crack length, ~ T_e h_e, is T L whatever the mesh.  Nothing without it."""
+    band_length = L, every law point of an element of reference area A_e gets the ratio
+    L / h_e, h_e = sqrt(2 A_e) (the side of the square two right triangles of area A_e make: the
+    grid spacing of a "diagonal" rectangle mesh; a measure of the element's size that does not
+    depend on the band's direction), so that its bins soften along the R-curve of
+    `griffith.crack_band_factor` and an element band dissipates per unit crack length what a band
+    of width L would, at Eq. 2's strength.  Returns the number of law points larger than L (they
+    keep the brittle drop and dissipate more: the runner warns), 0 without a band."""
     g = granular_law.griffith
     if g is None or g.band_length is None:
-        return
+        return 0
     h = np.sqrt(2.0 * np.asarray(area, dtype=np.float64))
-    granular_law.scale_surface_energy(np.repeat(g.band_length / h, n_points))
+    return granular_law.set_crack_band(np.repeat(g.band_length / h, n_points))
 
 
 def with_balances(d):
@@ -196,8 +198,9 @@ class Solver:
                            numba.config.NUMBA_NUM_THREADS)
         # the time loop's nodal forces: one array per element chunk (= thread), summed by the node stage
         self.fT = np.zeros((self.threads, self.n_nodes, 2))
-        if material.kind == kernels.GRANULAR:
-            band_regularisation(material.law, area, self.n_points)
+        # law points larger than the crack band's length (they dissipate more than the band)
+        self.band_coarse = band_regularisation(material.law, area, self.n_points) \
+            if material.kind == kernels.GRANULAR else 0
         self.M_max = _max_p_modulus(material.voigt_max())
         self.c_max = math.sqrt(self.M_max / rho)
         # per element: the bound s_e of its largest wave modulus over the intact M_max (the step

@@ -299,10 +299,10 @@ def bond_forces(pos, vel, rot, omg, frc, trq, bidx, bflt, prm, ctr):
                     bond_griffith_ratio(un, us, kn, ks, alpha, beta, min(bflt[B_RI, b], bflt[B_RJ, b]), prm[P_EB],
                                         prm[P_NUB], prm[P_T]) > 1.0:
                 # from the cached stiffnesses, which come back at the new crack
-                beta_new, nsub, kn2, ks2, kb2 = grow_crack_from_stiffness(
+                beta_new, nsub, kn2, ks2, kb2, _ = grow_crack_from_stiffness(
                     beta, kn, ks, bflt[B_KB, b], alpha, un, us, dt, bflt[B_RI, b], bflt[B_RJ, b], bflt[B_DEFF, b],
                     prm[P_EB], prm[P_NUB], prm[P_T], prm[P_VMAX], prm[P_DBMAX], prm[P_STIFFNESS], math.nan,
-                    math.nan, math.nan, NO_TABLE)
+                    math.nan, math.nan, NO_TABLE, 0.0, 0.0, 0.0, 0.0)
                 if nsub > 0:
                     bflt[B_BETA, b] = beta_new
                     store_bond_stiffness(bflt, b, kn2, ks2, kb2, prm[P_EB], prm[P_NUB], prm[P_T])

@@ -67,22 +67,37 @@ def test_bins_severed_from_the_threshold_release_f_times_eq2s_energy(f):
     assert 1.5 < rel / surf < 3.0        # the model releases more than Eq. 2 charges (docs/model.md)
 
 
-def test_surface_energy_follows_the_element_factor():
-    """T_e = T x factor (the crack-band regularisation): the same growth charges factor times the
-    surface energy, and the threshold strain rises by sqrt(factor) (Eq. 2: sigma^2 ~ T)."""
-    fab = theory.BondFabric(alpha=0.5, delta=0.1, R=0.5e-3, E_b=5e9, nu_b=0.2, bond_density=2e5)
-    g = law.GriffithParams(T=0.5, v_max=300.0)
+def test_crack_band_arrests_the_brittle_drop_at_the_tail_start():
+    """The crack band (law.GranularLaw.set_crack_band, griffith.crack_band_factor) keeps Eq. 2's
+    threshold (the Griffith bound, hence the strength, is unchanged) and changes what follows it:
+    at a held strain 1.2 x the threshold, the unregularised vertical bins sever, the regularised
+    ones drop past band_tail and settle on the tail where it crosses u = 1.2 u_c (within one
+    sub-step of dbeta_max): the tail is the line from (u_c, lam F_c) to ((omega + 1 - lam) u_c, 0),
+    lam (omega - lam) = r - 1, and F = s k_nc u, so s = lam (omega + 1 - lam - X) / ((omega - lam) X)
+    at X = 1.2; they were charged more than T per unit growth.  L / h_e < 1 is counted and kept at
+    the brittle drop."""
+    fab = theory.BondFabric(alpha=0.5, delta=0.1, R=0.5e-3, E_b=5e9, nu_b=0.2, bond_density=2e5, stiffness="linear")
+    g = law.GriffithParams(T=0.5, v_max=300.0, dbeta_max=0.001, band_tail=0.25)
     a, b = (law.GranularLaw(fab, 1, damage.isotropic(0.05), n_theta=N_THETA, griffith=g) for _ in range(2))
-    b.scale_surface_energy(np.array([4.0]))
-    assert b.voigt[0, 6] == pytest.approx(a.voigt[0, 6] / 4.0, rel=1e-12)   # f = A eps^2, A ~ 1/T
+    assert b.set_crack_band(np.array([4.0])) == 0
+    assert b.voigt[0, 6] == a.voigt[0, 6] and b.kbins.shape == (1, 4 * N_THETA)
     eps = 1.2 / math.sqrt(a.voigt[0, 6])
-    ra, sa = grow_at_held_strain(a, np.array([0.0, eps, 0.0]), 1e-7, 1)
-    rb, sb = grow_at_held_strain(b, np.array([0.0, 2 * eps, 0.0]), 1e-7, 1)
-    assert ra > 0 and np.allclose(a.beta, b.beta, rtol=0, atol=1e-12)      # the same f in every bin
-    assert sb == pytest.approx(4.0 * sa, rel=1e-9)
-    assert rb == pytest.approx(4.0 * ra, rel=1e-9)                          # (2 eps)^2 at the same drop
+    ra, sa = grow_at_held_strain(a, np.array([0.0, eps, 0.0]), 1e-5, 200)
+    rb, sb = grow_at_held_strain(b, np.array([0.0, eps, 0.0]), 1e-5, 200)
+    vertical = np.argmax(a.beta[0])
+    assert a.beta[0, vertical] == fab.alpha                          # the brittle drop severs
+    s = b.kbins[0, vertical] / b.kbins[0, 3 * N_THETA + vertical]    # k_n / k_nc
+    ds = 0.001 / (fab.alpha - 0.05)                                  # one sub-step in s (linear model)
+    lam, omega, X = 0.25, 0.25 + 3.0 / 0.25, 1.2
+    s_tail = lam * (omega + 1 - lam - X) / ((omega - lam) * X)       # 0.2049
+    assert s_tail - ds <= s <= s_tail
+    grown = np.sum(b.weights * (b.beta[0] - 0.05))
+    assert sb > law.bin_surface_charge(grown, 0.5, fab.R, fab.bond_density) * (1 + 1e-9)
+    assert 0.0 < rb < ra
+    c = law.GranularLaw(fab, 2, damage.isotropic(0.05), n_theta=N_THETA, griffith=g)
+    assert c.set_crack_band(np.array([0.5, 2.0])) == 1 and list(c.voigt[:, law.V_TFAC]) == [1.0, 2.0]
     with pytest.raises(ValueError, match="positive"):
-        b.scale_surface_energy(np.array([0.0]))
+        c.set_crack_band(np.array([0.0, 1.0]))
 
 
 def test_tensile_wave_residual_converges_with_dt():

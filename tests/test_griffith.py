@@ -96,3 +96,60 @@ def test_growth_rate_law():
     assert griffith.crack_growth_rate(1.0, VMAX) == 0.0
     assert griffith.crack_growth_rate(2.0, VMAX) == pytest.approx(0.5 * VMAX)
     assert griffith.crack_growth_rate(5.0, VMAX) == pytest.approx(0.8 * VMAX)
+
+
+def _pull_through(r, lam, model, beta0=0.05):
+    """A bond pulled quasi-statically (a long step: each growth runs in sub-steps of 1e-5 until f <= 1)
+    from 0.9 u_c to past the tail's end; returns (u_c, F_c, stretches, forces, betas)."""
+    d = 2.2 * R
+    kn, ks, kb = bond.model_stiffnesses(model, ALPHA, beta0, R, R, d, E, NU)
+    c0, _ = griffith.griffith_constants(R, E, NU, T)
+    F_c = (ALPHA - beta0) / math.sqrt(c0 * beta0)      # f = c0 beta F^2 / (alpha - beta)^2 = 1
+    u_c = F_c / kn
+    omega = lam + (r - 1.0) / lam if r > 1.0 else 1.0
+    steps = int(1000 * (omega + 1.0))      # increments of u_c / 1000
+    us = [u_c * (0.9 + (omega + 1.0) * i / steps) for i in range(steps + 1)]
+    beta, k, F, B = beta0, (kn, ks, kb), [], []
+    for u in us:
+        nb, _, k1, k2, k3, _ = griffith.grow_crack_from_stiffness(
+            beta, k[0], k[1], k[2], ALPHA, u, 0.0, 1.0, R, R, d, E, NU, T, VMAX, 1e-5, model,
+            math.nan, math.nan, math.nan, bond.NO_TABLE, r, lam, beta0, kn)
+        beta, k = nb, (k1, k2, k3)
+        F.append(k[0] * u)
+        B.append(beta)
+    return u_c, F_c, us, F, B
+
+
+@pytest.mark.parametrize("model", [bond.STIFFNESS_EXACT, bond.STIFFNESS_LINEAR])
+@pytest.mark.parametrize("r", [1.0, 4.0, 16.0])
+def test_crack_band_tail_keeps_the_strength_and_scales_the_work(model, r):
+    """The crack band's R-curve (griffith.crack_band_factor) on one bond pulled quasi-statically:
+    the peak force is Eq. 2's threshold F_c whatever r; the brittle drop arrests at lam F_c; the
+    work of the force through severance is r x 1/2 F_c u_c (the bilinear law's area, worked out
+    by hand: 1/2 F_c u_c + 1/2 lam F_c u_c (omega - lam), lam (omega - lam) = r - 1); r = 1 is
+    the brittle drop at u_c (no tail)."""
+    lam = 0.25
+    u_c, F_c, us, F, B = _pull_through(r, lam, model)
+    assert max(F) == pytest.approx(F_c, rel=2e-3)
+    assert B[-1] == ALPHA                                          # severed by the end
+    work = 0.5 * F[0] * us[0] + sum(0.5 * (F[i] + F[i + 1]) * (us[i + 1] - us[i]) for i in range(len(us) - 1))
+    assert work == pytest.approx(r * 0.5 * F_c * u_c, rel=0.02)
+    after = [(f, u / u_c) for f, u in zip(F, us) if u > 1.001 * u_c]
+    if r > 1.0:                 # the tail: the line from (u_c, lam F_c) to ((omega + 1 - lam) u_c, 0)
+        omega = lam + (r - 1.0) / lam
+        line = [max(0.0, lam * F_c * (omega + 1.0 - lam - x) / (omega - lam)) for _, x in after]
+        assert max(abs(f - g) for (f, _), g in zip(after, line)) < 0.01 * F_c
+    else:
+        assert max(f for f, _ in after) == 0.0
+
+
+def test_crack_band_factor_is_one_before_the_tail():
+    """No crack band (r <= 1), no growth yet (beta <= beta_c), or above the tail's start (s > lam):
+    Eq. 2's own surface energy; on the tail the factor exceeds 1 and grows as the bond softens."""
+    kc = 1e9
+    assert griffith.crack_band_factor(1.0, 0.25, 0.3, 0.05, 0.1 * kc, kc, ALPHA) == 1.0
+    assert griffith.crack_band_factor(4.0, 0.25, 0.05, 0.05, kc, kc, ALPHA) == 1.0
+    assert griffith.crack_band_factor(4.0, 0.25, 0.1, 0.05, 0.5 * kc, kc, ALPHA) == 1.0
+    f = [griffith.crack_band_factor(4.0, 0.25, b, 0.05, (ALPHA - b) / (ALPHA - 0.05) * kc, kc, ALPHA)
+         for b in (0.4, 0.45, 0.49)]
+    assert 1.0 < f[0] < f[1] < f[2]
