@@ -1,0 +1,252 @@
+"""Crack path of the continuum's band: does it run across the load, or along the mesh lines?
+
+`continuum.objectivity`'s bar is seeded by a weak ROW, which fixes the band's direction in
+advance.  Here the same bar (`objectivity.Bar`, `bar_mesh`, the same fabric and density) is seeded
+by a small weak SPOT instead, a disk of radius ~ h at the centre whose elements start with the
+larger crack beta_weak, and the band chooses its own path.  Three loadings:
+
+- "bar": the bar pulled along y, its sides free (bottom held in y, one bottom node in x, top
+  pulled up at a constant rate after a ramp): uniaxial stress, so the band should run along x.
+- "plate": a square of side `Bar.width`, every boundary node driven with the velocity of a
+  homogeneous uniaxial stress along phi (strain rate D = e (n n - nu t t), nu the intact law's
+  plane-strain ratio C12 / C11): the band should run at phi + 90 degrees, whatever the mesh.
+- "traction": the same square loaded instead by the tractions of that uniaxial stress on its
+  sides (load control; two corner nodes pinned), stopped once the band has left the window below.
+
+The band: the elements whose grown damage (mean beta / alpha minus its initial value) exceeds half
+the largest; its direction is the principal axis of their centroids (area-weighted PCA), as an
+angle to x folded to (-90, 90] degrees, its length the spread of those centroids along that axis.
+Only the elements within WINDOW x width of the centre count (the driven boundary of "plate"
+cracks too once the band has cut it).  Also reported: the band's bond angle, the mean direction
+of the bonds its elements' growth has cut (`law.damage_direction`): 90 degrees for mode-I
+cracking under a pull along y, whatever direction the band itself runs.
+
+    python -m continuum.crack_path [--quick]
+
+prints one row per load, mesh kind and h: band angle, the nearest mesh-line direction, length,
+bond angle, elements, peak stress.
+"""
+import argparse
+import math
+from dataclasses import replace
+
+import numpy as np
+
+from constitutive import damage, law
+
+from . import bcs, materials
+from .objectivity import FABRIC, MESH_KINDS, RHO, Bar, bar_mesh
+from .solver import Solver
+
+LOADS = ("bar", "plate", "traction")
+# the directions (degrees) of each mesh kind's element edges away from the boundary
+MESH_LINES = {"diagonal": (0.0, 45.0, 90.0), "crossed": (0.0, 45.0, 90.0, 135.0),
+              "rotated": (30.0, 75.0, 120.0, 165.0), "jittered": ()}
+SPOT_RADIUS = 1.2      # the weak disk's radius over h: the centre element and its neighbours
+STOP_FRACTION = 0.05   # a run stops once the mean stress along the load falls below this x its peak
+STRAIN_CAP = 2.5       # ... or once the imposed strain reaches this x the strongest element's threshold
+WINDOW = 0.4           # the band is measured on the elements within WINDOW x width of the centre
+# the study's bar: a square, so that a band may run in any direction; a weak spot well below the
+# intact strength and a slow pull (at 20/s, the objectivity study's rate, the band fans out into
+# a wedge of partial damage once it has run about 1 mm)
+PATH_BAR = Bar(width=8e-3, height=8e-3, beta_weak=0.2, strain_rate=5.0)
+
+
+def fold_angle(deg):
+    """An axis direction in degrees folded to (-90, 90]."""
+    a = np.mod(np.asarray(deg, dtype=float) + 90.0, 180.0) - 90.0
+    return np.where(a == -90.0, 90.0, a)
+
+
+def axis_distance(a, b):
+    """The angle (degrees, 0..90) between two undirected axes at a and b degrees."""
+    d = np.mod(np.asarray(a, dtype=float) - b, 180.0)
+    return np.minimum(d, 180.0 - d)
+
+
+def nearest_mesh_line(kind, deg):
+    """(direction, distance) of the mesh line of `kind` nearest to the axis at deg degrees
+    (None, 90.0 for a jittered mesh, which has no lines)."""
+    lines = MESH_LINES[kind]
+    if not lines:
+        return None, 90.0
+    d = [float(axis_distance(deg, x)) for x in lines]
+    k = int(np.argmin(d))
+    return lines[k], d[k]
+
+
+def band_axis(centroids, area, grown, inside=None):
+    """The band of the elements (among `inside`, default all) whose grown damage exceeds half its
+    maximum there: (angle, length, count) with angle the direction of the principal axis of their
+    area-weighted centroids (degrees from x, folded to (-90, 90]), length their spread along it (m)."""
+    grown = np.where(np.ones(len(area), bool) if inside is None else inside, np.asarray(grown, dtype=float), 0.0)
+    if not grown.max() > 0.0:
+        return math.nan, 0.0, 0
+    band = grown > 0.5 * grown.max()
+    P, w = centroids[band], area[band]
+    mean = w @ P / w.sum()
+    d = P - mean
+    cov = (w[:, None] * d).T @ d / w.sum()
+    vals, vecs = np.linalg.eigh(cov)
+    axis = vecs[:, np.argmax(vals)]
+    s = d @ axis
+    return float(fold_angle(math.degrees(math.atan2(axis[1], axis[0])))), float(np.ptp(s)), int(band.sum())
+
+
+def mean_axis(deg, weights):
+    """The weighted mean of undirected axes (degrees), averaged as doubled angles, folded to (-90, 90]."""
+    a = np.radians(2.0 * np.asarray(deg, dtype=float))
+    return float(fold_angle(0.5 * math.degrees(math.atan2(weights @ np.sin(a), weights @ np.cos(a)))))
+
+
+def within(centroids, centre, radius):
+    """The elements whose centroid lies within radius of centre."""
+    return np.hypot(*(centroids - np.asarray(centre)).T) <= radius
+
+
+def spot_law(n_elements, weak, bar: Bar):
+    """The law of every element: an isotropic initial crack beta0, beta_weak in the weak spot,
+    Griffith growth with the bar's T and v_max (and its band_length, if any)."""
+    beta = np.where(weak[:, None], damage.isotropic(bar.beta_weak).bins(36)[1],
+                    damage.isotropic(bar.beta0).bins(36)[1])
+    g = law.GriffithParams(T=bar.T, v_max=bar.v_max, dbeta_max=0.01, band_length=bar.band_length)
+    return law.GranularLaw(FABRIC, n_elements, beta, n_theta=36, griffith=g)
+
+
+def uniaxial_stress_rate(phi_deg, rate, nu):
+    """The velocity gradient (2x2, 1/s) of a homogeneous uniaxial stress along phi: D = rate
+    (n n - nu t t), t the direction at phi + 90 degrees."""
+    p = math.radians(phi_deg)
+    n, t = np.array([math.cos(p), math.sin(p)]), np.array([-math.sin(p), math.cos(p)])
+    return rate * (np.outer(n, n) - nu * np.outer(t, t))
+
+
+def drive_bar(sim, X, bar: Bar, t_rise):
+    """"bar": bottom held in y (and its node nearest the middle in x), top pulled up at
+    strain_rate x height, reached over t_rise; the sides free."""
+    y = X[:, 1]
+    bottom, top = np.flatnonzero(y < 1e-9 * bar.height), np.flatnonzero(y > bar.height * (1 - 1e-9))
+    sim.fixed(bottom, "y")
+    sim.fixed(bottom[[np.argmin(np.abs(X[bottom, 0] - 0.5 * bar.width))]], "x")
+    sim.velocity_bc(top, "y", bcs.ramp(bar.strain_rate * bar.height, t_rise))
+
+
+def drive_plate(sim, X, bar: Bar, t_rise, phi_deg):
+    """"plate": every boundary node of the square moves with v = D (x - centre), D the uniaxial
+    stress rate along phi (`uniaxial_stress_rate`, nu the intact law's C12 / C11), reached over t_rise."""
+    C = sim.material.law.voigt_max
+    D = uniaxial_stress_rate(phi_deg, bar.strain_rate, C[0, 1] / C[0, 0])
+    lo, hi = X.min(axis=0), X.max(axis=0)
+    tol = 1e-9 * bar.width
+    edge = np.flatnonzero(np.any((X < lo + tol) | (X > hi - tol), axis=1))
+    v = (X[edge] - 0.5 * (lo + hi)) @ D.T
+    for node, (vx, vy) in zip(edge, v):
+        sim.velocity_bc([node], "x", bcs.ramp(vx, t_rise))
+        sim.velocity_bc([node], "y", bcs.ramp(vy, t_rise))
+
+
+def drive_traction(sim, X, bar: Bar, t_load, phi_deg, s_max):
+    """"traction": the square's sides carry the traction sigma N of a uniaxial stress sigma = s n n
+    along phi (N each side's outward normal), s rising linearly to s_max over t_load; the corner
+    nodes nearest (0, 0) held in x and y and nearest (width, 0) in y (the load is self-equilibrated,
+    so these carry no force until the plate cracks)."""
+    p = math.radians(phi_deg)
+    n = np.array([math.cos(p), math.sin(p)])
+    edges = sim.mesh.boundary_edges()
+    d = X[edges[:, 1]] - X[edges[:, 0]]
+    normal = np.column_stack([d[:, 1], -d[:, 0]]) / np.hypot(d[:, 0], d[:, 1])[:, None]
+    for N in ((1.0, 0.0), (-1.0, 0.0), (0.0, 1.0), (0.0, -1.0)):
+        side = edges[normal @ np.array(N) > 1.0 - 1e-9]
+        sim.traction(side, (n @ np.array(N)) * n, bcs.ramp(s_max, t_load))
+    lo, hi = X.min(axis=0), X.max(axis=0)
+    a, b = np.argmin(np.hypot(*(X - lo).T)), np.argmin(np.hypot(*(X - [hi[0], lo[1]]).T))
+    sim.fixed([a], "x")
+    sim.fixed([a, b], "y")
+
+
+def pull(msh, bar: Bar, h, load="bar", phi_deg=90.0):
+    """Pull the mesh (seeded by a weak disk of radius SPOT_RADIUS h at its centre) until the mean
+    stress along the load falls below STOP_FRACTION x its peak or the strain reaches STRAIN_CAP x
+    the strongest element's threshold ("traction": until the band has left the window).  load
+    "bar" pulls along y (phi_deg must be 90); "plate" and "traction" along phi_deg.  Returns
+    dict(angle (deg), length (m), band (element count), bond_angle (deg), peak_pa, elements,
+    steps, solver, law)."""
+    if load not in LOADS:
+        raise ValueError(f"load must be one of {LOADS}, got {load!r}")
+    if load == "bar" and phi_deg != 90.0:
+        raise ValueError(f"the bar is pulled along y: phi_deg must be 90, got {phi_deg!r}")
+    cen = msh.centroids()
+    centre = 0.5 * (msh.X.min(axis=0) + msh.X.max(axis=0))
+    gl = spot_law(msh.n_elements, within(cen, centre, SPOT_RADIUS * h), bar)
+    sim = Solver(msh, materials.Granular(gl, RHO))
+    t_rise = 8.0 * bar.height / sim.c_max
+    # f = A eps^2 along the most tensile bin (law.griffith_bound): the strongest element cracks at 1 / sqrt(A)
+    t_end = STRAIN_CAP / math.sqrt(gl.voigt[:, 6].min()) / bar.strain_rate + 0.5 * t_rise
+    inside = within(cen, centre, WINDOW * bar.width)
+    if load == "bar":
+        drive_bar(sim, msh.X, bar, t_rise)
+    elif load == "plate":
+        drive_plate(sim, msh.X, bar, t_rise, phi_deg)
+    else:
+        C = gl.voigt_max
+        E = C[0, 0] - C[0, 1] ** 2 / C[0, 0]         # uniaxial stress, plane strain
+        t_end -= 0.5 * t_rise
+        drive_traction(sim, msh.X, bar, t_end, phi_deg, E * bar.strain_rate * t_end)
+    p = math.radians(phi_deg)
+    nn = np.array([math.cos(p) ** 2, math.sin(p) ** 2, 2.0 * math.sin(p) * math.cos(p)])
+    d0 = law.damage_scalar(gl)
+    peak = 0.0
+    sim.run(0.0)
+    while sim.t < t_end:
+        sim.advance(10)
+        stress = float(sim.area @ (sim.cauchy_stress() @ nn) / sim.area.sum())
+        peak = max(peak, stress)
+        if stress < STOP_FRACTION * peak:
+            break
+        if load == "traction" and np.any(law.damage_scalar(gl)[~inside] - d0[~inside] > 0.5):
+            break
+    grown = law.damage_scalar(gl) - d0
+    angle, length, count = band_axis(cen, sim.area, grown, inside)
+    w = np.where(inside & (grown > 0.5 * grown[inside].max()), sim.area * grown, 0.0)
+    bonds = mean_axis(np.degrees(law.damage_direction(gl)), w) if count else math.nan
+    return {"angle": angle, "length": length, "band": count, "bond_angle": bonds, "peak_pa": peak,
+            "elements": msh.n_elements, "steps": sim.step, "solver": sim, "law": gl}
+
+
+def case_mesh(kind, bar: Bar, h, load):
+    """The mesh of a run: the bar, or for "plate" and "traction" the square of side bar.width."""
+    shape = bar if load == "bar" else replace(bar, height=bar.width)
+    return bar_mesh(kind, shape, h), shape
+
+
+def crack_path(kind, h, bar: Bar = PATH_BAR, load="bar", phi_deg=90.0):
+    """One run on a mesh of `kind` and spacing h; `pull`'s dict plus kind, h, phi_deg and the
+    nearest mesh line (direction, distance in degrees) to the band."""
+    msh, shape = case_mesh(kind, bar, h, load)
+    r = pull(msh, shape, h, load, phi_deg)
+    line, dist = nearest_mesh_line(kind, r["angle"])
+    return {**r, "kind": kind, "h": h, "load": load, "phi_deg": phi_deg, "mesh_line": line, "line_distance": dist}
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m continuum.crack_path", description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="one spacing only")
+    a = ap.parse_args(argv)
+    spacings = (0.5e-3,) if a.quick else (0.5e-3, 0.25e-3)
+    bar = PATH_BAR
+    print(f"{bar.width * 1e3:g} mm wide, T = {bar.T:g} J/m^2, beta0 = {bar.beta0:g}, weak disk "
+          f"(radius {SPOT_RADIUS:g} h) beta0 = {bar.beta_weak:g}, rate {bar.strain_rate:g}/s")
+    print("load      phi  mesh      h_mm  angle_deg  expected  nearest_line  length_mm  bond_angle  band_el  "
+          "elements  peak_MPa")
+    for load, phi in (("bar", 90.0), ("plate", -30.0), ("traction", -30.0)):
+        for kind in MESH_KINDS:
+            for h in spacings:
+                r = crack_path(kind, h, bar, load, phi)
+                line = "-" if r["mesh_line"] is None else f"{r['mesh_line']:g}"
+                print(f"{load:8s}  {phi:4g}  {kind:8s}  {h * 1e3:4.2f}  {r['angle']:9.1f}  "
+                      f"{float(fold_angle(phi + 90.0)):8.1f}  {line:>12s}  {r['length'] * 1e3:9.2f}  "
+                      f"{r['bond_angle']:10.1f}  {r['band']:7d}  {r['elements']:8d}  {r['peak_pa'] / 1e6:8.3f}")
+
+
+if __name__ == "__main__":
+    main()
