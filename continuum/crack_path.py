@@ -77,11 +77,13 @@ def nearest_mesh_line(kind, deg):
 
 def band_axis(centroids, area, grown, inside=None):
     """The band of the elements (among `inside`, default all) whose grown damage exceeds half its
-    maximum there: (angle, length, count) with angle the direction of the principal axis of their
-    area-weighted centroids (degrees from x, folded to (-90, 90]), length their spread along it (m)."""
+    maximum there: (angle, length, count, thickness) with angle the direction of the principal axis
+    of their area-weighted centroids (degrees from x, folded to (-90, 90]), length their spread
+    along it (m), thickness sqrt(12 x their variance across it) (m: a uniform strip's thickness;
+    two crossing bands, an X whose axis PCA would still put between them, give a thick one)."""
     grown = np.where(np.ones(len(area), bool) if inside is None else inside, np.asarray(grown, dtype=float), 0.0)
     if not grown.max() > 0.0:
-        return math.nan, 0.0, 0
+        return math.nan, 0.0, 0, 0.0
     band = grown > 0.5 * grown.max()
     P, w = centroids[band], area[band]
     mean = w @ P / w.sum()
@@ -90,7 +92,8 @@ def band_axis(centroids, area, grown, inside=None):
     vals, vecs = np.linalg.eigh(cov)
     axis = vecs[:, np.argmax(vals)]
     s = d @ axis
-    return float(fold_angle(math.degrees(math.atan2(axis[1], axis[0])))), float(np.ptp(s)), int(band.sum())
+    return (float(fold_angle(math.degrees(math.atan2(axis[1], axis[0])))), float(np.ptp(s)), int(band.sum()),
+            math.sqrt(12.0 * max(vals.min(), 0.0)))
 
 
 def mean_axis(deg, weights):
@@ -169,7 +172,7 @@ def pull(msh, bar: Bar, h, load="bar", phi_deg=90.0):
     stress along the load falls below STOP_FRACTION x its peak or the strain reaches STRAIN_CAP x
     the strongest element's threshold ("traction": until the band has left the window).  load
     "bar" pulls along y (phi_deg must be 90); "plate" and "traction" along phi_deg.  Returns
-    dict(angle (deg), length (m), band (element count), bond_angle (deg), peak_pa, elements,
+    dict(angle (deg), length, thickness (m, `band_axis`), band (element count), bond_angle (deg), peak_pa, elements,
     steps, solver, law)."""
     if load not in LOADS:
         raise ValueError(f"load must be one of {LOADS}, got {load!r}")
@@ -206,10 +209,10 @@ def pull(msh, bar: Bar, h, load="bar", phi_deg=90.0):
         if load == "traction" and np.any(law.damage_scalar(gl)[~inside] - d0[~inside] > 0.5):
             break
     grown = law.damage_scalar(gl) - d0
-    angle, length, count = band_axis(cen, sim.area, grown, inside)
+    angle, length, count, thickness = band_axis(cen, sim.area, grown, inside)
     w = np.where(inside & (grown > 0.5 * grown[inside].max()), sim.area * grown, 0.0)
     bonds = mean_axis(np.degrees(law.damage_direction(gl)), w) if count else math.nan
-    return {"angle": angle, "length": length, "band": count, "bond_angle": bonds, "peak_pa": peak,
+    return {"angle": angle, "length": length, "thickness": thickness, "band": count, "bond_angle": bonds, "peak_pa": peak,
             "elements": msh.n_elements, "steps": sim.step, "solver": sim, "law": gl}
 
 
@@ -236,15 +239,15 @@ def main(argv=None):
     bar = PATH_BAR
     print(f"{bar.width * 1e3:g} mm wide, T = {bar.T:g} J/m^2, beta0 = {bar.beta0:g}, weak disk "
           f"(radius {SPOT_RADIUS:g} h) beta0 = {bar.beta_weak:g}, rate {bar.strain_rate:g}/s")
-    print("load      phi  mesh      h_mm  angle_deg  expected  nearest_line  length_mm  bond_angle  band_el  "
-          "elements  peak_MPa")
+    print("load      phi  mesh      h_mm  angle_deg  expected  nearest_line  length_mm  thickness/h  bond_angle  "
+          "band_el  elements  peak_MPa")
     for load, phi in (("bar", 90.0), ("plate", -30.0), ("traction", -30.0)):
         for kind in MESH_KINDS:
             for h in spacings:
                 r = crack_path(kind, h, bar, load, phi)
                 line = "-" if r["mesh_line"] is None else f"{r['mesh_line']:g}"
                 print(f"{load:8s}  {phi:4g}  {kind:8s}  {h * 1e3:4.2f}  {r['angle']:9.1f}  "
-                      f"{float(fold_angle(phi + 90.0)):8.1f}  {line:>12s}  {r['length'] * 1e3:9.2f}  "
+                      f"{float(fold_angle(phi + 90.0)):8.1f}  {line:>12s}  {r['length'] * 1e3:9.2f}  {r['thickness'] / h:11.2f}  "
                       f"{r['bond_angle']:10.1f}  {r['band']:7d}  {r['elements']:8d}  {r['peak_pa'] / 1e6:8.3f}")
 
 
