@@ -11,7 +11,11 @@ larger crack beta_weak, and the band chooses its own path.  Three loadings:
   homogeneous uniaxial stress along phi (strain rate D = e (n n - nu t t), nu the intact law's
   plane-strain ratio C12 / C11): the band should run at phi + 90 degrees, whatever the mesh.
 - "traction": the same square loaded instead by the tractions of that uniaxial stress on its
-  sides (load control; two corner nodes pinned), stopped once the band has left the window below.
+  sides (load control; two corner nodes pinned).
+Both squares stop once the band has left the window below (an element outside it has grown a
+damage of 0.5): the driven boundary would crack next, and the tractions tear the plate apart.
+The law's 36 bins have centres at 2.5 + 5 k degrees, so a pull along y (or x) lies on a bin edge;
+the squares' default phi = -27.5 / 27.5 lies on a bin centre.
 
 The band: the elements whose grown damage (mean beta / alpha minus its initial value) exceeds half
 the largest; its direction is the principal axis of their centroids (area-weighted PCA), as an
@@ -102,6 +106,15 @@ def mean_axis(deg, weights):
     return float(fold_angle(0.5 * math.degrees(math.atan2(weights @ np.sin(a), weights @ np.cos(a)))))
 
 
+def principal_strain_angle(sim):
+    """Per element, the direction (degrees, (-90, 90]) of its largest principal small strain,
+    sym grad u of the P1 element's displacements (sim.u, sim.gx, sim.gy)."""
+    ue = sim.u[sim.tri]
+    ux_x, ux_y = np.sum(ue[:, :, 0] * sim.gx, axis=1), np.sum(ue[:, :, 0] * sim.gy, axis=1)
+    uy_x, uy_y = np.sum(ue[:, :, 1] * sim.gx, axis=1), np.sum(ue[:, :, 1] * sim.gy, axis=1)
+    return fold_angle(0.5 * np.degrees(np.arctan2(ux_y + uy_x, ux_x - uy_y)))
+
+
 def within(centroids, centre, radius):
     """The elements whose centroid lies within radius of centre."""
     return np.hypot(*(centroids - np.asarray(centre)).T) <= radius
@@ -167,13 +180,34 @@ def drive_traction(sim, X, bar: Bar, t_load, phi_deg, s_max):
     sim.fixed([a, b], "y")
 
 
+def drive(sim, X, bar: Bar, load, phi_deg):
+    """Apply the load's boundary conditions; returns the time at which the imposed strain reaches
+    STRAIN_CAP x the strongest element's threshold (for "traction": the time at which the ramped
+    stress reaches that strain's uniaxial stress)."""
+    gl = sim.material.law
+    t_rise = 8.0 * bar.height / sim.c_max
+    # f = A eps^2 along the most tensile bin (law.griffith_bound): the strongest element cracks at 1 / sqrt(A)
+    t_cap = STRAIN_CAP / math.sqrt(gl.voigt[:, 6].min()) / bar.strain_rate
+    if load == "bar":
+        drive_bar(sim, X, bar, t_rise)
+    elif load == "plate":
+        drive_plate(sim, X, bar, t_rise, phi_deg)
+    else:
+        C = gl.voigt_max
+        E = C[0, 0] - C[0, 1] ** 2 / C[0, 0]         # uniaxial stress, plane strain
+        drive_traction(sim, X, bar, t_cap, phi_deg, E * bar.strain_rate * t_cap)
+        return t_cap
+    return t_cap + 0.5 * t_rise
+
+
 def pull(msh, bar: Bar, h, load="bar", phi_deg=90.0):
     """Pull the mesh (seeded by a weak disk of radius SPOT_RADIUS h at its centre) until the mean
     stress along the load falls below STOP_FRACTION x its peak or the strain reaches STRAIN_CAP x
-    the strongest element's threshold ("traction": until the band has left the window).  load
+    the strongest element's threshold ("plate", "traction": or the band has left the window).  load
     "bar" pulls along y (phi_deg must be 90); "plate" and "traction" along phi_deg.  Returns
-    dict(angle (deg), length, thickness (m, `band_axis`), band (element count), bond_angle (deg), peak_pa, elements,
-    steps, solver, law)."""
+    dict(angle (deg), length, thickness (m, `band_axis`), band (element count), bond_angle and
+    strain_angle (deg: the mean direction of the bonds cut in the band and of its elements' largest
+    principal strain), peak_pa, elements, steps, solver, law)."""
     if load not in LOADS:
         raise ValueError(f"load must be one of {LOADS}, got {load!r}")
     if load == "bar" and phi_deg != 90.0:
@@ -182,19 +216,8 @@ def pull(msh, bar: Bar, h, load="bar", phi_deg=90.0):
     centre = 0.5 * (msh.X.min(axis=0) + msh.X.max(axis=0))
     gl = spot_law(msh.n_elements, within(cen, centre, SPOT_RADIUS * h), bar)
     sim = Solver(msh, materials.Granular(gl, RHO))
-    t_rise = 8.0 * bar.height / sim.c_max
-    # f = A eps^2 along the most tensile bin (law.griffith_bound): the strongest element cracks at 1 / sqrt(A)
-    t_end = STRAIN_CAP / math.sqrt(gl.voigt[:, 6].min()) / bar.strain_rate + 0.5 * t_rise
-    inside = within(cen, centre, WINDOW * bar.width)
-    if load == "bar":
-        drive_bar(sim, msh.X, bar, t_rise)
-    elif load == "plate":
-        drive_plate(sim, msh.X, bar, t_rise, phi_deg)
-    else:
-        C = gl.voigt_max
-        E = C[0, 0] - C[0, 1] ** 2 / C[0, 0]         # uniaxial stress, plane strain
-        t_end -= 0.5 * t_rise
-        drive_traction(sim, msh.X, bar, t_end, phi_deg, E * bar.strain_rate * t_end)
+    t_end = drive(sim, msh.X, bar, load, phi_deg)
+    inside, outside = within(cen, centre, WINDOW * bar.width), lambda g: g[~inside]
     p = math.radians(phi_deg)
     nn = np.array([math.cos(p) ** 2, math.sin(p) ** 2, 2.0 * math.sin(p) * math.cos(p)])
     d0 = law.damage_scalar(gl)
@@ -204,16 +227,15 @@ def pull(msh, bar: Bar, h, load="bar", phi_deg=90.0):
         sim.advance(10)
         stress = float(sim.area @ (sim.cauchy_stress() @ nn) / sim.area.sum())
         peak = max(peak, stress)
-        if stress < STOP_FRACTION * peak:
-            break
-        if load == "traction" and np.any(law.damage_scalar(gl)[~inside] - d0[~inside] > 0.5):
+        if stress < STOP_FRACTION * peak or (load != "bar" and np.any(outside(law.damage_scalar(gl) - d0) > 0.5)):
             break
     grown = law.damage_scalar(gl) - d0
     angle, length, count, thickness = band_axis(cen, sim.area, grown, inside)
     w = np.where(inside & (grown > 0.5 * grown[inside].max()), sim.area * grown, 0.0)
-    bonds = mean_axis(np.degrees(law.damage_direction(gl)), w) if count else math.nan
-    return {"angle": angle, "length": length, "thickness": thickness, "band": count, "bond_angle": bonds, "peak_pa": peak,
-            "elements": msh.n_elements, "steps": sim.step, "solver": sim, "law": gl}
+    return {"angle": angle, "length": length, "thickness": thickness, "band": count,
+            "bond_angle": mean_axis(np.degrees(law.damage_direction(gl)), w) if count else math.nan,
+            "strain_angle": mean_axis(principal_strain_angle(sim), w) if count else math.nan,
+            "peak_pa": peak, "elements": msh.n_elements, "steps": sim.step, "solver": sim, "law": gl}
 
 
 def case_mesh(kind, bar: Bar, h, load):
@@ -239,16 +261,17 @@ def main(argv=None):
     bar = PATH_BAR
     print(f"{bar.width * 1e3:g} mm wide, T = {bar.T:g} J/m^2, beta0 = {bar.beta0:g}, weak disk "
           f"(radius {SPOT_RADIUS:g} h) beta0 = {bar.beta_weak:g}, rate {bar.strain_rate:g}/s")
-    print("load      phi  mesh      h_mm  angle_deg  expected  nearest_line  length_mm  thickness/h  bond_angle  "
-          "band_el  elements  peak_MPa")
-    for load, phi in (("bar", 90.0), ("plate", -30.0), ("traction", -30.0)):
+    print("load       phi  mesh      h_mm  angle_deg  expected  nearest_line  length_mm  thickness/h  bond_angle  "
+          "strain_angle  band_el  elements  peak_MPa")
+    for load, phi in (("bar", 90.0), ("plate", -27.5), ("plate", 27.5), ("traction", -27.5), ("traction", 27.5)):
         for kind in MESH_KINDS:
             for h in spacings:
                 r = crack_path(kind, h, bar, load, phi)
                 line = "-" if r["mesh_line"] is None else f"{r['mesh_line']:g}"
-                print(f"{load:8s}  {phi:4g}  {kind:8s}  {h * 1e3:4.2f}  {r['angle']:9.1f}  "
-                      f"{float(fold_angle(phi + 90.0)):8.1f}  {line:>12s}  {r['length'] * 1e3:9.2f}  {r['thickness'] / h:11.2f}  "
-                      f"{r['bond_angle']:10.1f}  {r['band']:7d}  {r['elements']:8d}  {r['peak_pa'] / 1e6:8.3f}")
+                print(f"{load:8s}  {phi:5g}  {kind:8s}  {h * 1e3:4.2f}  {r['angle']:9.1f}  "
+                      f"{float(fold_angle(phi + 90.0)):8.1f}  {line:>12s}  {r['length'] * 1e3:9.2f}  "
+                      f"{r['thickness'] / h:11.2f}  {r['bond_angle']:10.1f}  {r['strain_angle']:12.1f}  "
+                      f"{r['band']:7d}  {r['elements']:8d}  {r['peak_pa'] / 1e6:8.3f}")
 
 
 if __name__ == "__main__":

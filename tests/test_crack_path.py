@@ -1,12 +1,13 @@
-"""The continuum's crack path (continuum.crack_path): a square bar seeded by a weak disk, pulled
-along y with free sides, must crack across the load, not along the mesh lines; the full table:
-python -m continuum.crack_path.
+"""The continuum's crack path (continuum.crack_path): a square seeded by a weak disk, pulled along
+y with free sides or under a uniaxial stress turned to -27.5 / 27.5 degrees, must crack across
+the load, not along the mesh lines; the full table: python -m continuum.crack_path.
 
 Tolerance: the band is one to two elements wide, so the centre line at each of its ends is known
 to about h, and its axis over a length L to atan(2 h / L) (8.9-9.3 degrees at h = 0.5 mm,
 4.5-4.6 at h = 0.25 mm for the measured L = 6.0-6.4 mm)."""
 import functools
 import math
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -66,58 +67,98 @@ def test_mesh_lines_are_the_meshes_edges(kind):
     assert set(np.round(np.mod(d, 180.0)).astype(int) % 180) == set(lines.astype(int))
 
 
+def check_band(r, h, across):
+    """The band crossed the window, is one band (thickness below 4 h: one to three element rows;
+    two crossing bands would be thicker) and cut its bonds along the load (within one bin)."""
+    assert r["length"] > 0.7 * 2 * cp.WINDOW * cp.PATH_BAR.width
+    assert r["thickness"] < 4.0 * h
+    assert cp.axis_distance(r["bond_angle"], across + 90.0) < BIN_WIDTH
+
+
 @pytest.mark.parametrize("h", [0.5e-3, 0.25e-3])
-@pytest.mark.parametrize("kind", ["crossed", "rotated", "jittered"])
+@pytest.mark.parametrize("kind", ["crossed", "rotated"])
 def test_band_runs_across_the_pull(kind, h):
     """Pulled along y, the band runs along x within atan(2 h / L) (measured: crossed 0.0 / 0.0,
-    rotated -0.1 / 2.3, jittered 8.4 / 2.6 degrees at h = 0.5 / 0.25 mm), and every element of it
-    cut its bonds along the load (mode I: the band's bond angle within one bin of 90 degrees).
-    On the 30-degree lattice the tolerance is below the 15 degrees from x to its nearest mesh
-    direction (the 165-degree diagonal; the lattice lines are at 30 and 120): a band that
-    followed any of the lattice's lines would fail.  One band, not two crossing ones (whose PCA
-    axis could still be x): its thickness (`band_axis`) below 4 h, a band of one to three element
-    rows (measured 0.8-2.9 h; pulled at 20/s instead, the band fans out into an X of partial
-    damage 7.0-8.7 h thick at h = 0.25 mm, which this check fails)."""
+    rotated -0.1 / 2.3 degrees at h = 0.5 / 0.25 mm), one band, its bonds cut along the load
+    (mode I).  On the 30-degree lattice the tolerance (9.5 / 4.5 degrees) is below the 15 degrees
+    from x to its nearest mesh direction (the 165-degree diagonal; the lattice lines are at 30 and
+    120): a band that followed any of the lattice's lines would fail.  Pulled at 20/s instead of
+    5/s, the band fans out into an X of partial damage 7.0-8.7 h thick at h = 0.25 mm, which the
+    thickness check fails."""
     r = run(kind, h)
     tol = tolerance(r)
-    assert r["length"] > 0.7 * 2 * cp.WINDOW * cp.PATH_BAR.width      # it crossed the window
-    assert r["thickness"] < 4.0 * h                                    # one band, not an X
     assert abs(r["angle"]) <= tol
-    assert cp.axis_distance(r["bond_angle"], 90.0) < BIN_WIDTH
+    check_band(r, h, 0.0)
     if kind == "rotated":
         lines = np.array(cp.MESH_LINES["rotated"])
         assert tol < np.min(cp.axis_distance(0.0, lines))
         assert np.all(cp.axis_distance(r["angle"], lines) > tol)
 
 
+def test_jittered_band_wanders_within_the_resolution():
+    """Eight jittered meshes (seeds 1-8) per spacing: the band's angle to x scatters with the mesh
+    (measured 8.4, 0.1, 1.1, 1.2, 0.1, -0.3, 0.5, -6.6 degrees at h = 0.5 mm; 2.6, -1.0, 0.3, -0.2,
+    -1.1, -0.2, -3.6, -0.4 at 0.25 mm), every one within atan(2 h / L); the rms (3.8, 1.7) below
+    atan(h / L) (4.6, 2.3) and falling with h about as h (a resolution limit, not a bias)."""
+    rms = []
+    for h in (0.5e-3, 0.25e-3):
+        rs = [cp.crack_path("jittered", h, replace(cp.PATH_BAR, seed=seed)) for seed in range(1, 9)]
+        for r in rs:
+            assert abs(r["angle"]) <= tolerance(r)
+            check_band(r, h, 0.0)
+        rms.append(math.sqrt(np.mean([r["angle"] ** 2 for r in rs])))
+        assert rms[-1] < np.mean([math.degrees(math.atan(h / r["length"])) for r in rs])
+    assert rms[1] < 0.75 * rms[0]
+
+
+@pytest.mark.parametrize("h", [0.5e-3, 0.25e-3])
+def test_turned_load_turns_the_band_on_the_lattice(h):
+    """The square under a uniaxial stress along -27.5 degrees (a bin centre; driven boundary
+    velocities): on the 30-degree lattice the band runs at 62.5 degrees within atan(2 h / L)
+    (measured 66.3 / 64.1 at h = 0.5 / 0.25 mm), a tolerance below the 12.5 degrees to the
+    lattice's nearest direction (75), one band, its bonds cut along the load."""
+    r = run("rotated", h, "plate", -27.5)
+    tol = tolerance(r)
+    assert cp.axis_distance(r["angle"], 62.5) <= tol < np.min(cp.axis_distance(62.5, np.array(cp.MESH_LINES["rotated"])))
+    check_band(r, h, -27.5 + 90.0)
+
+
 def test_crossed_band_is_mirror_symmetric():
-    """The crossed mesh, the disk and the load are symmetric under x -> -x, and so is the band:
-    its axis is x to round-off at both spacings."""
+    """The crossed mesh maps onto itself under x -> -x and y -> -y, so the band of a mirrored load is
+    the mirrored band: along x for the pull along y, and -a for the load at +27.5 degrees when it is
+    a at -27.5 (a = 53.7 / 55.9 degrees at h = 0.5 / 0.25 mm).  Reported as it is: that band leans
+    from the expected 62.5 toward the mesh's 45-degree line, by more than atan(2 h / L) at 0.25 mm."""
     for h in (0.5e-3, 0.25e-3):
         assert abs(run("crossed", h)["angle"]) < 1e-6
+        minus, plus = run("crossed", h, "plate", -27.5), run("crossed", h, "plate", 27.5)
+        assert plus["angle"] == pytest.approx(-minus["angle"], abs=1e-6)
+    assert 45.0 < minus["angle"] < 62.5 - tolerance(minus)
 
 
 def test_diagonal_mesh_tilts_the_band_toward_its_diagonal():
     """Reported as it is: on the "diagonal" mesh (every square cut along the 45-degree diagonal)
-    the band tilts toward that diagonal, 4.1 degrees at h = 0.5 mm and 7.0 at 0.25 mm, so on the
-    finer mesh it lies outside atan(2 h / L) = 4.5 degrees and refining does not remove it; it does
-    not lock onto 45 degrees, and its elements still cut the bonds along the load (mode I): the
-    law's bins open across the load, the path (which neighbour fails next) leans on the mesh."""
+    the band pulled along y tilts toward that diagonal, 4.1 degrees at h = 0.5 mm and 7.0 at 0.25
+    mm: on the finer mesh outside atan(2 h / L) = 4.5 degrees, and refining does not remove it.  It
+    does not lock onto 45 degrees, and its elements still cut the bonds along the load: the bins
+    open across the load, the path (which neighbour fails next) leans on the mesh."""
     coarse, fine = run("diagonal", 0.5e-3), run("diagonal", 0.25e-3)
     assert 0.0 < coarse["angle"] < fine["angle"]
     assert tolerance(fine) < fine["angle"] < 45.0 - tolerance(fine)
-    assert cp.axis_distance(fine["bond_angle"], 90.0) < BIN_WIDTH
+    check_band(fine, 0.25e-3, 0.0)
 
 
-@pytest.mark.parametrize("kind", ["crossed", "rotated"])
-def test_turned_load_cuts_the_bonds_along_it(kind):
-    """A square under the tractions of a uniaxial stress along -30 degrees: the damaged elements
-    cut the bonds along the load (bond angle within one bin of -30 degrees; measured -26.5 crossed,
-    -27.9 rotated), not along a mesh line.  (The band's own direction is reported, not tested: it
-    fans out under load control; the table gives 54-66 degrees against 60 expected.)"""
-    r = run(kind, 0.5e-3, "traction", -30.0)
-    assert cp.axis_distance(r["bond_angle"], -30.0) < BIN_WIDTH
-    assert np.all(cp.axis_distance(r["bond_angle"], np.array(cp.MESH_LINES[kind])) > BIN_WIDTH)
+@pytest.mark.parametrize("h", [0.5e-3, 0.25e-3])
+def test_diagonal_mesh_locks_a_turned_band_onto_its_lines(h):
+    """The user's complaint, reproduced: under the load at -27.5 degrees the "diagonal" mesh's band
+    runs along its 45-degree diagonal (measured 49.3 / 48.0 degrees at h = 0.5 / 0.25 mm against
+    62.5), within atan(2 h / L) of 45 and outside it of 62.5; under the mirrored load (+27.5) it
+    has no diagonal to follow and runs near its 90-degree line (-83.7 / -84.2 against -62.5), so
+    the mirrored problems crack asymmetrically, by 34-36 degrees."""
+    minus, plus = run("diagonal", h, "plate", -27.5), run("diagonal", h, "plate", 27.5)
+    tol = tolerance(minus)
+    assert cp.axis_distance(minus["angle"], 45.0) <= tol < cp.axis_distance(minus["angle"], 62.5)
+    assert cp.axis_distance(plus["angle"], -62.5) > tol
+    assert abs(plus["angle"] + minus["angle"]) > 2 * tol
 
 
 def test_bad_load_is_refused():
