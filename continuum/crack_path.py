@@ -27,8 +27,20 @@ cracking under a pull along y, whatever direction the band itself runs.
 
     python -m continuum.crack_path [--quick]
 
-prints one row per load, mesh kind and h: band angle, the nearest mesh-line direction, length,
-bond angle, elements, peak stress.
+prints one row per load, mesh kind and h: band angle, the expected one, the nearest mesh-line
+direction, length, thickness, bond and strain angles, elements, peak stress.
+
+Measured (tests/test_crack_path.py quotes the figures): pulled along y, the band runs along x
+within atan(2 h / L) on the "crossed" mesh (exactly, by symmetry), on the 30-degree lattice and on
+jittered meshes (whose scatter falls with h); on the "diagonal" mesh it tilts toward the mesh's
+45-degree diagonal by 4-7 degrees.  Under the load turned to -27.5 degrees the lattice's band
+turns with it, the "diagonal" mesh's runs along its diagonal (and under +27.5, near its 90-degree
+line: mirrored loads crack asymmetrically), the "crossed" mesh's leans toward 45 degrees,
+symmetrically.  In every band the bonds cut and the elements' largest strain lie within 7.5
+degrees (1.5 bins) of the load's direction while the band runs up to 22 degrees off its expected
+direction: the path (which neighbour fails next) leans on the mesh far more than the bins do.
+Under "traction" the band fans out (thicker than 4 h at h = 0.25 mm) and a run may stop before
+the band has crossed the window (an element near the boundary cracked first).
 """
 import argparse
 import math
