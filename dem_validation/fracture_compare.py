@@ -21,6 +21,8 @@ import sys
 
 import numpy as np
 
+from constitutive.cli import number_option
+
 from .__main__ import _atomic, _jsonable
 from .errors import DEMInputError, UnstableRunError
 from .fracture import run_test as dem_run_test
@@ -124,6 +126,11 @@ def build_compare_parser():
                     help="comma-separated: dem, continuum (default both)")
     ap.add_argument("--element-diameters", type=bounded_float(8.0, "8"), default=ContinuumSettings.element_diameters,
                     metavar="H", help="continuum element size in mean grain diameters (default 1)")
+    ap.add_argument("--band-diameters", type=number_option(float, "expected a number >= 0 and <= 20",
+                                                           lambda v: math.isfinite(v) and 0.0 <= v <= 20.0),
+                    default=ContinuumSettings.band_diameters, metavar="L",
+                    help="the continuum's crack band length in mean grain diameters, 0 for none (default 2: the DEM's "
+                         "tensile band)")
     return ap
 
 
@@ -132,7 +139,7 @@ def main(argv=None):
     args = build_compare_parser().parse_args(argv)
     try:
         out, smp, material, settings = prepare_run(args, argv, f"out/fracture_{args.test}")
-        cs = ContinuumSettings(element_diameters=args.element_diameters)
+        cs = ContinuumSettings(element_diameters=args.element_diameters, band_diameters=args.band_diameters)
         results = {}
         for name in SOLVERS:
             if name in args.solvers:
@@ -140,6 +147,7 @@ def main(argv=None):
                                  else continuum_run_test(args.test, smp, material, settings, cs))
         doc = comparison(results, args.test, settings.rate)
         doc.update(preset=args.preset, seed=args.seed, beta0=settings.beta0, element_diameters=cs.element_diameters,
+                   band_diameters=cs.band_diameters,
                    v_max_m_per_s=material.v_max)
         _atomic(out / "comparison.json", lambda p: p.write_text(json.dumps(doc, indent=1, default=_jsonable)))
         _atomic(out / "curves.csv", lambda p: write_curves(results, p))

@@ -49,6 +49,8 @@ RAMP_POINTS = 33          # the (1 - cos) ramp as a piecewise-linear table of th
 @dataclass(frozen=True)
 class ContinuumSettings:
     element_diameters: float = 1.0      # element size in mean grain diameters
+    band_diameters: float = 2.0         # crack band length L in mean grain diameters (0: none)
+    imperfection: float = 0.02          # tension / compression: the mid-height element row's beta0 is this much larger
     b1: float = 0.0                     # bulk viscosity (the DEM has no damping)
     b2: float = 0.0
     safety: float = 0.8
@@ -57,14 +59,25 @@ class ContinuumSettings:
         if not (np.isfinite(self.element_diameters) and 0.1 <= self.element_diameters <= 20.0):
             raise DEMInputError(f"continuum settings: 'element_diameters' must be in [0.1, 20], "
                                 f"got {self.element_diameters!r}")
+        if not (np.isfinite(self.imperfection) and 0.0 <= self.imperfection <= 1.0):
+            raise DEMInputError(f"continuum settings: 'imperfection' must be in [0, 1], got {self.imperfection!r}")
+        if not (np.isfinite(self.band_diameters) and 0.0 <= self.band_diameters <= 20.0):
+            raise DEMInputError(f"continuum settings: 'band_diameters' must be in [0, 20], got {self.band_diameters!r}")
+
+    def band_length(self, smp: Sample):
+        """The crack band's L (m): band_diameters mean grain diameters, None when 0."""
+        return float(self.band_diameters * 2.0 * np.mean(smp.rad)) if self.band_diameters > 0 else None
 
 
-def granular_material(smp: Sample, material: Material, rho, beta0, closure=False):
+def granular_material(smp: Sample, material: Material, rho, beta0, cs: ContinuumSettings, closure=False):
     """The case's [material] table from the sample and the DEM's material (nothing fitted:
-    `sample.continuum_material`), isotropic initial damage beta0 and the DEM's crack growth."""
+    `sample.continuum_material`), isotropic initial damage beta0 and the DEM's crack growth, with
+    the crack band of `cs` (L from the DEM's tensile band, docs/fracture.md section 5)."""
+    griffith = {"T": material.T, "v_max": material.v_max, "dbeta_max": material.dbeta_max}
+    if cs.band_length(smp) is not None:
+        griffith["band_length"] = cs.band_length(smp)
     return {**continuum_material(smp, material, rho, N_BINS), "damage": {"kind": "isotropic", "beta0": float(beta0)},
-            "griffith": {"T": material.T, "v_max": material.v_max, "dbeta_max": material.dbeta_max},
-            "crack_closure": bool(closure)}
+            "griffith": griffith, "crack_closure": bool(closure)}
 
 
 def ramp_table(value, t_ramp, t0=0.0):
@@ -205,9 +218,15 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
     t_ramp = settings.ramp_transits * height / c_p
     v = settings.rate * height
     t, vals = ramp_table(sign * v, t_ramp)
-    mat = granular_material(smp, material, bulk_density(smp, material), settings.beta0, closure=test == "compression")
-    raw = _case(test, {"kind": "rectangle", "x_max": width, "y_max": height, "nx": nx, "ny": ny},
-                {"bottom": {"y_max": 0.0}, "top": {"y_min": height}}, mat,
+    mat = granular_material(smp, material, bulk_density(smp, material), settings.beta0, cs,
+                             closure=test == "compression")
+    sets = {"bottom": {"y_max": 0.0}, "top": {"y_min": height}}
+    if cs.imperfection > 0:     # one element row at mid-height a little weaker: where the band forms
+        row = (ny // 2) * height / ny
+        sets["weak_row"] = {"y_min": row, "y_max": row + height / ny}
+        mat["damage_region"] = [{"set": "weak_row", "damage": {"kind": "isotropic",
+                                                               "beta0": float(settings.beta0 * (1 + cs.imperfection))}}]
+    raw = _case(test, {"kind": "rectangle", "x_max": width, "y_max": height, "nx": nx, "ny": ny}, sets, mat,
                 [{"set": "bottom", "type": "fixed", "component": "both"},
                  {"set": "top", "type": "fixed", "component": "x"},
                  {"set": "top", "type": "velocity", "component": "y",
@@ -239,7 +258,7 @@ def brazilian(smp: Sample, material: Material, settings: FractureSettings = Frac
     v = 0.5 * settings.rate * D
     cap = (settings.brazilian_cap + 1.0) * r0
     n_rings = max(int(round(R / (cs.element_diameters * 2.0 * r0))), 3)
-    mat = granular_material(smp, material, bulk_density(smp, material), settings.beta0, closure=True)
+    mat = granular_material(smp, material, bulk_density(smp, material), settings.beta0, cs, closure=True)
     bcs = []
     for name, direction in (("top_cap", -1.0), ("bottom_cap", 1.0)):
         t, vals = ramp_table(direction * v, t_ramp)
@@ -275,7 +294,7 @@ def spall(smp: Sample, material: Material, settings: FractureSettings = Fracture
     nx, ny = max(int(round(width / h)), 1), max(int(round(height / h)), 3)
     rho = bulk_density(smp, material)
     raw = _case("spall", {"kind": "rectangle", "x_max": width, "y_max": height, "nx": nx, "ny": ny},
-                {"bottom": {"y_max": 0.0}}, granular_material(smp, material, rho, settings.beta0), [], cs, True,
+                {"bottom": {"y_max": 0.0}}, granular_material(smp, material, rho, settings.beta0, cs), [], cs, True,
                 t_pulse + 2.0 * t_rise + 2.5 * height / c_p)
     sim = build_solver(raw)
     Z = float(np.sqrt(rho * sim.material.law.voigt[0, 1]))
