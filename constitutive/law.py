@@ -55,9 +55,10 @@ from .theory import BondFabric
 # P_MODULI holds the moduli model's code (MODULI_AFFINE / MODULI_RELAXED), P_RELAXED_AT where the
 # relaxed tensors' block (nonaffine.pack_tensors) starts in params (0: none)
 # P_BAND_TAIL: the crack band's tail start lam (`griffith.crack_band_factor`)
+# P_CONC: the force concentration c (`GriffithParams.concentration`): Eq. 2 sees c times the bin's mean bond force
 (P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_STIFFNESS, P_DELTA,
- P_KN0, P_KS0, P_KB0, P_MODULI, P_RELAXED_AT, P_BAND_TAIL) = range(20)
-N_PARAMS = 20
+ P_KN0, P_KS0, P_KB0, P_MODULI, P_RELAXED_AT, P_BAND_TAIL, P_CONC) = range(21)
+N_PARAMS = 21
 # params[N_PARAMS:]: with the "exact" stiffness model, the representative bond's `bond.fibre_table`
 # (the crack growth reads Eq. 1 from it: one table lookup per sub-step instead of an arcsine and
 # an arctangent); empty for "linear".  Then, with "relaxed" moduli, the tensors' block.
@@ -78,12 +79,17 @@ class GriffithParams:
     solver sets h_e, `GranularLaw.set_crack_band`); band_tail (lam) the fraction of the
     threshold force at which the brittle drop arrests and the tail that carries the extra work
     starts (below 3/4: bins in parallel on a tail at lam F_c carry at most 4/3 lam of the
-    element's brittle strength, so the strength stays Eq. 2's)."""
+    element's brittle strength, so the strength stays Eq. 2's); concentration (c >= 1) the force
+    a bin's most loaded bond carries over the bin's mean-field bond force: Eq. 2 is applied to
+    c k u instead of k u (the law's strain is the mean one; a granular network's force chains load
+    some bonds more, docs/model.md section 6; measured from a DEM sample's statics by
+    `dem_validation.fracture_analysis.force_concentration`), the stress being still k u."""
     T: float
     v_max: float
     dbeta_max: float = 0.01
     band_length: float = None
     band_tail: float = 0.25
+    concentration: float = 1.0
 
     def __post_init__(self):
         for k in ("T", "v_max", "dbeta_max") + (("band_length",) if self.band_length is not None else ()):
@@ -92,6 +98,8 @@ class GriffithParams:
                 raise ValueError(f"griffith.{k} must be a positive number, got {v!r}")
         if not (np.isfinite(self.band_tail) and 0.0 < self.band_tail < 0.75):
             raise ValueError(f"griffith.band_tail must lie in (0, 0.75), got {self.band_tail!r}")
+        if not (np.isfinite(self.concentration) and 1.0 <= self.concentration <= 100.0):
+            raise ValueError(f"griffith.concentration must lie in [1, 100], got {self.concentration!r}")
 
 
 def elastic_voigt(E, nu):
@@ -155,12 +163,13 @@ def refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w):
     amax = 0.0
     bmax = 0.0
     if params[P_GRIFFITH] > 0.5:
+        cd = params[P_CONC] * d
         for k in range(n):
-            # f_k = A_k max(eps_n, 0)^2 + B_k gamma_k^2: Eq. 2 for the bin's forces k u with
+            # f_k = A_k max(eps_n, 0)^2 + B_k gamma_k^2: Eq. 2 for the bin's forces c k u with
             # u = d eps, the very (k_n, k_s) of the affine stress above, which the crack growth also uses
             cn, cs_ = griffith_force_coefficients(alpha, beta[e, k], R, E_b, nu_b, T)
-            amax = max(amax, cn * (kbins[e, k] * d) ** 2)
-            bmax = max(bmax, cs_ * (kbins[e, n + k] * d) ** 2)
+            amax = max(amax, cn * (kbins[e, k] * cd) ** 2)
+            bmax = max(bmax, cs_ * (kbins[e, n + k] * cd) ** 2)
     voigt[e, 6] = max(amax, bmax)   # griffith_bound needs A >= B
     voigt[e, 7] = bmax
 
@@ -246,6 +255,7 @@ def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, r)
     model, k0n, k0s, k0b = params[P_STIFFNESS], params[P_KN0], params[P_KS0], params[P_KB0]
     table = params[N_PARAMS:int(params[P_RELAXED_AT])] if params[P_MODULI] > 0.5 else params[N_PARAMS:]
     shear = 1.0 if params[P_SHEAR] > 0.5 else 0.0
+    cd = params[P_CONC] * d               # Eq. 2 sees the most loaded bond's stretch c d eps
     changed = False
     grown = 0.0
     for k in range(n):
@@ -255,7 +265,7 @@ def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, r)
         beta_c = kbins[e, 2 * n + k] if r > 0.0 else 0.0
         k_nc = kbins[e, 3 * n + k] if r > 0.0 else 0.0
         nb, nsub, kn, ks, _, charged = grow_crack_from_stiffness(beta[e, k], kbins[e, k], kbins[e, n + k], 0.0, alpha,
-                                                                 d * en, d * gam, dt, R, R, d, E_b, nu_b, T, v_max,
+                                                                 cd * en, cd * gam, dt, R, R, d, E_b, nu_b, T, v_max,
                                                                  dbeta_max, model, k0n, k0s, k0b, table, r,
                                                                  params[P_BAND_TAIL], beta_c, k_nc)
         if nsub > 0:
@@ -413,9 +423,9 @@ class GranularLaw:
                                                          fabric.centre_distance, fabric.E_b, fabric.nu_b)
         if griffith is not None:
             p[P_GRIFFITH], p[P_T], p[P_VMAX], p[P_DBETA] = 1.0, griffith.T, griffith.v_max, griffith.dbeta_max
-            p[P_BAND_TAIL] = griffith.band_tail
+            p[P_BAND_TAIL], p[P_CONC] = griffith.band_tail, griffith.concentration
         else:
-            p[P_T] = p[P_VMAX] = p[P_DBETA] = 1.0
+            p[P_T] = p[P_VMAX] = p[P_DBETA] = p[P_CONC] = 1.0
         if p[P_STIFFNESS] == STIFFNESS_EXACT:
             p = np.concatenate([p, fibre_table(fabric.alpha, 0.5 * fabric.centre_distance / fabric.R)])
         if relaxed is not None:

@@ -99,9 +99,15 @@ GRIFFITH = {
     "v_max": R(NUM, "crack growth speed limit (m/s)", positive=True),
     "dbeta_max": K(NUM, 0.01, "largest beta change per sub-step", positive=True),
     "band_length": K(NUM, None, "crack-band regularisation length L (m): an element of size h_e = sqrt(2 A_e) "
-                     "gets the surface energy T L / h_e, so the surface energy charged per unit crack length does "
-                     "not depend on the mesh (the peak stress and the released energy do: docs/model.md section 6); "
-                     "default none (T in every element)", positive=True, range=(1e-9, 1e6)),
+                     "< L softens along an R-curve (Eq. 2's threshold and strength, then a tail) whose work through "
+                     "failure is L / h_e times the brittle drop's, so the energy per unit crack length does not "
+                     "grow as the mesh is refined (docs/model.md section 6); default none (the brittle drop)",
+                     positive=True, range=(1e-9, 1e6)),
+    "band_tail": K(NUM, 0.25, "crack band: the fraction of the threshold force where the brittle drop arrests "
+                   "and the tail starts", range=(1e-3, 0.749)),
+    "concentration": K(NUM, 1.0, "force concentration c: Eq. 2 sees c times a bin's mean-field bond force (the "
+                       "most loaded bond of a granular network's force chains; docs/model.md section 6)",
+                       range=(1.0, 100.0)),
 }
 
 SCHEMA = {

@@ -33,7 +33,23 @@ from .fracture_run import bin_centres_deg
 
 SOLVERS = ("dem", "continuum")
 KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "damage_rose", "rate_per_s")
-RATIO_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "first_growth_stress_pa")
+RATIO_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "first_growth_stress_pa", "first_peak_pa")
+FIRST_DROP = 0.1        # the first peak: where the stress first falls this fraction below its running maximum
+
+
+def first_peak(res, drop=FIRST_DROP):
+    """The splitting strength of a load-controlled test (tension, compression, Brazilian): the
+    running maximum of the curve where, after the first crack growth, the stress first falls by
+    `drop` below it (the load drop of the first fracture, as a laboratory test reads its failure
+    load); the curve's maximum if it never does; None for spall or a run without growth."""
+    fg = res.extra.get("first_growth")
+    if res.test == "spall" or fg is None:
+        return None
+    s = np.asarray(res.stress, float)
+    run_max = np.maximum.accumulate(s)
+    after = np.asarray(res.time) >= fg["time"]
+    hit = np.flatnonzero(after & (s < (1.0 - drop) * run_max))
+    return float(run_max[hit[0]] if hit.size else s.max())
 
 
 def solver_list(text):
@@ -72,6 +88,8 @@ def solver_block(res):
             "damage_rose": res.roses[-1]["rose"], "rate_per_s": res.rate_per_s,
             "first_growth_bins": first_growth_bins(res),
             "first_growth_stress_pa": None if fg is None else fg["stress"],
+            "first_growth_strain": None if fg is None else fg["strain"],
+            "first_peak_pa": first_peak(res), "concentration": res.extra.get("concentration"),
             "grown_fraction_rose": res.roses[-1]["grown_fraction"],
             "band_width_diameters": res.extra.get("band_width_diameters"),
             "energies_j_per_m": res.energies}
@@ -131,6 +149,9 @@ def build_compare_parser():
                     default=ContinuumSettings.band_diameters, metavar="L",
                     help="the continuum's crack band length in mean grain diameters, 0 for none (default 2: the DEM's "
                          "tensile band)")
+    ap.add_argument("--concentration", choices=("measured", "none"), default="measured",
+                    help="the continuum's Eq. 2 on the sample's force concentration from its statics (measured, the "
+                         "default) or on the mean-field bond force (none)")
     return ap
 
 
@@ -139,7 +160,8 @@ def main(argv=None):
     args = build_compare_parser().parse_args(argv)
     try:
         out, smp, material, settings = prepare_run(args, argv, f"out/fracture_{args.test}")
-        cs = ContinuumSettings(element_diameters=args.element_diameters, band_diameters=args.band_diameters)
+        cs = ContinuumSettings(element_diameters=args.element_diameters, band_diameters=args.band_diameters,
+                               concentration=args.concentration == "measured")
         results = {}
         for name in SOLVERS:
             if name in args.solvers:
@@ -147,7 +169,7 @@ def main(argv=None):
                                  else continuum_run_test(args.test, smp, material, settings, cs))
         doc = comparison(results, args.test, settings.rate)
         doc.update(preset=args.preset, seed=args.seed, beta0=settings.beta0, element_diameters=cs.element_diameters,
-                   band_diameters=cs.band_diameters,
+                   band_diameters=cs.band_diameters, concentration=args.concentration,
                    v_max_m_per_s=material.v_max)
         _atomic(out / "comparison.json", lambda p: p.write_text(json.dumps(doc, indent=1, default=_jsonable)))
         _atomic(out / "curves.csv", lambda p: write_curves(results, p))

@@ -51,6 +51,7 @@ class ContinuumSettings:
     element_diameters: float = 1.0      # element size in mean grain diameters
     band_diameters: float = 2.0         # crack band length L in mean grain diameters (0: none)
     imperfection: float = 0.02          # tension / compression: the mid-height element row's beta0 is this much larger
+    concentration: bool = True          # Eq. 2 on the sample's measured force concentration (force_concentration.py)
     b1: float = 0.0                     # bulk viscosity (the DEM has no damping)
     b2: float = 0.0
     safety: float = 0.8
@@ -72,8 +73,13 @@ class ContinuumSettings:
 def granular_material(smp: Sample, material: Material, rho, beta0, cs: ContinuumSettings, closure=False):
     """The case's [material] table from the sample and the DEM's material (nothing fitted:
     `sample.continuum_material`), isotropic initial damage beta0 and the DEM's crack growth, with
-    the crack band of `cs` (L from the DEM's tensile band, docs/fracture.md section 5)."""
+    the crack band of `cs` (L from the DEM's tensile band, docs/fracture.md section 5) and, with
+    cs.concentration, the sample's force concentration from its statics
+    (`force_concentration.force_concentration`)."""
     griffith = {"T": material.T, "v_max": material.v_max, "dbeta_max": material.dbeta_max}
+    if cs.concentration:
+        from .force_concentration import force_concentration
+        griffith["concentration"] = max(force_concentration(smp, material, beta0).concentration, 1.0)
     if cs.band_length(smp) is not None:
         griffith["band_length"] = cs.band_length(smp)
     return {**continuum_material(smp, material, rho, N_BINS), "damage": {"kind": "isotropic", "beta0": float(beta0)},
@@ -194,8 +200,16 @@ def _record(run, settings, dt, strain_of, stress_of, test, extra, axis, lo, hi, 
     _check_duration(settings, dt)
     rec = _Recorder(run, settings.window_strain / (settings.rate * dt),
                     np.linspace(0, settings.max_strain, settings.n_snapshots + 1)[1:])
-    _load(run, rec, strain_of, stress_of, settings)
-    res = rec.finish(test, settings.rate, dict(extra, dt=dt, elements=int(run.sim.n_el)))
+    stop = None
+    try:
+        _load(run, rec, strain_of, stress_of, settings)
+    except UnstableRunError as exc:         # past the peak a severed row may collapse: keep what was measured
+        if not rec.t:
+            raise
+        stop = str(exc)
+    from constitutive.law import P_CONC
+    res = rec.finish(test, settings.rate, dict(extra, dt=dt, elements=int(run.sim.n_el), stop=stop,
+                                               concentration=float(run.law.params[P_CONC])))
     res.dissipated_key = "fracture"
     prof, centres, w, k = _element_damage_profile(run, axis, lo, hi, 2.0 * r0)
     res.extra.update(damage_profile=prof.tolist(), profile_centres_m=centres.tolist(),
@@ -294,7 +308,7 @@ def spall(smp: Sample, material: Material, settings: FractureSettings = Fracture
     nx, ny = max(int(round(width / h)), 1), max(int(round(height / h)), 3)
     rho = bulk_density(smp, material)
     raw = _case("spall", {"kind": "rectangle", "x_max": width, "y_max": height, "nx": nx, "ny": ny},
-                {"bottom": {"y_max": 0.0}}, granular_material(smp, material, rho, settings.beta0, cs), [], cs, True,
+                {"bottom": {"y_max": 0.0}}, granular_material(smp, material, rho, settings.beta0, cs, closure=True), [], cs, True,
                 t_pulse + 2.0 * t_rise + 2.5 * height / c_p)
     sim = build_solver(raw)
     Z = float(np.sqrt(rho * sim.material.law.voigt[0, 1]))

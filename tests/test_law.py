@@ -107,16 +107,17 @@ def test_damage_direction_is_the_principal_axis():
     assert D11[0] + D22[0] == pytest.approx(law.damage_scalar(mat)[0], rel=1e-12)
 
 
+@pytest.mark.parametrize("conc", [1.0, 1.6])
 @pytest.mark.parametrize("E_dir", [(1.0, -0.2, 0.0), (0.2, 1.0, 0.6), (0.3, 0.3, -1.0)])
-def test_bins_that_grow_are_eq2s_critical_cone(E_dir):
+def test_bins_that_grow_are_eq2s_critical_cone(E_dir, conc):
     """The cone of orientations that crack follows the stress: for a strain state (the given
     direction, scaled so that the largest Eq. 2 ratio is 2.5), the bins whose bonds' ratio
-    exceeds 1 (computed here the long way, from the bin bond's forces k u through the
+    exceeds 1 (computed here the long way, from the bin bond's forces c k u through the
     ligament's mean stresses and `griffith.griffith_ratio`, u = d times the bin's stretch and
-    shear strain) are exactly the bins whose beta grows in one law update, and a bin below the
-    threshold does not change."""
+    shear strain, c the force concentration) are exactly the bins whose beta grows in one law
+    update, and a bin below the threshold does not change."""
     from constitutive import bond, griffith
-    mat = law.GranularLaw(FAB, 1, damage.isotropic(0.05), n_theta=36, griffith=GP)
+    mat = law.GranularLaw(FAB, 1, damage.isotropic(0.05), n_theta=36, griffith=replace(GP, concentration=conc))
     beta0 = mat.beta[0].copy()
     d, R = FAB.centre_distance, FAB.R
     kn, ks, _ = bond.pair_stiffnesses_array(FAB.alpha, beta0, R, R, d, FAB.E_b, FAB.nu_b, "exact")
@@ -126,7 +127,8 @@ def test_bins_that_grow_are_eq2s_critical_cone(E_dir):
     def ratios(E):
         e_n = c * c * E[0] + s * s * E[1] + c * s * E[2]
         gam = -c * s * E[0] + c * s * E[1] + 0.5 * (c * c - s * s) * E[2]
-        return np.array([griffith.griffith_ratio(*griffith.ligament_stresses(kn[k] * d * e_n[k], ks[k] * d * gam[k],
+        return np.array([griffith.griffith_ratio(*griffith.ligament_stresses(conc * kn[k] * d * e_n[k],
+                                                                             conc * ks[k] * d * gam[k],
                                                                              FAB.alpha, beta0[k], R),
                                                  beta0[k] * R, FAB.E_b, FAB.nu_b, GP.T) for k in range(36)])
 

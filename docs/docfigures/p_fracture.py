@@ -10,7 +10,8 @@ RUNS = (("tension", 1.0), ("tension", 100.0), ("compression", 1.0), ("compressio
 COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed 1 --preset 270 --out DIR "
            "(TEST, R: " + ", ".join(f"{t} {r:g}" for t, r in RUNS) + ")")
 FIG = "docs/figures"
-BLOCK_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "dissipated_from", "first_growth_bins",
+BLOCK_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "dissipated_from", "first_growth_bins", "first_peak_pa", "concentration",
+              "first_growth_strain",
               "first_growth_stress_pa", "band_width_diameters", "damage_rose")
 
 
@@ -40,7 +41,21 @@ def fracture_compare(ctx):
         q = doc["ratios_continuum_over_dem"]
         print(f"  {test} {rate:g}/s: strength ratio {q['strength_pa']:.3f}, energy ratio "
               f"{q['dissipated_j_per_m']:.3f}, rose r {doc['rose_r']}")
-    return {"runs": runs, "timing": timing}
+    return {"runs": runs, "timing": timing, "concentration": _concentration(smp)}
+
+
+def _concentration(smp):
+    """The sample's force concentration (dem_validation.force_concentration) and the statics'
+    first-crack strain under the tension test's uniaxial strain."""
+    import numpy as np
+    from dem_validation.force_concentration import force_concentration, relaxed_bond_ratios
+    from dem_validation.materials import Material
+    fc = force_concentration(smp)
+    strain = 1.0 / float(np.sqrt(relaxed_bond_ratios(smp, Material(), [0.0, 1.0, 0.0]).max()))
+    print(f"  force concentration {fc.concentration:.4f} (c from {fc.c.min():.3f} to {fc.c.max():.3f} over "
+          f"directions); statics' first-crack strain in tension {strain:.4g}")
+    return {"median": fc.concentration, "c_min": float(fc.c.min()), "c_max": float(fc.c.max()),
+            "phi_deg": fc.phi_deg.tolist(), "c": fc.c.tolist(), "statics_first_growth_strain": strain}
 
 
 # --- sections 1-5: the DEM alone (`python -m dem_validation.fracture`) -------------------------------

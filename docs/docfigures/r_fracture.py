@@ -27,6 +27,11 @@ def aims_met(run):
             "rose_r": run["rose_r"] is not None and run["rose_r"] >= AIMS["rose_r"]}
 
 
+def _concentration(e):
+    cs = {r["continuum"].get("concentration") for r in e["values"]["runs"]}
+    return " / ".join(f"{c:.3f}" for c in sorted(x for x in cs if x is not None)) or "1"
+
+
 @block("fracture_compare_table", "fracture_compare")
 def fracture_compare_table(e):
     rows = []
@@ -38,16 +43,32 @@ def fracture_compare_table(e):
                      f"{d['strain_at_peak']:.3g} / {c['strain_at_peak']:.3g}",
                      f"{d['dissipated_j_per_m']:.3g} / {c['dissipated_j_per_m']:.3g}", _ratio(q["dissipated_j_per_m"]),
                      f"{_mpa(d['first_growth_stress_pa']) or '-'} / {_mpa(c['first_growth_stress_pa']) or '-'}",
+                     f"{_mpa(d['first_peak_pa']) or '-'} / {_mpa(c['first_peak_pa']) or '-'}", _ratio(q["first_peak_pa"]),
                      f"{_bins(d['first_growth_bins'])} / {_bins(c['first_growth_bins'])}",
                      "" if r["rose_r"] is None else f"{r['rose_r']:.2f}",
                      " ".join(k for k, ok in met.items() if ok) or "none"))
     t = e["values"]["timing"]
     return ("\n" + table(("test", "rate (1/s)", "strength DEM / continuum (MPa)", "ratio", "strain at peak DEM / continuum",
                    "dissipated DEM / continuum (J/m)", "ratio", "first growth DEM / continuum (MPa)",
+                   "first peak DEM / continuum (MPa)", "ratio",
                    "first bins DEM / continuum", "rose r", "aims met"), rows)
-            + f"\n\n(270 preset, seed 1; the DEM's dissipation is its work balance, the continuum's its accumulated "
-              f"fracture energy; spall: peak slab stress; {len(t)} runs, {sum(t.values()):.0f} s on one "
+            + f"\n\n(270 preset, seed 1; the continuum's force concentration c = {_concentration(e)}; the DEM's "
+              f"dissipation is its work balance, the continuum's its accumulated fracture energy; first peak: the "
+              f"running maximum where the stress first falls 10 % below it after the first growth; spall: peak slab "
+              f"stress; {len(t)} runs, {sum(t.values()):.0f} s on one "
               f"core; {provenance(e)}.)\n")
+
+
+@block("fracture_concentration", "fracture_compare")
+def fracture_concentration(e):
+    c = e["values"]["concentration"]
+    run = next(r for r in e["values"]["runs"] if r["test"] == "tension" and r["rate_per_s"] == 1.0)
+    fg = run["dem"]["first_growth_stress_pa"]
+    return (f"c = {c['median']:.3f} (the median over the 18 directions; c ranges over {c['c_min']:.2f} .. "
+            f"{c['c_max']:.2f}); the statics put the first crack of the tension test at strain "
+            f"{c['statics_first_growth_strain']:.3g}, where the DEM run at 1/s first grew one at strain "
+            f"{run['dem']['first_growth_strain']:.3g} ({_mpa(fg)} MPa; the continuum with c: "
+            f"{run['continuum']['first_growth_strain']:.3g}, {_mpa(run['continuum']['first_growth_stress_pa'])} MPa)")
 
 
 @block("fracture_compare_figures", "fracture_compare")

@@ -1,0 +1,54 @@
+"""The force concentration of a bonded sample (dem_validation.force_concentration): exactly 1 on a
+perfect lattice along its bonds (the relaxed field is affine there, so the most loaded bond is the
+law's bin bond), above 1 once the lattice is disordered, and the statics' first-growth strain is
+where the DEM's tension test first grows a crack."""
+import numpy as np
+import pytest
+
+from constitutive import damage, law, theory
+from dem_validation.force_concentration import bond_ratios, relaxed_bond_ratios, uniaxial_voigt
+from dem_validation.statics import BondNetwork, relax
+from test_dem_claims import MAT, held_rows, triangular_lattice
+from test_dem_fracture import smp, tension  # noqa: F401  (the seeded 200-disk sample and its 1/s tension run)
+
+NX, NY, R, DELTA, BETA = 12, 10, 1.0e-3, 0.2, 0.1
+
+
+def _lattice_law_bound(strain):
+    """The law's worst-bin Eq.-2 ratio for bonds of the lattice's constants under a Voigt strain."""
+    fab = theory.BondFabric(alpha=MAT.alpha, delta=DELTA, R=R, E_b=MAT.E_b, nu_b=MAT.nu_b, bond_density=1.0e5,
+                            stiffness=MAT.stiffness, shear=True)
+    g = law.GranularLaw(fab, 1, damage.isotropic(BETA), n_theta=18, griffith=law.GriffithParams(T=MAT.T, v_max=1.0))
+    return law.griffith_bound(g.voigt, 0, *map(float, strain))
+
+
+def _lattice_c(jitter, seed=0):
+    """c at 0 degrees (along the lattice's horizontal bonds): sqrt(max bond ratio / the law's bound)."""
+    dem, _, rows = triangular_lattice(NX, NY, R, DELTA, BETA, jitter=jitter, seed=seed)
+    assert DELTA > MAT.delta_min          # no stiffness floor: the DEM's stiffness distance is the law's d
+    deformations, _ = relax(BondNetwork.from_dem(dem, 1.0), held=held_rows(rows, NY))
+    strain = uniaxial_voigt(np.array([0.0]))
+    return float(np.sqrt(bond_ratios(dem, deformations, strain).max() / _lattice_law_bound(strain[0])))
+
+
+def test_perfect_lattice_concentration_is_one_along_its_bonds():
+    """Every disk of the perfect lattice is a centre of symmetry, so the relaxed field is the
+    affine one and a horizontal bond under a horizontal unit strain carries exactly the law's
+    bin-bond force: its Eq.-2 ratio from the DEM's own coefficients (GN, k_n) equals the law's
+    bound from the fabric's constants, to round-off."""
+    assert _lattice_c(0.0) == pytest.approx(1.0, abs=1e-9)
+
+
+def test_disorder_concentrates_the_bond_forces():
+    """A jittered lattice (3 seeds): the relaxed field is non-affine and its most loaded bond
+    exceeds the mean-field one."""
+    assert all(_lattice_c(0.05, seed) > 1.05 for seed in (1, 2, 3))
+
+
+def test_statics_predicts_the_dem_first_crack(smp, tension):  # noqa: F811
+    """The strain at which linear statics puts the first crack (the largest bond ratio reaching 1
+    under the tension test's uniaxial strain e22, platen layers held) against the DEM run's
+    measured first growth (1/s, ramped, window-averaged: within 10 %)."""
+    predicted = 1.0 / np.sqrt(relaxed_bond_ratios(smp, MAT, [0.0, 1.0, 0.0]).max())
+    measured = tension.extra["first_growth"]["strain"]
+    assert measured == pytest.approx(predicted, rel=0.10)
