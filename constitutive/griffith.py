@@ -158,19 +158,20 @@ def grow_crack_from_stiffness(beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j
     p, q = bond_griffith_terms(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T)
     if not (p > q and q > 0.0):          # f = p / q <= 1, or severed
         return beta, 0, k_n, k_s, k_b, 0.0
-    f = p / q
+    inv_f = q / p
     if band_r > 0.0:
-        f /= crack_band_factor(band_r, band_tail, beta, beta_c, k_n, k_nc, alpha)
-        if f <= 1.0:
+        inv_f *= crack_band_factor(band_r, band_tail, beta, beta_c, k_n, k_nc, alpha)
+        if inv_f >= 1.0:
             return beta, 0, k_n, k_s, k_b, 0.0
-    return subcycled_growth(f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
+    return subcycled_growth(inv_f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
                             stiffness, k0n, k0s, k0b, table, band_r, band_tail, beta_c, k_nc)
 
 
 @njit(cache=True, error_model="numpy", inline="always")
-def subcycled_growth(f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
+def subcycled_growth(inv_f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E, nu, T, v_max, dbeta_max,
                      stiffness, k0n, k0s, k0b, table, band_r, band_tail, beta_c, k_nc):
-    """The sub-steps of `grow_crack_from_stiffness` from a bond whose Eq.-2 ratio f > 1: each grows
+    """The sub-steps of `grow_crack_from_stiffness` from a bond whose Eq.-2 ratio f > 1 (given as
+    inv_f = 1 / f: the rate law needs only it, so the threshold's p / q costs one division): each grows
     beta at the rate law by at most dbeta_max (the rest of the step in one sub-step when that is
     less, the common case, with no division), then re-evaluates the stiffnesses and the ratio
     (with a crack band, at the new T_eff).  Returns (beta, n_sub, k_n, k_s, k_b, charged)."""
@@ -181,7 +182,7 @@ def subcycled_growth(f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E
     t_eff = T * crack_band_factor(band_r, band_tail, beta, beta_c, k_n, k_nc, alpha) if band_r > 0.0 else T
     charged = 0.0
     while True:
-        rate = crack_growth_rate(f, v_max) * inv_R  # d(beta)/dt
+        rate = v_max * (1.0 - inv_f) * inv_R  # d(beta)/dt, `crack_growth_rate` at f = 1 / inv_f > 1
         left = dt - t
         before = beta
         if rate * left <= dbeta_max:
@@ -200,7 +201,8 @@ def subcycled_growth(f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, d, E
             break
         if band_r > 0.0:
             t_eff = T * crack_band_factor(band_r, band_tail, beta, beta_c, k_n, k_nc, alpha)
-        f = bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, t_eff)
-        if f <= 1.0:
+        p, q = bond_griffith_terms(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, t_eff)
+        if not (p > q and q > 0.0):
             break
+        inv_f = q / p
     return beta, n_sub, k_n, k_s, k_b, charged

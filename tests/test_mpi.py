@@ -111,6 +111,7 @@ class _OneRank:
 def test_rank_looks_elements_up_in_its_local_order():
     """Probes and per-element answers: a global element number -> its position in the rank's
     (boundary-first, not ascending) order."""
+    pytest.importorskip("mpi4py", reason="the [mpi] extra: continuum.parallel.distributed imports mpi4py")
     from continuum.parallel import distributed
     rank = distributed.Rank(_OneRank(), {}, 0)
     rank.elements = np.array([7, 9, 2, 3, 11, 5])
