@@ -11,7 +11,13 @@ Laws:
     granular-36    the cemented-granular law, 36 bins, Griffith on; the elements stay below the
                    Griffith bound (the law's fast path: cached moduli and a bound check)
     granular-bins  the same with crack closure on: every element loops over its 36 bins every
-                   step (the law's worst case, what a cracking element costs)
+                   step (what a compressed, closed-crack element costs)
+    granular-growing  Griffith crack growth in every bin of every element in every timed step
+                   (the subcycling path of a fracturing region): the body starts at a uniform
+                   biaxial strain 1.5 x the Griffith threshold (f = 2.25 in every bin), its edge
+                   nodes held there (the strain stays uniform as the cracks soften it), with
+                   v_max = 1 m/s so that the cracks grow for the whole timed run (about 2e-4 of
+                   beta a step) instead of severing within a few steps
 Each figure is the median of `repeats` (>= 3) timed calls of the compiled loop (after a warm-up
 call), wall time / (steps x elements); a timed call is Solver.advance, so it includes the
 per-call dt update (kernels.critical_length).  --peer also runs the Akantu peer on one core
@@ -50,21 +56,33 @@ def peer_mesh(nx, ny, h=1e-3):
     return mesh.Mesh(X, tri)
 
 
+GROWING_STRAIN = 1.5       # granular-growing: the initial strain over the Griffith threshold strain
+
+
 def make_material(kind, n_el):
     if kind == "elastic":
         return materials.Elastic(20e9, 0.25, 2300.0)
     fab = theory.BondFabric(alpha=0.5, delta=0.1, R=0.5e-3, E_b=5e9, nu_b=0.2,
                             bond_density=5.58 * 0.78 / (2 * np.pi * 0.5e-3 ** 2))
-    g = law.GriffithParams(T=0.5, v_max=300.0)
+    g = law.GriffithParams(T=0.5, v_max=1.0 if kind == "granular-growing" else 300.0)
     m = law.GranularLaw(fab, n_el, damage.isotropic(0.05), n_theta=36, griffith=g,
                         crack_closure=(kind == "granular-bins"))
     return materials.Granular(m, 2070.0)
 
 
 def time_case(msh, kind, threads, repeats, target_s=1.0):
-    sim = solver.Solver(msh, make_material(kind, msh.n_elements), threads=threads)
+    mat = make_material(kind, msh.n_elements)
+    sim = solver.Solver(msh, mat, threads=threads)
     left = msh.X[:, 0] < 1e-12
     sim.v[left, 0] = 1.0
+    if kind == "granular-growing":      # every bin of every element above Eq. 2's threshold, held there
+        eps = GROWING_STRAIN / np.sqrt(mat.law.voigt[0, 6])
+        sim.u[:] = eps * (msh.X - msh.X.mean(axis=0))
+        lo, hi = msh.X.min(axis=0), msh.X.max(axis=0)
+        edge = np.flatnonzero(np.any((msh.X <= lo + 1e-12) | (msh.X >= hi - 1e-12), axis=1))
+        sim.v[:] = 0.0
+        sim.fixed(edge, "x")
+        sim.fixed(edge, "y")
     sim.advance(2)                                   # compile / warm up
     t0 = time.perf_counter()
     sim.advance(2)
@@ -96,7 +114,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", type=int, nargs="+", default=[71, 224, 708])
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--laws", nargs="+", default=["elastic", "granular-36", "granular-bins"])
+    ap.add_argument("--laws", nargs="+", default=["elastic", "granular-36", "granular-bins", "granular-growing"])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--seconds", type=float, default=1.0, help="target time of one timed call")
     ap.add_argument("--peer", action="store_true", help="also run the Akantu peer (one core)")
@@ -105,7 +123,7 @@ def main():
         ap.error(f"--repeats must be >= 3 (the figures are medians), got {a.repeats}")
     print(f"numba {numba.__version__}, NUMBA_NUM_THREADS={numba.config.NUMBA_NUM_THREADS}, medians of {a.repeats}, "
           f"load average {os.getloadavg()[0]:.2f}")
-    print(f"{'law':<14} {'NX':>5} {'elements':>10} {'threads':>7} {'steps':>6} {'ns/el-cycle':>12}  runs")
+    print(f"{'law':<16} {'NX':>5} {'elements':>10} {'threads':>7} {'steps':>6} {'ns/el-cycle':>12}  runs")
     results = {}
     for n in a.sizes:
         msh = peer_mesh(n, n)
@@ -115,7 +133,7 @@ def main():
                     continue
                 med, steps, runs = time_case(msh, kind, th, a.repeats, a.seconds)
                 results[(kind, n, th)] = med
-                print(f"{kind:<14} {n:>5} {msh.n_elements:>10} {th:>7} {steps:>6} {med:>12.1f}  "
+                print(f"{kind:<16} {n:>5} {msh.n_elements:>10} {th:>7} {steps:>6} {med:>12.1f}  "
                       + " ".join(f"{r:.1f}" for r in runs), flush=True)
     if a.peer:
         for n in a.sizes:
@@ -127,7 +145,7 @@ def main():
                   f"(median; runs " + " ".join(f"{r:.1f}" for r in runs) + ")", flush=True)
             for kind in a.laws:
                 if (kind, n, 1) in results:
-                    print(f"  {kind:<14} 1 thread: {results[(kind, n, 1)]:.1f} ns = "
+                    print(f"  {kind:<16} 1 thread: {results[(kind, n, 1)]:.1f} ns = "
                           f"{results[(kind, n, 1)] / ak:.3f} x Akantu")
     print(f"load average at the end {os.getloadavg()[0]:.2f}")
 

@@ -10,7 +10,8 @@ LAW_LABELS = {"fast": "Griffith on, no bond can crack (cached moduli + exact Gri
               "bins": "crack closure on: the 36-bin sum in every update",
               "growing": "every element cracking: bins + subcycled growth + moduli refresh"}
 FE_LABELS = {"elastic": "elastic", "granular-36": "granular, 36 bins, Griffith on (fast path)",
-             "granular-bins": "granular, 36-bin loop in every element (crack closure on)"}
+             "granular-bins": "granular, 36-bin loop in every element (crack closure on)",
+             "granular-growing": "granular, cracks growing in every bin of every element (Griffith subcycling)"}
 AIM_ELASTIC = 0.2       # elastic cycle / Akantu's, at most
 AIM_DEM = 10.0          # DEM bond-updates/s / LAMMPS BPM's, at least, at every size
 AIM_DEM_CRACKING = 4.0  # ... while cracks grow (against LAMMPS's elastic loop)
@@ -64,11 +65,12 @@ def bench_fe_table(e):
     for nx in sizes:
         head += [f"{thousands(n_el[nx])} el., 1 thread", "2 threads"]
     rows = []
-    for law in ("elastic", "granular-36", "granular-bins"):
+    for law in [k for k in FE_LABELS if _fe(v, k, sizes[0], 1) is not None]:
         row = [FE_LABELS[law]]
         for nx in sizes:
             one, two, ak = _fe(v, law, nx, 1), _fe(v, law, nx, 2), _akantu(v, nx)
-            row += [f"{one:.1f}" + (f" ({one / ak:.2f}x)" if ak else ""), f"{two:.1f}" if two else ""]
+            row += ["" if one is None else f"{one:.1f}" + (f" ({one / ak:.2f}x)" if ak else ""),
+                    f"{two:.1f}" if two else ""]
         rows.append(row)
     if v["akantu"]:
         row = ["Akantu elastic, 1 core, same session"]
