@@ -265,6 +265,20 @@ def crack_path(kind, h, bar: Bar = PATH_BAR, load="bar", phi_deg=90.0):
     return {**r, "kind": kind, "h": h, "load": load, "phi_deg": phi_deg, "mesh_line": line, "line_distance": dist}
 
 
+RUNS = (("bar", 90.0), ("plate", -27.5), ("plate", 27.5), ("traction", -27.5), ("traction", 27.5))
+
+
+def study(spacings, bar: Bar = PATH_BAR):
+    """The runs `main` prints: every (load, phi) of RUNS on every mesh kind and spacing; one
+    `crack_path` dict per run (without the solver and law) plus the expected band angle."""
+    for load, phi in RUNS:
+        for kind in MESH_KINDS:
+            for h in spacings:
+                r = crack_path(kind, h, bar, load, phi)
+                yield {**{k: v for k, v in r.items() if k not in ("solver", "law")},
+                       "expected": float(fold_angle(phi + 90.0))}
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(prog="python -m continuum.crack_path", description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="one spacing only")
@@ -275,15 +289,12 @@ def main(argv=None):
           f"(radius {SPOT_RADIUS:g} h) beta0 = {bar.beta_weak:g}, rate {bar.strain_rate:g}/s")
     print("load       phi  mesh      h_mm  angle_deg  expected  nearest_line  length_mm  thickness/h  bond_angle  "
           "strain_angle  band_el  elements  peak_MPa")
-    for load, phi in (("bar", 90.0), ("plate", -27.5), ("plate", 27.5), ("traction", -27.5), ("traction", 27.5)):
-        for kind in MESH_KINDS:
-            for h in spacings:
-                r = crack_path(kind, h, bar, load, phi)
-                line = "-" if r["mesh_line"] is None else f"{r['mesh_line']:g}"
-                print(f"{load:8s}  {phi:5g}  {kind:8s}  {h * 1e3:4.2f}  {r['angle']:9.1f}  "
-                      f"{float(fold_angle(phi + 90.0)):8.1f}  {line:>12s}  {r['length'] * 1e3:9.2f}  "
-                      f"{r['thickness'] / h:11.2f}  {r['bond_angle']:10.1f}  {r['strain_angle']:12.1f}  "
-                      f"{r['band']:7d}  {r['elements']:8d}  {r['peak_pa'] / 1e6:8.3f}")
+    for r in study(spacings, bar):
+        line = "-" if r["mesh_line"] is None else f"{r['mesh_line']:g}"
+        print(f"{r['load']:8s}  {r['phi_deg']:5g}  {r['kind']:8s}  {r['h'] * 1e3:4.2f}  {r['angle']:9.1f}  "
+              f"{r['expected']:8.1f}  {line:>12s}  {r['length'] * 1e3:9.2f}  "
+              f"{r['thickness'] / r['h']:11.2f}  {r['bond_angle']:10.1f}  {r['strain_angle']:12.1f}  "
+              f"{r['band']:7d}  {r['elements']:8d}  {r['peak_pa'] / 1e6:8.3f}")
 
 
 if __name__ == "__main__":

@@ -3,13 +3,14 @@
 
     python -m dem_validation fracture --test tension|compression|brazilian|spall [--rate R] [--seed N]
         [--preset 1042|270] [--beta0 B] [--v-max-fraction F] [--solvers dem,continuum]
-        [--element-diameters H] [--out DIR]
+        [--element-diameters H] [--band-diameters L] [--concentration measured|none] [--out DIR]
 
 runs the DEM test (`fracture.run_test`) and its continuum counterpart
 (`fracture_continuum.run_test`) on the same seeded sample and writes
     DIR/comparison.json  a `dem` and a `continuum` block (strength_pa, strain_at_peak,
                          dissipated_j_per_m, damage_rose over the 18 bins, rate_per_s, the first
-                         growth's bins, ...), the ratios continuum / dem and the rose correlation r
+                         growth's bins, stress and strain, first_peak_pa, ...), the ratios
+                         continuum / dem and the rose correlation r
     DIR/curves.csv       solver, time_s, strain, stress_pa of both curves
     DIR/comparison.png   the curves and the roses side by side
 Exit status: 0 done; 2 a bad option (one line); 3 a run went unstable.

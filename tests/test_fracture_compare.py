@@ -101,3 +101,25 @@ def test_the_subcommand_routes_to_the_comparison(tmp_path):
                        capture_output=True, text=True, cwd=tmp_path)
     assert r.returncode == 2
     assert "python -m dem_validation fracture" in r.stderr and "--solvers" in r.stderr
+
+
+def _curve_result(test, stress, growth_at):
+    from dem_validation.fracture import FractureResult
+    t = np.arange(len(stress), dtype=float)
+    fg = None if growth_at is None else {"time": float(growth_at), "strain": 0.0, "stress": stress[growth_at]}
+    return FractureResult(test, 1.0, t, t, np.asarray(stress, float), max(stress), 0.0, {}, [], {"first_growth": fg})
+
+
+def test_first_peak_is_the_load_at_the_first_drop_after_growth():
+    """A curve rising to 10, dropping to 8.5 (15 % below), rising to 20: the first peak is 10;
+    a dip of 5 % is not a drop; a dip before the first growth (ringing) does not count; without
+    growth, or for spall, there is none."""
+    from dem_validation.fracture_compare import first_peak
+    rise = [0.0, 4.0, 3.5, 7.0, 10.0, 8.5, 12.0, 20.0]
+    assert first_peak(_curve_result("brazilian", rise, growth_at=3)) == 10.0
+    shallow = [0.0, 5.0, 10.0, 9.6, 14.0, 11.0]
+    assert first_peak(_curve_result("tension", shallow, growth_at=2)) == 14.0
+    assert first_peak(_curve_result("tension", rise, growth_at=1)) == 4.0    # 4 -> 3.5: a 12.5 % drop after growth
+    assert first_peak(_curve_result("tension", rise, growth_at=3)) == 10.0
+    assert first_peak(_curve_result("tension", [0.0, 1.0, 2.0], growth_at=None)) is None
+    assert first_peak(_curve_result("spall", rise, growth_at=3)) is None

@@ -176,6 +176,24 @@ def t6_dispersion(ctx):
             "standing_wave": l2}
 
 
+@producer("crack_path", "python -m continuum.crack_path", expensive=True)
+def crack_path(ctx):
+    """The crack-path study (continuum.crack_path.study, what the command prints): a band seeded
+    by a weak spot on four mesh kinds and two spacings, under a pull and turned loads."""
+    import time
+
+    from continuum import crack_path as cp
+    t = time.perf_counter()
+    keep = ("load", "phi_deg", "kind", "h", "angle", "expected", "mesh_line", "line_distance", "length",
+            "thickness", "bond_angle", "strain_angle", "band", "elements", "peak_pa")
+    rows = [{k: (float(r[k]) if isinstance(r[k], (float, np.floating)) else r[k]) for k in keep}
+            for r in cp.study((0.5e-3, 0.25e-3))]
+    for r in rows:
+        print(f"  {r['load']} {r['phi_deg']:g} {r['kind']} h {r['h'] * 1e3:g} mm: band {r['angle']:.1f} deg "
+              f"(expected {r['expected']:.1f}), bonds cut at {r['bond_angle']:.1f}")
+    return {"rows": rows, "timing": {"wall_s": time.perf_counter() - t}}
+
+
 @producer("objectivity", "python -m continuum.objectivity", expensive=True)
 def objectivity(ctx):
     """The crack-band refinement study (continuum.objectivity.study, the function the command

@@ -48,14 +48,17 @@ def _concentration(smp):
     """The sample's force concentration (dem_validation.force_concentration) and the statics'
     first-crack strain under the tension test's uniaxial strain."""
     import numpy as np
-    from dem_validation.force_concentration import force_concentration, relaxed_bond_ratios
+    from dem_validation.force_concentration import force_concentration, law_bounds, relaxed_bond_ratios
     from dem_validation.materials import Material
     fc = force_concentration(smp)
     strain = 1.0 / float(np.sqrt(relaxed_bond_ratios(smp, Material(), [0.0, 1.0, 0.0]).max()))
+    down = np.array([[0.0, -1.0, 0.0]])        # the compression test's uniaxial strain
+    c_comp = float(np.sqrt(relaxed_bond_ratios(smp, Material(), down).max() / law_bounds(smp, Material(), 0.05, down)[0]))
     print(f"  force concentration {fc.concentration:.4f} (c from {fc.c.min():.3f} to {fc.c.max():.3f} over "
           f"directions); statics' first-crack strain in tension {strain:.4g}")
     return {"median": fc.concentration, "c_min": float(fc.c.min()), "c_max": float(fc.c.max()),
-            "phi_deg": fc.phi_deg.tolist(), "c": fc.c.tolist(), "statics_first_growth_strain": strain}
+            "phi_deg": fc.phi_deg.tolist(), "c": fc.c.tolist(), "statics_first_growth_strain": strain,
+            "c_compression": c_comp}
 
 
 # --- sections 1-5: the DEM alone (`python -m dem_validation.fracture`) -------------------------------

@@ -139,3 +139,28 @@ def objectivity_table(e):
               f"{b['strain_rate']:g}/s to {e['values']['end_strain']:g} times the threshold strain, T = {b['T']:g} J/m^2, "
               f"beta0 = {b['beta0']:g} with a weak row at {b['beta_weak']:g}; energies per unit width; "
               f"{provenance(e)}.)")
+
+
+@block("crack_path_table", "crack_path")
+def crack_path_table(e):
+    """The crack-path study: per load and mesh kind, the band's angle at the two spacings beside the
+    expected one, the nearest mesh line and the angle of the bonds cut."""
+    groups = {}
+    for r in e["values"]["rows"]:
+        groups.setdefault((r["load"], r["phi_deg"], r["kind"]), []).append(r)
+    out = []
+    for (load, phi, kind), rs in groups.items():
+        rs = sorted(rs, key=lambda r: -r["h"])
+        line = rs[-1]["mesh_line"]
+        out.append((load, f"{phi:g}", kind, f"{rs[0]['expected']:.1f}",
+                    " / ".join(f"{r['angle']:.1f}" for r in rs), "-" if line is None else f"{line:g}",
+                    " / ".join(f"{r['bond_angle']:.1f}" for r in rs),
+                    " / ".join(f"{r['thickness'] / r['h']:.1f}" for r in rs)))
+    hs = sorted({r["h"] for r in e["values"]["rows"]}, reverse=True)
+    return ("\n" + table(("load", "load angle (deg)", "mesh", "band expected (deg)",
+                          "band angle, h = " + " / ".join(f"{h * 1e3:g}" for h in hs) + " mm",
+                          "nearest mesh line (finest)", "bonds cut (deg)", "band thickness / h"), out)
+            + f"\n\n(band: the elements with more than half the largest grown damage near the centre, its "
+              f"angle the principal axis of their centroids; `bar`: pulled along y, sides free; `plate`: "
+              f"boundary driven with a uniaxial stress's velocity; `traction`: its tractions; "
+              f"{provenance(e)}.)\n")

@@ -68,7 +68,9 @@ def fracture_concentration(e):
             f"{c['c_max']:.2f}); the statics put the first crack of the tension test at strain "
             f"{c['statics_first_growth_strain']:.3g}, where the DEM run at 1/s first grew one at strain "
             f"{run['dem']['first_growth_strain']:.3g} ({_mpa(fg)} MPa; the continuum with c: "
-            f"{run['continuum']['first_growth_strain']:.3g}, {_mpa(run['continuum']['first_growth_stress_pa'])} MPa)")
+            f"{run['continuum']['first_growth_strain']:.3g}, {_mpa(run['continuum']['first_growth_stress_pa'])} MPa). "
+            f"Under the compression test's strain the same statics give c = {c['c_compression']:.2f}: the "
+            f"concentration depends on the load, and the law's one c is the tensile one")
 
 
 @block("fracture_compare_figures", "fracture_compare")
