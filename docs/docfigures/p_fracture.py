@@ -7,8 +7,10 @@ from .registry import producer
 
 RUNS = (("tension", 1.0), ("tension", 100.0), ("compression", 1.0), ("compression", 100.0),
         ("brazilian", 1.0), ("brazilian", 100.0), ("spall", 200.0), ("spall", 600.0))
-COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed 1 --preset 270 --out DIR "
-           "(TEST, R: " + ", ".join(f"{t} {r:g}" for t, r in RUNS) + ")")
+SEED_RUNS = (("tension", 1.0, 2), ("tension", 100.0, 2), ("tension", 1.0, 3), ("tension", 100.0, 3))
+COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --preset 270 --out DIR "
+           "(TEST, R: " + ", ".join(f"{t} {r:g}" for t, r in RUNS) + ", seed 1; "
+           + ", ".join(f"{t} {r:g} seed {n}" for t, r, n in SEED_RUNS) + ")")
 FIG = "docs/figures"
 BLOCK_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "dissipated_from", "first_growth_bins", "first_peak_pa", "concentration",
               "first_growth_strain",
@@ -26,22 +28,36 @@ def fracture_compare(ctx):
     smp = ctx.dem_sample(270, 1)
     runs, timing = [], {}
     for test, rate in RUNS:
-        d = ctx.out(f"fracture_{test}_{rate:g}")
-        if not (d / "sample.npz").exists():
-            smp.save(d / "sample.npz")
-        t0 = time.perf_counter()
-        ctx.run(["-m", "dem_validation", "fracture", "--test", test, "--rate", rate, "--seed", 1, "--preset", 270,
-                 "--out", d])
-        timing[f"{test}_{rate:g}"] = time.perf_counter() - t0
-        doc = ctx.read_json(d / "comparison.json")
-        runs.append({"test": test, "rate_per_s": rate, "rose_r": doc["rose_r"],
-                     "ratios": doc["ratios_continuum_over_dem"], "bins_deg": doc["damage_rose_bins_deg"],
-                     **{s: {k: doc[s][k] for k in BLOCK_KEYS} for s in ("dem", "continuum")}})
+        d, doc = _compare(ctx, test, rate, 1, smp, timing)
+        runs.append(_row(test, rate, doc))
         shutil.copy(d / "comparison.png", f"{FIG}/{figure_name(test, rate)}")
-        q = doc["ratios_continuum_over_dem"]
-        print(f"  {test} {rate:g}/s: strength ratio {q['strength_pa']:.3f}, energy ratio "
-              f"{q['dissipated_j_per_m']:.3f}, rose r {doc['rose_r']}")
-    return {"runs": runs, "timing": timing, "concentration": _concentration(smp)}
+    seeds = []
+    for test, rate, seed in SEED_RUNS:
+        _, doc = _compare(ctx, test, rate, seed, ctx.dem_sample(270, seed), timing)
+        seeds.append(dict(_row(test, rate, doc), seed=seed))
+    return {"runs": runs, "seed_runs": seeds, "timing": timing, "concentration": _concentration(smp)}
+
+
+def _compare(ctx, test, rate, seed, smp, timing):
+    """One `python -m dem_validation fracture` run on the seeded 270 sample: its folder and comparison.json."""
+    d = ctx.out(f"fracture_{test}_{rate:g}" + (f"_seed{seed}" if seed != 1 else ""))
+    if not (d / "sample.npz").exists():
+        smp.save(d / "sample.npz")
+    t0 = time.perf_counter()
+    ctx.run(["-m", "dem_validation", "fracture", "--test", test, "--rate", rate, "--seed", seed, "--preset", 270,
+             "--out", d])
+    timing[f"{test}_{rate:g}" + (f"_seed{seed}" if seed != 1 else "")] = time.perf_counter() - t0
+    doc = ctx.read_json(d / "comparison.json")
+    q = doc["ratios_continuum_over_dem"]
+    print(f"  {test} {rate:g}/s seed {seed}: strength ratio {q['strength_pa']:.3f}, energy ratio "
+          f"{q['dissipated_j_per_m']:.3f}, rose r {doc['rose_r']}")
+    return d, doc
+
+
+def _row(test, rate, doc):
+    return {"test": test, "rate_per_s": rate, "rose_r": doc["rose_r"], "ratios": doc["ratios_continuum_over_dem"],
+            "bins_deg": doc["damage_rose_bins_deg"],
+            **{s: {k: doc[s][k] for k in BLOCK_KEYS} for s in ("dem", "continuum")}}
 
 
 def _concentration(smp):

@@ -73,6 +73,22 @@ def fracture_concentration(e):
             f"concentration depends on the load, and the law's one c is the tensile one")
 
 
+@block("fracture_compare_seeds", "fracture_compare")
+def fracture_compare_seeds(e):
+    v = e["values"]
+    rows = [dict(r, seed=1) for r in v["runs"] if r["test"] == "tension"] + v.get("seed_runs", [])
+    out = []
+    for r in sorted(rows, key=lambda r: (r["rate_per_s"], r["seed"])):
+        d, c, q = r["dem"], r["continuum"], r["ratios"]
+        out.append((f"{r['rate_per_s']:g}", r["seed"], f"{_mpa(d['strength_pa'])} / {_mpa(c['strength_pa'])}",
+                    _ratio(q["strength_pa"]), f"{d['dissipated_j_per_m']:.3g} / {c['dissipated_j_per_m']:.3g}",
+                    _ratio(q["dissipated_j_per_m"]), "" if r["rose_r"] is None else f"{r['rose_r']:.2f}",
+                    f"{c['concentration']:.3f}", " ".join(k for k, ok in aims_met(r).items() if ok) or "none"))
+    return ("\n" + table(("rate (1/s)", "seed", "strength DEM / continuum (MPa)", "ratio",
+                          "dissipated DEM / continuum (J/m)", "ratio", "rose r", "c", "aims met"), out)
+            + f"\n\n(tension, 270 preset; each seed its own sample, c measured on it; {provenance(e)}.)\n")
+
+
 @block("fracture_compare_figures", "fracture_compare")
 def fracture_compare_figures(e):
     return "\n" + "\n".join(f"![{r['test']}, {r['rate_per_s']:g}/s](docs/figures/{figure_name(r['test'], r['rate_per_s'])})"
