@@ -140,3 +140,21 @@ def test_bins_that_grow_are_eq2s_critical_cone(E_dir, conc):
     grown = mat.beta[0] > beta0
     np.testing.assert_array_equal(grown, critical)
     np.testing.assert_array_equal(mat.beta[0][~critical], beta0[~critical])
+
+
+def test_clear_cache_deletes_the_packages_kernels_only(tmp_path):
+    """`python -m constitutive clear-cache`'s file set: the packages' .nbi/.nbc files and, under
+    NUMBA_CACHE_DIR, those named after the packages' modules; nothing else."""
+    from constitutive import numba_cache
+    for pkg in numba_cache.PACKAGES:
+        (tmp_path / pkg / "__pycache__").mkdir(parents=True)
+        (tmp_path / pkg / "kernels.py").write_text("")
+        (tmp_path / pkg / "__pycache__" / "kernels.run-1.py311.nbi").write_text("")
+        (tmp_path / pkg / "__pycache__" / "kernels.cpython-311.pyc").write_text("")
+    cache = tmp_path / "cache"
+    (cache / "x").mkdir(parents=True)
+    (cache / "x" / "kernels.run-1.py311.1.nbc").write_text("")
+    (cache / "x" / "other.f-1.py311.nbi").write_text("")
+    assert numba_cache.clear(tmp_path, cache) == 4
+    left = sorted(p.name for p in tmp_path.rglob("*") if p.is_file())
+    assert left == ["kernels.cpython-311.pyc"] * 3 + ["kernels.py"] * 3 + ["other.f-1.py311.nbi"]
