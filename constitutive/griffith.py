@@ -79,12 +79,21 @@ def bond_griffith_ratio(u_n, u_s, k_n, k_s, alpha, beta, R, E, nu, T):
     return p / q if q > 0.0 else 0.0
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def crack_growth_rate_inverse(inv_f, v_max):
+    """The growth law of `crack_growth_rate` from 1 / f, the form the sub-steps hold (Eq. 2's
+    ratio as q / p, one division): v_max (1 - inv_f) for inv_f < 1, else 0."""
+    if inv_f >= 1.0:
+        return 0.0
+    return v_max * (1.0 - inv_f)
+
+
 @njit(cache=True, error_model="numpy")
 def crack_growth_rate(f, v_max):
     """Finite-rate growth law dc/dt = v_max (1 - 1/f) for f > 1, else 0 (docs/model.md section 3)."""
     if f <= 1.0:
         return 0.0
-    return v_max * (1.0 - 1.0 / f)
+    return crack_growth_rate_inverse(1.0 / f, v_max)
 
 
 @njit(cache=True)
@@ -182,7 +191,7 @@ def subcycled_growth(inv_f, beta, k_n, k_s, k_b, alpha, u_n, u_s, dt, R_i, R_j, 
     t_eff = T * crack_band_factor(band_r, band_tail, beta, beta_c, k_n, k_nc, alpha) if band_r > 0.0 else T
     charged = 0.0
     while True:
-        rate = v_max * (1.0 - inv_f) * inv_R  # d(beta)/dt, `crack_growth_rate` at f = 1 / inv_f > 1
+        rate = crack_growth_rate_inverse(inv_f, v_max) * inv_R  # d(beta)/dt
         left = dt - t
         before = beta
         if rate * left <= dbeta_max:

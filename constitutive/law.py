@@ -83,7 +83,7 @@ class GriffithParams:
     a bin's most loaded bond carries over the bin's mean-field bond force: Eq. 2 is applied to
     c k u instead of k u (the law's strain is the mean one; a granular network's force chains load
     some bonds more, docs/model.md section 6; measured from a DEM sample's statics by
-    `dem_validation.fracture_analysis.force_concentration`), the stress being still k u."""
+    `dem_validation.force_concentration`), the stress being still k u."""
     T: float
     v_max: float
     dbeta_max: float = 0.01

@@ -44,6 +44,7 @@ from .materials import Material
 from .sample import Sample, continuum_material, sample_window
 
 RAMP_POINTS = 33          # the (1 - cos) ramp as a piecewise-linear table of this many points
+BOOKS_EVERY = 16          # a continuum run keeps its energy books every this many steps (kept after an instability)
 
 
 @dataclass(frozen=True)
@@ -126,6 +127,9 @@ class ContinuumRun:
         self.centroids = sim.mesh.centroids()
         self.damage0 = self.damage()
         self.e0 = sim.energies()
+        self.steps = 0
+        self.unstable = False            # set when the solver went unstable: the books are the last good ones
+        self._books = self._energy_books()
 
     def damage(self):
         """The law's damage scalar per element (fabric-weighted mean beta / alpha)."""
@@ -142,8 +146,12 @@ class ContinuumRun:
         except Exception as exc:
             from continuum.solver import InstabilityError
             if isinstance(exc, InstabilityError):
+                self.unstable = True
                 raise UnstableRunError(f"continuum: {exc}") from None
             raise
+        self.steps += 1
+        if self.steps % BOOKS_EVERY == 0:
+            self._books = self._energy_books()
         f = self.sim.fT.sum(axis=0)
         return [f[p].sum(axis=0) for p in self.platens]
 
@@ -174,7 +182,11 @@ class ContinuumRun:
 
     def energy_books(self):
         """The continuum's energies (J/m): the accumulated fracture release (the dissipation
-        compared) and the work balance beside it."""
+        compared) and the work balance beside it; after an instability those of the last good
+        step kept (every BOOKS_EVERY steps), not the blown-up state's."""
+        return dict(self._books) if self.unstable else self._energy_books()
+
+    def _energy_books(self):
         e = self.sim.energies()
         balance = e["external"] - (e["internal"] + e["kinetic"] - self.e0["internal"] - self.e0["kinetic"])
         return {"work": e["external"], "stored": e["internal"], "kinetic": e["kinetic"],
