@@ -40,6 +40,10 @@ def write_case(tmp_path, text):
     (("periodic = true", "periodic = 1"), r"\[solver\] key 'periodic': expected boolean"),
     (("component = \"y\"", "component = \"z\""), r"\[bc.0\] key 'component': expected one of"),
     (("griffith = \"off\"", "griffith = { T = 1.0 }"), r"\[material.griffith\] missing required key 'v_max'"),
+    (("griffith = \"off\"", "griffith = { T = 1.0, v_max = 100.0, concentration = 0.5 }"),
+     r"\[material.griffith\] key 'concentration'"),
+    (("griffith = \"off\"", "griffith = { T = 1.0, v_max = 100.0, band_tail = 0.9 }"),
+     r"\[material.griffith\] key 'band_tail'"),
 ])
 def test_bad_case_files_name_file_key_and_expectation(tmp_path, edit, message):
     old, new = edit
