@@ -356,3 +356,26 @@ def fracture_bending_effect(e):
 def fracture_sample(e):
     r = _tension(e, 1.0)
     return f"{r['bonds']} bonds, platen to platen H = {_mm(r['height_m'])}"
+
+
+@block("readme_fracture", "fracture_compare")
+def readme_fracture(e):
+    v = e["values"]
+    runs = {(r["test"], r["rate_per_s"]): r for r in v["runs"]}
+    t1, t100, sp = runs[("tension", 1.0)], runs[("tension", 100.0)], runs[("spall", 200.0)]
+    seeds = [r for r in [t1] + v.get("seed_runs", []) if r["rate_per_s"] == 1.0]
+    met = [k for k, r in runs.items() if all(aims_met(r)[a] for a in ("strength", "energy"))]
+    return (f"**Fracture, the continuum against the DEM** (`docs/fracture.md`; {provenance(e)}). Same seeded "
+            f"270-disk sample, nothing fitted: the continuum takes the sample's fabric and bond constants, a crack "
+            f"band of two grain diameters (the DEM's tensile band) and the force concentration "
+            f"c = {v['concentration']['median']:.3f} measured on the sample by statics. Tension at 1/s: strength "
+            f"{_mpa(t1['continuum']['strength_pa'])} against {_mpa(t1['dem']['strength_pa'])} MPa "
+            f"({_ratio(t1['ratios']['strength_pa'])}x), dissipated {t1['continuum']['dissipated_j_per_m']:.3g} "
+            f"against {t1['dem']['dissipated_j_per_m']:.3g} J/m ({_ratio(t1['ratios']['dissipated_j_per_m'])}x); "
+            f"at 100/s {_ratio(t100['ratios']['strength_pa'])}x and {_ratio(t100['ratios']['dissipated_j_per_m'])}x; "
+            f"the 1/s strength ratio on {len(seeds)} seeds "
+            + " / ".join(_ratio(r["ratios"]["strength_pa"]) for r in seeds)
+            + f"; spall at 200/s {_ratio(sp['ratios']['strength_pa'])}x and "
+              f"{_ratio(sp['ratios']['dissipated_j_per_m'])}x. Strength and energy within 15 % / 25 % in "
+              f"{len(met)} of {len(runs)} (test, rate) cells; compression and the Brazilian disk are not: what carries the load "
+              f"after the bonds crack (the DEM's contacts and friction) the continuum's law does not have.")
