@@ -81,11 +81,17 @@ def relaxed_bond_ratios(smp: Sample, material: Material, strains, beta0=Fracture
     return bond_ratios(dem, deformations, np.atleast_2d(strains))
 
 
+def concentrations(smp: Sample, material: Material, strains, beta0=FractureSettings.beta0,
+                   settings: FractureSettings = FractureSettings()):
+    """(c, worst bond) under each Voigt strain: c = sqrt(largest bond ratio / the law's bound)."""
+    strains = np.atleast_2d(np.asarray(strains, dtype=np.float64))
+    ratios = relaxed_bond_ratios(smp, material, strains, beta0, settings)
+    return np.sqrt(ratios.max(axis=1) / law_bounds(smp, material, beta0, strains)), ratios.argmax(axis=1)
+
+
 def force_concentration(smp: Sample, material: Material = Material(), beta0=FractureSettings.beta0,
                         settings: FractureSettings = FractureSettings()):
     """`ForceConcentration` of the sample at crack beta0 (module docstring)."""
     phi = bin_centres(N_BINS)
-    strains = uniaxial_voigt(phi)
-    ratios = relaxed_bond_ratios(smp, material, strains, beta0, settings)
-    c = np.sqrt(ratios.max(axis=1) / law_bounds(smp, material, beta0, strains))
-    return ForceConcentration(float(np.median(c)), np.rad2deg(phi), c, ratios.argmax(axis=1))
+    c, worst = concentrations(smp, material, uniaxial_voigt(phi), beta0, settings)
+    return ForceConcentration(float(np.median(c)), np.rad2deg(phi), c, worst)

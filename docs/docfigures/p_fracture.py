@@ -12,9 +12,9 @@ COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --pr
            "(TEST, R: " + ", ".join(f"{t} {r:g}" for t, r in RUNS) + ", seed 1; "
            + ", ".join(f"{t} {r:g} seed {n}" for t, r, n in SEED_RUNS) + ")")
 FIG = "docs/figures"
-BLOCK_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "dissipated_from", "first_growth_bins", "first_peak_pa", "concentration",
-              "first_growth_strain",
-              "first_growth_stress_pa", "band_width_diameters", "damage_rose")
+BLOCK_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "dissipated_from", "first_growth_bins",
+              "first_growth_stress_pa", "first_growth_strain", "first_peak_pa", "concentration",
+              "band_width_diameters", "damage_rose")
 
 
 def figure_name(test, rate):
@@ -40,13 +40,14 @@ def fracture_compare(ctx):
 
 def _compare(ctx, test, rate, seed, smp, timing):
     """One `python -m dem_validation fracture` run on the seeded 270 sample: its folder and comparison.json."""
-    d = ctx.out(f"fracture_{test}_{rate:g}" + (f"_seed{seed}" if seed != 1 else ""))
+    key = f"{test}_{rate:g}" + (f"_seed{seed}" if seed != 1 else "")
+    d = ctx.out(f"fracture_{key}")
     if not (d / "sample.npz").exists():
         smp.save(d / "sample.npz")
     t0 = time.perf_counter()
     ctx.run(["-m", "dem_validation", "fracture", "--test", test, "--rate", rate, "--seed", seed, "--preset", 270,
              "--out", d])
-    timing[f"{test}_{rate:g}" + (f"_seed{seed}" if seed != 1 else "")] = time.perf_counter() - t0
+    timing[key] = time.perf_counter() - t0
     doc = ctx.read_json(d / "comparison.json")
     q = doc["ratios_continuum_over_dem"]
     print(f"  {test} {rate:g}/s seed {seed}: strength ratio {q['strength_pa']:.3f}, energy ratio "
@@ -64,12 +65,11 @@ def _concentration(smp):
     """The sample's force concentration (dem_validation.force_concentration) and the statics'
     first-crack strain under the tension test's uniaxial strain."""
     import numpy as np
-    from dem_validation.force_concentration import force_concentration, law_bounds, relaxed_bond_ratios
+    from dem_validation.force_concentration import concentrations, force_concentration, relaxed_bond_ratios
     from dem_validation.materials import Material
     fc = force_concentration(smp)
     strain = 1.0 / float(np.sqrt(relaxed_bond_ratios(smp, Material(), [0.0, 1.0, 0.0]).max()))
-    down = np.array([[0.0, -1.0, 0.0]])        # the compression test's uniaxial strain
-    c_comp = float(np.sqrt(relaxed_bond_ratios(smp, Material(), down).max() / law_bounds(smp, Material(), 0.05, down)[0]))
+    c_comp = float(concentrations(smp, Material(), [0.0, -1.0, 0.0])[0][0])    # the compression test's strain
     print(f"  force concentration {fc.concentration:.4f} (c from {fc.c.min():.3f} to {fc.c.max():.3f} over "
           f"directions); statics' first-crack strain in tension {strain:.4g}")
     return {"median": fc.concentration, "c_min": float(fc.c.min()), "c_max": float(fc.c.max()),
