@@ -83,16 +83,25 @@ class GriffithParams:
     a bin's most loaded bond carries over the bin's mean-field bond force: Eq. 2 is applied to
     c k u instead of k u (the law's strain is the mean one; a granular network's force chains load
     some bonds more, docs/model.md section 6; measured from a DEM sample's statics by
-    `dem_validation.force_concentration`), the stress being still k u."""
+    `dem_validation.force_concentration`), the stress being still k u; nonlocal_radius (m,
+    optional) the other regularisation: Eq. 2 in an element is driven by the weighted average of
+    the strain over the elements within that radius (bell weights, continuum.nonlocal_strain;
+    docs/model.md section 6) instead of its own strain, so that a band is as wide as the
+    average, not as an element (exclusive with band_length)."""
     T: float
     v_max: float
     dbeta_max: float = 0.01
     band_length: float = None
     band_tail: float = 0.25
     concentration: float = 1.0
+    nonlocal_radius: float = None
 
     def __post_init__(self):
-        for k in ("T", "v_max", "dbeta_max") + (("band_length",) if self.band_length is not None else ()):
+        optional = tuple(k for k in ("band_length", "nonlocal_radius") if getattr(self, k) is not None)
+        if len(optional) == 2:
+            raise ValueError("griffith.band_length and griffith.nonlocal_radius are two regularisations of one "
+                             "band: give one of them")
+        for k in ("T", "v_max", "dbeta_max") + optional:
             v = getattr(self, k)
             if not (np.isfinite(v) and v > 0):
                 raise ValueError(f"griffith.{k} must be a positive number, got {v!r}")
@@ -325,14 +334,20 @@ def needs_bins(e, E11, E22, G12, voigt, params):
 
 
 @njit(cache=True)
-def granular_stress_bins(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w):
+def granular_stress_bins(e, E11, E22, G12, D11, D22, DG12, dt, beta, voigt, kbins, params, cs, sn, w):
     """The slow path of `granular_stress`: Griffith growth in the bins, then the stress; returns
-    (S11, S22, S12, released, surface), the energies per reference area of `grow_element_cracks`."""
+    (S11, S22, S12, released, surface), the energies per reference area of `grow_element_cracks`.
+
+    (D11, D22, DG12) is the strain that drives the growth: the element's own strain E (a local
+    law), or with a nonlocal driving strain its weighted average over a neighbourhood
+    (`GriffithParams.nonlocal_radius`, continuum.nonlocal_strain).  The stress and the stored energy
+    whose drop is the released energy are always those of the element's own strain."""
     released = surface = before = 0.0
     changed = False
-    if params[P_GRIFFITH] > 0.5 and griffith_bound(voigt, e, E11, E22, G12) > 1.0:
+    if params[P_GRIFFITH] > 0.5 and griffith_bound(voigt, e, D11, D22, DG12) > 1.0:
         before = stored_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w)
-        changed, surface = grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, voigt[e, V_TFAC])
+        changed, surface = grow_element_cracks(e, D11, D22, DG12, dt, beta, kbins, params, cs, sn, w,
+                                               voigt[e, V_TFAC])
         if changed:
             refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w)
     if params[P_CLOSURE] > 0.5:
@@ -357,7 +372,8 @@ def granular_stress(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w)
     `needs_bins` -> `granular_stress_bins`, else `voigt_stress` (a call to this function from a
     serial numba loop was measured 10-20x slower than the unrolled branch)."""
     if needs_bins(e, E11, E22, G12, voigt, params):
-        S11, S22, S12, w_frac, _ = granular_stress_bins(e, E11, E22, G12, dt, beta, voigt, kbins, params, cs, sn, w)
+        S11, S22, S12, w_frac, _ = granular_stress_bins(e, E11, E22, G12, E11, E22, G12, dt, beta, voigt, kbins,
+                                                        params, cs, sn, w)
     else:
         S11, S22, S12 = voigt_stress(voigt, e, E11, E22, G12)
         w_frac = 0.0

@@ -105,6 +105,11 @@ GRIFFITH = {
                      positive=True, range=(1e-9, 1e6)),
     "band_tail": K(NUM, 0.25, "crack band: the fraction of the threshold force where the brittle drop arrests "
                    "and the tail starts", range=(1e-3, 0.749)),
+    "nonlocal_radius": K(NUM, None, "nonlocal regularisation radius R (m): Eq. 2 in an element is driven by the "
+                         "bell-weighted average of the strain over the elements within R, so a band's width is set by "
+                         "R, not by the element size (3-node triangles, serial runs; exclusive with band_length; "
+                         "docs/model.md section 6); default none (each element's own strain)",
+                         positive=True, range=(1e-9, 1e6)),
     "concentration": K(NUM, 1.0, "force concentration c: Eq. 2 sees c times a bin's mean-field bond force (the "
                        "most loaded bond of a granular network's force chains; docs/model.md section 6)",
                        range=(1.0, 100.0)),
@@ -563,7 +568,10 @@ def _check_material(mat, given, file, base_dir):
         if g != "off":
             raise CaseError(f"{file}: [material] key 'griffith': expected \"off\" or a table {{T, v_max}}, got {g!r}")
     else:
-        mat["griffith"] = check_table(g, GRIFFITH, "material.griffith", file)
+        mat["griffith"] = g = check_table(g, GRIFFITH, "material.griffith", file)
+        if g.get("band_length") is not None and g.get("nonlocal_radius") is not None:
+            raise CaseError(f"{file}: [material.griffith] keys 'band_length' and 'nonlocal_radius': two "
+                            "regularisations of one band; expected one of them")
     if mat.get("fabric_sample"):
         if mat.get("fabric_weights") is not None:
             raise CaseError(f"{file}: [material] give fabric_weights or fabric_sample, not both")

@@ -40,6 +40,8 @@ from numba import njit, prange
 
 from constitutive import law
 
+from . import nonlocal_strain
+
 ELASTIC = 0
 GRANULAR = 1
 
@@ -227,29 +229,30 @@ def step_too_long(E11, E22, J, a):
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
-def point_stress(k, E11, E22, G12, dt, kind, voigt, beta, gvoigt, bound, params, cs, sn, w, closure,
-                 stab, m0inv):
+def point_stress(k, E11, E22, G12, D11, D22, DG12, dt, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
+                 closure, stab, m0inv):
     """The constitutive update at law point k (a P1 element, or an integration point of a T6):
     S(E) elastic or the granular law (law.granular_stress, unrolled: most points take the
     one-product fast path, one Griffith bound evaluation; a point that may crack keeps its
     stress before growth Sb for the released energy and refreshes stab[k]).  Returns
     (S11, S22, S12, released, Sb11, Sb22, Sb12, w_rel, w_surf): released whether its cracks grew,
     w_rel and w_surf the law's released and surface energies per reference area
-    (law.grow_element_cracks)."""
+    (law.grow_element_cracks).  (D11, D22, DG12) drives the growth (law.granular_stress_bins: the
+    point's own strain, or the nonlocal one of continuum.nonlocal_strain)."""
     released = False
     Sb11 = Sb22 = Sb12 = 0.0
     wf = ws = 0.0
     if kind == ELASTIC:
         S11, S22, S12 = law.voigt_stress(voigt, 0, E11, E22, G12)
-    elif law.needs_bins(k, E11, E22, G12, gvoigt, params):
-        may_grow = params[law.P_GRIFFITH] > 0.5 and law.griffith_bound(gvoigt, k, E11, E22, G12) > 1.0
+    elif law.needs_bins(k, D11, D22, DG12, gvoigt, params):
+        may_grow = params[law.P_GRIFFITH] > 0.5 and law.griffith_bound(gvoigt, k, D11, D22, DG12) > 1.0
         if may_grow:
             if closure:
                 Sb11, Sb22, Sb12 = law.closure_stress(k, E11, E22, G12, beta, bound, params, cs, sn, w)
             else:
                 Sb11, Sb22, Sb12 = law.voigt_stress(gvoigt, k, E11, E22, G12)
-        S11, S22, S12, wf, ws = law.granular_stress_bins(k, E11, E22, G12, dt, beta, gvoigt, bound, params,
-                                                         cs, sn, w)
+        S11, S22, S12, wf, ws = law.granular_stress_bins(k, E11, E22, G12, D11, D22, DG12, dt, beta, gvoigt, bound,
+                                                         params, cs, sn, w)
         released = may_grow and wf != 0.0
         if may_grow:
             stab[k] = wave_modulus_ratio(gvoigt, k, closure, m0inv)
@@ -295,7 +298,7 @@ def piola_stress(F11, F12, F21, F22, S11, S22, S12, J, visc, Fd, rho, c, L, b1, 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
 def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
-                   S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, S_out, store):
+                   S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, Ed, S_out, store):
     """One element's strain -> constitutive update -> nodal forces f_a = -A P grad_X N_a (P the
     first Piola-Kirchhoff stress).
 
@@ -304,7 +307,9 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
     flags an unstable step (c^2 = c2dt2 / dt^2; for the granular law scaled by stab[e], the
     element's wave-modulus ratio, so that a cracked, softened element may distort; see
     `wave_modulus_ratio`; `step_too_long`).  The check reuses F and E (a few multiplies, no
-    square root).  An element whose cracks grew refreshes stab[e] (`point_stress`).  Returns
+    square root).  An element whose cracks grew refreshes stab[e] (`point_stress`).  The growth
+    is driven by Ed[e], the nonlocal driving strain (continuum.nonlocal_strain), when Ed has a row per
+    element, else by E.  Returns
     (f0x, f0y, f1x, f1y, f2x, f2y, bad_finite, bad_dt, viscous power, fracture energy released (the
     central-difference form, `fracture_work`), the law's released and surface energies)."""
     g = element_gradients(e, G)
@@ -321,9 +326,12 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
         a *= stab[e]
     bad_dt = step_too_long(E11, E22, J, a)
     wfrac = 0.0
-    S11, S22, S12, released, Sb11, Sb22, Sb12, wrel, wsurf = point_stress(e, E11, E22, G12, dt, kind, voigt, beta,
-                                                                          gvoigt, bound, params, cs, sn, w, closure,
-                                                                          stab, m0inv)
+    D11, D22, DG12 = E11, E22, G12
+    if Ed.shape[0] > 0:
+        D11, D22, DG12 = Ed[e, 0], Ed[e, 1], Ed[e, 2]
+    S11, S22, S12, released, Sb11, Sb22, Sb12, wrel, wsurf = point_stress(e, E11, E22, G12, D11, D22, DG12, dt, kind,
+                                                                          voigt, beta, gvoigt, bound, params, cs, sn,
+                                                                          w, closure, stab, m0inv)
     # the velocity gradient only where it is needed (v is not read otherwise)
     Fd = (0.0, 0.0, 0.0, 0.0)
     if visc or released:
@@ -347,7 +355,7 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def element_stage(tri, G, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
-                  S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, S_out, store):
+                  S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, Ed, S_out, store):
     """Strain -> constitutive update -> per-incidence element forces fe[3e + a] = -A P grad_X N_a,
     over all elements in parallel (nodal_forces gathers them).  The set-up evaluation and the
     diagnostics use this form; the time loop uses element_stage_scatter.
@@ -363,7 +371,7 @@ def element_stage(tri, G, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs
     for e in prange(n):
         f0x, f0y, f1x, f1y, f2x, f2y, bf, bd, pv, wf, wr, ws = element_update(
             e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
-            S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, S_out, store)
+            S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, Ed, S_out, store)
         bad_finite += bf
         bad_dt += bd
         p_visc += pv
@@ -378,7 +386,7 @@ def element_stage(tri, G, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params, cs, sn,
-                          w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, S_out, store, lo, hi):
+                          w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, Ed, S_out, store, lo, hi):
     """element_stage of the elements lo:hi (0, n_el: all of them) with the forces added straight
     into nodal arrays: those elements are cut into fT.shape[0] contiguous chunks, one per thread,
     each adding into its own nodal array fT[t] (no write conflicts; node_stage_scatter sums them).
@@ -402,10 +410,9 @@ def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, pa
     for t in prange(n_chunks):
         first = lo + (t * (hi - lo)) // n_chunks
         last = lo + ((t + 1) * (hi - lo)) // n_chunks
-        bf, bd, pv, wf, wr, ws = scatter_loop(first, last, tri, G, u, v, fT[t], kind, voigt, beta, gvoigt, bound,
-                                              params,
-                                      cs, sn, w, S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab,
-                                      m0inv, S_out, store)
+        bf, bd, pv, wf, wr, ws = scatter_loop((first, last), tri, G, u, v, fT[t], kind, voigt, beta, gvoigt,
+                                              bound, params, cs, sn, w, S0, has_s0, dt, rho, c, b1, b2, visc,
+                                              closure, c2dt2, stab, m0inv, Ed, S_out, store)
         bad_finite += bf
         bad_dt += bd
         p_visc += pv
@@ -416,9 +423,12 @@ def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, pa
 
 
 @njit(cache=True, inline="always", fastmath={"contract"})
-def scatter_loop(lo, hi, tri, G, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, has_s0, dt,
-                 rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, S_out, store):
-    """Elements lo:hi of element_stage_scatter, serially: element_update, forces added into f."""
+def scatter_loop(span, tri, G, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, has_s0, dt,
+                 rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, Ed, S_out, store):
+    """Elements span = (lo, hi) of element_stage_scatter, serially: element_update, forces added
+    into f.  (One tuple for the range: CPython passes a call of more than 30 arguments as *args,
+    which numba cannot inline.)"""
+    lo, hi = span
     bad_finite = 0
     bad_dt = 0
     p_visc = 0.0
@@ -428,7 +438,7 @@ def scatter_loop(lo, hi, tri, G, u, v, f, kind, voigt, beta, gvoigt, bound, para
     for e in range(lo, hi):
         f0x, f0y, f1x, f1y, f2x, f2y, bf, bd, pv, wf, wr, ws = element_update(
             e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
-            S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, S_out, store)
+            S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, Ed, S_out, store)
         bad_finite += bf
         bad_dt += bd
         p_visc += pv
@@ -709,25 +719,44 @@ def boundary_fixups(t, dt, kind, voigt, gvoigt, rho, minv, mass, X, u, v, vold, 
         out[0] += apply_velocity_bcs(vb_node, vb_dir, vb_tab, tabval, mass, v, u, vb_old, dt)
 
 
+@njit(cache=True, parallel=True)
+def element_strains(tri, G, u, out):
+    """Every element's Green-Lagrange strain (E11, E22, 2 E12) into out (n_el, 3)."""
+    for e in prange(tri.shape[0]):
+        g = element_gradients(e, G)
+        F11, F12, F21, F22 = deformation_gradient(e, tri, g, u)
+        out[e, 0], out[e, 1], out[e, 2] = green_lagrange(F11, F12, F21, F22)
+
+
+@njit(cache=True)
+def driving_strains(tri, G, u, nl, gvoigt, Ed):
+    """The nonlocal driving strain Ed of the 3-node elements at displacement u
+    (continuum.nonlocal_strain.driving_strains of `element_strains`)."""
+    element_strains(tri, G, u, nl[6])
+    nonlocal_strain.driving_strains(nl[6], nl, gvoigt, Ed)
+
+
 @njit(cache=True)
 def run_steps(n_steps, t0, dt, geo, state, mat, bc, out, lo, hi):
     """Run up to n_steps explicit cycles from time t0 in one compiled call; the element stage of
     each step runs on the elements lo:hi (0, n_el: the whole cycle; a distributed run's split
     step takes 0, n_boundary here and the other elements in a second call, Solver.advance_split).
 
-    geo   = (tri, G, minv, mass, X, gravity), G = packed_gradients(gx, gy) for 3-node triangles,
+    geo   = (tri, G, minv, mass, X, gravity, nl), nl the nonlocal driving strain's tuple (continuum.nonlocal_strain.build;
+            nonlocal_strain.off() for a local law), G = packed_gradients(gx, gy) for 3-node triangles,
             kernels_t6.reference_geometry for 6-node ones (tri.shape[1] decides the element stage;
             the same types, so one compiled signature serves both orders)
     state = (u, v, fT, S_out, vold_nodes): fT (n_chunks, n_nodes, 2) the element chunks' nodal forces
-    mat   = (kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, stab, m0inv)
+    mat   = (kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, stab, m0inv, Ed), Ed
+            the nonlocal driving strain per element (empty: each element's own strain drives its growth)
     bc    = (tab_ptr, tab_t, tab_v, tabval, fix_nodes, tr_node, tr_vec, tr_tab, dp_node, dp_edges, dp_mat,
              ct_a, ct_b, ct_n, ct_open, ct_force, vb_node, vb_dir, vb_tab, vb_old)
     out   = energies (7,): external work, viscous, fracture, boundary-absorbed, contact, the law's released
             and surface energy (accumulated; solver.ENERGY_KEYS)
     Returns (steps done, status of the last step)."""
-    tri, G, minv, mass, X, gravity = geo
+    tri, G, minv, mass, X, gravity, nl = geo
     u, v, fT, S_out, vold = state
-    kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, stab, m0inv = mat
+    kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, rho, c, b1, b2, c2dt2, stab, m0inv, Ed = mat
     quadratic = tri.shape[1] == 6
     status = OK
     done = 0
@@ -738,14 +767,16 @@ def run_steps(n_steps, t0, dt, geo, state, mat, bc, out, lo, hi):
         node_stage_scatter(fT, minv, gravity, v, u, dt)
         boundary_fixups(t, dt, kind, voigt, gvoigt, rho, minv, mass, X, u, v, vold, bc, out)
         # 3) strain -> constitutive update (stress, damage) -> element forces for the next step
+        if Ed.shape[0] > 0:
+            driving_strains(tri, G, u, nl, gvoigt, Ed)
         if quadratic:
             status, pv, wf, wr, ws = kernels_t6.element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound,
                                                               params, cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2,
-                                                              stab, m0inv, S_out, s == n_steps - 1, lo, hi)
+                                                              stab, m0inv, Ed, S_out, s == n_steps - 1, lo, hi)
         else:
             status, pv, wf, wr, ws = element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params,
                                                    cs, sn, w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv,
-                                                   S_out, s == n_steps - 1, lo, hi)
+                                                   Ed, S_out, s == n_steps - 1, lo, hi)
         out[1] += pv * dt
         out[2] += wf
         out[5] += wr

@@ -220,9 +220,11 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
         if kind == kernels.GRANULAR:
             a *= stab[k]
         bad_dt += kernels.step_too_long(E11, E22, J, a)
-        S11, S22, S12, released, Sb11, Sb22, Sb12, wr, ws = kernels.point_stress(k, E11, E22, G12, dt, kind, voigt,
-                                                                                 beta, gvoigt, bound, params, cs,
-                                                                                 sn, w, closure, stab, m0inv)
+        # a local law: the point's own strain drives the growth (a nonlocal radius needs 3-node triangles)
+        S11, S22, S12, released, Sb11, Sb22, Sb12, wr, ws = kernels.point_stress(k, E11, E22, G12, E11, E22, G12, dt,
+                                                                                 kind, voigt, beta, gvoigt, bound,
+                                                                                 params, cs, sn, w, closure, stab,
+                                                                                 m0inv)
         w_rel += wq * wr
         w_surf += wq * ws
         Fd = (0.0, 0.0, 0.0, 0.0)
@@ -253,9 +255,10 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
 
 @njit(cache=True, parallel=True, fastmath={"contract"})
 def element_stage_scatter(tri, G6, u, v, fT, kind, voigt, beta, gvoigt, bound, params, cs, sn,
-                          w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, S_out, store, lo, hi):
+                          w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, Ed, S_out, store, lo, hi):
     """The T6 element stage of the elements lo:hi with the P1 stage's arguments
-    (kernels.element_stage_scatter): one contiguous chunk of them per thread, each adding into
+    (kernels.element_stage_scatter; Ed, the nonlocal driving strain, is empty: T6 points take their
+    own strain): one contiguous chunk of them per thread, each adding into
     its own nodal array fT[t].
     Returns (status, viscous power, fracture energy released, law's released, surface energy)."""
     n = tri.shape[0]

@@ -105,7 +105,7 @@ def granular_from_spec(spec, n_el, beta_init, relaxed=None):
     g = spec.get("griffith", "off")
     griffith = None if g == "off" else law.GriffithParams(g["T"], g["v_max"], g.get("dbeta_max", 0.01),
                                                           g.get("band_length"), g.get("band_tail", 0.25),
-                                                          g.get("concentration", 1.0))
+                                                          g.get("concentration", 1.0), g.get("nonlocal_radius"))
     fabric = theory.BondFabric(alpha=spec["alpha"], delta=spec["delta"], R=spec["R"], E_b=spec["E_b"],
                                nu_b=spec["nu_b"], bond_density=bond_density(spec),
                                weights=tuple(spec["fabric_weights"]) if spec.get("fabric_weights") else None,

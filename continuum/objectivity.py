@@ -45,10 +45,12 @@ class Bar:
     height: float = 8e-3
     beta0: float = 0.05
     beta_weak: float = 0.07          # initial crack in the weak row
+    weak_width: float = None         # the weak row's height (m); None: one element row, h
     T: float = 0.5
     v_max: float = 300.0
     strain_rate: float = 20.0        # 1/s
-    band_length: float = None        # None: no regularisation
+    band_length: float = None        # None: no crack band
+    nonlocal_radius: float = None    # None: a local driving strain (continuum.nonlocal_strain)
     seed: int = 1                    # "jittered" meshes
 
 
@@ -110,10 +112,11 @@ def run_bar(msh, bar: Bar, h):
     says so).  Returns dict(peak_pa, released, surface (J/m^2, per unit width), elements, steps,
     damaged_rows (the height of the damaged zone over h), end_strain (over eps_c), stop)."""
     cen = msh.centroids()
-    weak = np.abs(cen[:, 1] - 0.5 * bar.height) < 0.5 * h
+    weak = np.abs(cen[:, 1] - 0.5 * bar.height) < 0.5 * (h if bar.weak_width is None else bar.weak_width)
     beta = np.tile(damage.isotropic(bar.beta0).bins(36)[1], (msh.n_elements, 1))
     beta[weak] = damage.isotropic(bar.beta_weak).bins(36)[1]
-    g = law.GriffithParams(T=bar.T, v_max=bar.v_max, dbeta_max=0.01, band_length=bar.band_length)
+    g = law.GriffithParams(T=bar.T, v_max=bar.v_max, dbeta_max=0.01, band_length=bar.band_length,
+                           nonlocal_radius=bar.nonlocal_radius)
     gl = law.GranularLaw(FABRIC, msh.n_elements, beta, n_theta=36, griffith=g)
     sim = Solver(msh, materials.Granular(gl, RHO), periodic=True)
     # the threshold strain of the intact elements (f = A eps^2 in the vertical bins)

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import case as case_mod
-from . import kernels_t6, materials, mesh as mesh_mod, picking, probes, restart as restart_mod
+from . import kernels_t6, materials, mesh as mesh_mod, nonlocal_strain, picking, probes, restart as restart_mod
 from .case import CaseError
 from .output import HISTORY_ENERGIES, Output, history_columns
 from .solver import InstabilityError, Solver
@@ -140,6 +140,8 @@ def build(c):
                      initial_stress=initial_stress(c, msh, material.density))
     except mesh_mod.MeshError as exc:          # the periodic sides do not pair
         raise CaseError(f"{c['_file']}: [solver] key 'periodic': {exc}") from None
+    except nonlocal_strain.NonlocalError as exc:
+        raise CaseError(f"{c['_file']}: [material.griffith] key 'nonlocal_radius': {exc}") from None
     if sim.band_coarse:
         print(f"warning: {c['_file']}: [material.griffith] band_length: {sim.band_coarse} law points are larger "
               "than the crack band's length (h_e = sqrt(2 A_e) > L); they keep the brittle drop and dissipate more "

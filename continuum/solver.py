@@ -29,7 +29,7 @@ import numpy as np
 
 from constitutive import law
 
-from . import kernels, kernels_t6
+from . import kernels, kernels_t6, nonlocal_strain
 from .bcs import TableSet
 
 
@@ -92,6 +92,23 @@ def band_regularisation(granular_law, area, n_points):
         return 0
     h = np.sqrt(2.0 * np.asarray(area, dtype=np.float64))
     return granular_law.set_crack_band(np.repeat(g.band_length / h, n_points))
+
+
+def nonlocal_setup(material, mesh, area, order, slaves):
+    """(nl, Ed) of kernels.run_steps: with [material.griffith] nonlocal_radius R the bell weights
+    over R (across the periodic sides' offset when `slaves` pairs them) and an (n_el, 3) driving
+    strain; nonlocal_strain.off() and an empty one otherwise.  NonlocalError for 6-node triangles
+    (their points' average is not built)."""
+    g = material.law.griffith if material.kind == kernels.GRANULAR else None
+    radius = getattr(g, "nonlocal_radius", None)
+    if radius is None:
+        return nonlocal_strain.off(), np.zeros((0, 3))
+    if order != 1:
+        raise nonlocal_strain.NonlocalError("a nonlocal radius needs 3-node triangles (the average over 6-node "
+                                            "triangles' integration points is not built)")
+    period = float(np.median(mesh.X[slaves[:, 1], 0] - mesh.X[slaves[:, 0], 0])) if slaves.size else None
+    nl = nonlocal_strain.build(mesh.centroids(), area, float(radius), period)
+    return nl, np.zeros((mesh.n_elements, 3))
 
 
 def with_balances(d):
@@ -201,6 +218,8 @@ class Solver:
         # law points larger than the crack band's length (they dissipate more than the band)
         self.band_coarse = band_regularisation(material.law, area, self.n_points) \
             if material.kind == kernels.GRANULAR else 0
+        # the nonlocal driving strain of the Griffith growth (continuum.nonlocal_strain), if any
+        self.nl, self.Ed = nonlocal_setup(material, mesh, area, self.order, self.slaves)
         self.M_max = _max_p_modulus(material.voigt_max())
         self.c_max = math.sqrt(self.M_max / rho)
         # per element: the bound s_e of its largest wave modulus over the intact M_max (the step
@@ -420,8 +439,8 @@ class Solver:
         c_eff = self.c_max / (self.visc_factor * self.step_factor)
         mat = (self.material.kind, voigt, beta, gvoigt, bound, params, cs, sn, w, self.S0,
                float(self.material.density), self.c_max, self.b1, self.b2, (c_eff * self.dt) ** 2,
-               self.stab, 1.0 / self.M_max)
-        geo = (self.tri, self.G, self.minv, self.mass, self.mesh.X, self.gravity)
+               self.stab, 1.0 / self.M_max, self.Ed)
+        geo = (self.tri, self.G, self.minv, self.mass, self.mesh.X, self.gravity, self.nl)
         state = (self.u, self.v, self.fT, self.S, self.vold)
         return geo, state, mat
 
@@ -442,6 +461,8 @@ class Solver:
         geo, state, mat = self._tuples()
         if n == 0:
             # one constitutive evaluation at the current state (no time advance), both force forms
+            if self.Ed.shape[0]:
+                kernels.driving_strains(self.tri, self.G, self.u, self.nl, mat[3], self.Ed)
             st, *_ = kernels.element_stage(*geo[:2], self.u, self.v, self.fe, *mat[:10], 0.0, *mat[10:],
                                                self.S, True)
             self.fT[:] = 0.0

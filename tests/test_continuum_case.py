@@ -44,6 +44,8 @@ def write_case(tmp_path, text):
      r"\[material.griffith\] key 'concentration'"),
     (("griffith = \"off\"", "griffith = { T = 1.0, v_max = 100.0, band_tail = 0.9 }"),
      r"\[material.griffith\] key 'band_tail'"),
+    (("griffith = \"off\"", "griffith = { T = 1.0, v_max = 100.0, nonlocal_radius = -1e-3 }"),
+     r"\[material.griffith\] key 'nonlocal_radius'"),
 ])
 def test_bad_case_files_name_file_key_and_expectation(tmp_path, edit, message):
     old, new = edit

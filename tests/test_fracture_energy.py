@@ -27,8 +27,8 @@ def grow_at_held_strain(mat, E, dt, steps):
     """Call the law's growth path `steps` times at one strain; the summed (released, surface)."""
     rel = surf = 0.0
     for _ in range(steps):
-        *_, r, s = law.granular_stress_bins(0, E[0], E[1], E[2], dt, mat.beta, mat.voigt, mat.bound, mat.params,
-                                            mat.cos, mat.sin, mat.weights)
+        *_, r, s = law.granular_stress_bins(0, E[0], E[1], E[2], E[0], E[1], E[2], dt, mat.beta, mat.voigt,
+                                            mat.bound, mat.params, mat.cos, mat.sin, mat.weights)
         rel += r
         surf += s
     return rel, surf

@@ -69,6 +69,7 @@ damage = { kind = "isotropic", beta0 = 0.05 }
 
 
 BOTTOM = "[sets.bottom]\ny_max = 0.0\n"
+NONLOCAL = "griffith = {{ T = 0.5, v_max = 300.0, {} }}"
 
 
 def disk(radius, n_rings):
@@ -281,6 +282,15 @@ TABLE = [
       r"\[mesh\] nx = 2, ny = 2: 8 elements need about 0\.25 GB, more than max_memory_gb = 0\.01", id="memory-limit"),
     P(case_with(ELASTIC, append="\n[output]\nevery = 1e-15\n"),
       r"\[output\] key 'every': t_end / every = 2e\+09 output times, more than max_outputs = 10000", id="outputs-every-1e-15"),
+    # -- the nonlocal driving strain
+    P(case_with(GRANULAR, ("n_theta = 8", "n_theta = 8\n" + NONLOCAL.format("band_length = 0.002, nonlocal_radius = 0.002"))),
+      r"\[material\.griffith\] keys 'band_length' and 'nonlocal_radius': two regularisations", id="band-and-nonlocal"),
+    P(case_with(GRANULAR, ("n_theta = 8", "n_theta = 8\n" + NONLOCAL.format("nonlocal_radius = 0.002")),
+                ("ny = 2", "ny = 2\norder = 2")),
+      r"\[material\.griffith\] key 'nonlocal_radius': a nonlocal radius needs 3-node triangles", id="nonlocal-on-t6"),
+    P(case_with(GRANULAR, ("n_theta = 8", "n_theta = 8\n" + NONLOCAL.format("nonlocal_radius = 100.0"))),
+      r"\[material\.griffith\] key 'nonlocal_radius': a nonlocal radius of 100 m needs about 2\.\d+e\+10 neighbour entries",
+      id="nonlocal-radius-too-many-neighbours"),
     # -- paths and names
     P(lambda tmp: named_victim(tmp, "../evil"), r"\[case\] key 'name': '\.\./evil' is not allowed", id="name-with-dotdot"),
     P(lambda tmp: named_victim(tmp, "../../*"), r"\[case\] key 'name': '\.\./\.\./\*' is not allowed", id="name-glob"),

@@ -378,6 +378,17 @@ def test_a_bad_case_exits_2_on_every_rank_with_one_message(tmp_path):
 
 
 @needs_mpi
+def test_a_nonlocal_radius_is_refused_on_two_ranks_and_runs_serially(tmp_path):
+    """The bell average reaches other ranks' elements, which a piece does not hold: refused with the
+    key named, once; the same case runs on one process."""
+    sets = CASES["plate_impact"] + ["material.griffith.nonlocal_radius=1e-3", "solver.t_end=2e-6"]
+    r = _run("plate_impact", tmp_path / "p", sets, ranks=2)
+    assert r.returncode == 2
+    assert r.stderr.count("[material.griffith] key 'nonlocal_radius': a distributed run cannot") == 1
+    assert _run("plate_impact", tmp_path / "s", sets).returncode == 0
+
+
+@needs_mpi
 def test_an_unstable_run_stops_every_rank_at_the_serial_step(tmp_path):
     sets = CASES["plate_impact"] + ["solver.safety=1.9", "solver.t_end=2e-6"]
     serial = _run("plate_impact", tmp_path / "s", sets)

@@ -402,6 +402,9 @@ class Distributed:
 def build(c, comm, method="auto"):
     """runner.build on rank 0, the partition, and every rank's Solver: (Distributed, recorders)."""
     g, rec = runner.build(c)
+    if g.Ed.shape[0] and comm.Get_size() > 1:
+        raise CaseError(f"{c['_file']}: [material.griffith] key 'nonlocal_radius': a distributed run cannot average the "
+                        "strain over other ranks' elements (not built); run this case serially, without mpiexec")
     bc_nodes, pairs = boundary_nodes(g)
     try:
         parts, used = partition.element_parts(g.tri, g.mesh.centroids(), comm.Get_size(), bc_nodes, pairs, method)
