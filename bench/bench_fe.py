@@ -18,6 +18,9 @@ Laws:
                    nodes held there (the strain stays uniform as the cracks soften it), with
                    v_max = 1 m/s so that the cracks grow for the whole timed run (about 2e-4 of
                    beta a step) instead of severing within a few steps
+    granular-nonlocal  granular-growing with [material.griffith] nonlocal_radius = 3 mm (3 element
+                   sides, about 57 neighbours per element): every element is above the screen, so
+                   the bell average of the strain runs for every element every step (its worst case)
 Each figure is the median of `repeats` (>= 3) timed calls of the compiled loop (after a warm-up
 call), wall time / (steps x elements); a timed call is Solver.advance, so it includes the
 per-call dt update (kernels.critical_length).  --peer also runs the Akantu peer on one core
@@ -57,6 +60,8 @@ def peer_mesh(nx, ny, h=1e-3):
 
 
 GROWING_STRAIN = 1.5       # granular-growing: the initial strain over the Griffith threshold strain
+GROWING = ("granular-growing", "granular-nonlocal")
+NONLOCAL_RADIUS = 3e-3     # granular-nonlocal: 3 element sides
 
 
 def make_material(kind, n_el):
@@ -64,7 +69,8 @@ def make_material(kind, n_el):
         return materials.Elastic(20e9, 0.25, 2300.0)
     fab = theory.BondFabric(alpha=0.5, delta=0.1, R=0.5e-3, E_b=5e9, nu_b=0.2,
                             bond_density=5.58 * 0.78 / (2 * np.pi * 0.5e-3 ** 2))
-    g = law.GriffithParams(T=0.5, v_max=1.0 if kind == "granular-growing" else 300.0)
+    g = law.GriffithParams(T=0.5, v_max=1.0 if kind in GROWING else 300.0,
+                           nonlocal_radius=NONLOCAL_RADIUS if kind == "granular-nonlocal" else None)
     m = law.GranularLaw(fab, n_el, damage.isotropic(0.05), n_theta=36, griffith=g,
                         crack_closure=(kind == "granular-bins"))
     return materials.Granular(m, 2070.0)
@@ -75,7 +81,7 @@ def time_case(msh, kind, threads, repeats, target_s=1.0):
     sim = solver.Solver(msh, mat, threads=threads)
     left = msh.X[:, 0] < 1e-12
     sim.v[left, 0] = 1.0
-    if kind == "granular-growing":      # every bin of every element above Eq. 2's threshold, held there
+    if kind in GROWING:      # every bin of every element above Eq. 2's threshold, held there
         eps = GROWING_STRAIN / np.sqrt(mat.law.voigt[0, 6])
         sim.u[:] = eps * (msh.X - msh.X.mean(axis=0))
         lo, hi = msh.X.min(axis=0), msh.X.max(axis=0)
@@ -114,7 +120,8 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--sizes", type=int, nargs="+", default=[71, 224, 708])
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2])
-    ap.add_argument("--laws", nargs="+", default=["elastic", "granular-36", "granular-bins", "granular-growing"])
+    ap.add_argument("--laws", nargs="+", default=["elastic", "granular-36", "granular-bins", "granular-growing",
+                                                      "granular-nonlocal"])
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--seconds", type=float, default=1.0, help="target time of one timed call")
     ap.add_argument("--peer", action="store_true", help="also run the Akantu peer (one core)")

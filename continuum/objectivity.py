@@ -1,19 +1,22 @@
-"""Mesh objectivity of the continuum's crack band: a tension bar on several meshes, with and
-without the crack-band regularisation ([material.griffith] band_length, docs/model.md section 6).
+"""Mesh objectivity of the continuum's softening: a tension bar on several meshes, without
+regularisation, with the crack band ([material.griffith] band_length) and with the nonlocal
+driving strain ([material.griffith] nonlocal_radius; docs/model.md section 6).
 
 The bar: width W, height H, periodic sides, bottom held, top pulled up at a constant rate after a
 smooth start, the cemented-granular law with Griffith growth in every element, and a weak row
-(a larger initial crack) across mid-height to seed the band.  Reported per run: the peak of the
-mean axial stress, and the energy released by the law's crack growth and the surface energy it
-was charged, both per unit width (J/m^2).  Meshes: "diagonal" and "crossed" rectangles of
-spacing h, and "rotated" (a square lattice of spacing h turned 30 degrees, clipped to the bar,
-with boundary nodes every h, Delaunay) or "jittered" (grid points moved at random by up to 0.3 h,
-seeded; Delaunay), the last two written to a gmsh file with meshio and read back as a
-[mesh] kind = "file" mesh would be.
+(a larger initial crack) across mid-height to seed the band: one element row thick for the
+local law and the crack band (whose band is one element), 1 mm thick (= the nonlocal radius) for
+the nonlocal law, whose average would otherwise dilute a seed thinner than R more as h falls.
+Reported per run: the peak of the mean axial stress, and the energy released by the law's crack
+growth and the surface energy it was charged, both per unit width (J/m^2).  Meshes: "diagonal"
+and "crossed" rectangles of spacing h, and "rotated" (a square lattice of spacing h turned 30
+degrees, clipped to the bar, with boundary nodes every h, Delaunay) or "jittered" (grid points
+moved at random by up to 0.3 h, seeded; Delaunay), the last two written to a gmsh file with
+meshio and read back as a [mesh] kind = "file" mesh would be.
 
     python -m continuum.objectivity [--quick]
 
-prints the refinement study (docs/continuum.md section 8 quotes it).
+prints the refinement study (docs/model.md section 6 quotes it).
 """
 import argparse
 import math
@@ -35,7 +38,10 @@ MESH_KINDS = ("diagonal", "crossed", "rotated", "jittered")
 END_STRAIN = 15.0                          # the bar's final strain over the intact threshold strain
 SETTLED_STRAIN = 2.0                       # ... or the released energy settled over this much pull
 SPACINGS = (1e-3, 0.5e-3, 0.25e-3, 0.125e-3)   # the refinement study's element sizes h
-BAND_LENGTHS = (None, 2e-3)                # without and with the crack band (L: docs/model.md section 6)
+# (label, Bar fields): no regularisation, the crack band over L = 2 mm and the nonlocal average over
+# R = L / 2 = 1 mm (the average's support is L wide; docs/model.md section 6), seeded 1 mm thick
+REGULARISATIONS = (("none", {}), ("band_length 2 mm", {"band_length": 2e-3}),
+                   ("nonlocal_radius 1 mm", {"nonlocal_radius": 1e-3, "weak_width": 1e-3}))
 
 
 @dataclass(frozen=True)
@@ -158,15 +164,15 @@ def run_bar(msh, bar: Bar, h):
             "end_strain": (t - 0.5 * t_rise) * bar.strain_rate / eps_c, "stop": stop}
 
 
-def study(spacings, kinds, bar: Bar, lengths):
-    """The runs of the refinement study: one row per (band_length, mesh kind, h)."""
+def study(spacings, kinds, bar: Bar, regularisations=REGULARISATIONS):
+    """The runs of the refinement study: one row per (regularisation label, mesh kind, h)."""
     rows = []
-    for L in lengths:
-        b = Bar(**{**bar.__dict__, "band_length": L})
+    for label, fields in regularisations:
+        b = Bar(**{**bar.__dict__, **fields})
         for kind in kinds:
             for h in spacings:
                 r = run_bar(bar_mesh(kind, b, h), b, h)
-                rows.append({"band_length": L, "kind": kind, "h": h, **r})
+                rows.append({"regularisation": label, "kind": kind, "h": h, **r})
     return rows
 
 
@@ -178,11 +184,10 @@ def main(argv=None):
     bar = Bar()
     print(f"tension bar {bar.width * 1e3:g} x {bar.height * 1e3:g} mm, periodic sides, rate {bar.strain_rate:g}/s, "
           f"T = {bar.T:g} J/m^2, beta0 = {bar.beta0:g}, weak row beta0 = {bar.beta_weak:g}")
-    print("band_length_mm  mesh      h_mm  elements  peak_MPa  released_J/m2  surface_J/m2  released/surface  "
+    print("regularisation        mesh      h_mm  elements  peak_MPa  released_J/m2  surface_J/m2  released/surface  "
           "damaged_rows  end_strain  stop")
-    for r in study(spacings, MESH_KINDS, bar, BAND_LENGTHS):
-        L = "none" if r["band_length"] is None else f"{r['band_length'] * 1e3:g}"
-        print(f"{L:>14}  {r['kind']:8s}  {r['h'] * 1e3:4.2f}  {r['elements']:8d}  {r['peak_pa'] / 1e6:8.3f}  "
+    for r in study(spacings, MESH_KINDS, bar):
+        print(f"{r['regularisation']:20s}  {r['kind']:8s}  {r['h'] * 1e3:4.2f}  {r['elements']:8d}  {r['peak_pa'] / 1e6:8.3f}  "
               f"{r['released']:13.4f}  {r['surface']:12.4f}  {r['released'] / max(r['surface'], 1e-300):16.2f}  "
               f"{r['damaged_rows']:12.1f}  {r['end_strain']:10.1f}  {r['stop']}")
 

@@ -16,7 +16,7 @@ BENCH_COMMANDS = (("python bench/bench_law.py", {}),
 
 LAW_RE = re.compile(r"^law regime=(\w+)\s+threads=(\d+) elements=(\d+) median_s=\S+ "
                     r"element_updates_per_s=(\S+) ns_per_update=(\S+)", re.M)
-FE_RE = re.compile(r"^(elastic|granular-36|granular-bins|granular-growing)\s+(\d+)\s+(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s", re.M)
+FE_RE = re.compile(r"^(elastic|granular-36|granular-bins|granular-growing|granular-nonlocal)\s+(\d+)\s+(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s", re.M)
 AKANTU_RE = re.compile(r"^akantu_explicit (\d+)x\d+ \((\d+) triangles, (\d+) steps\), 1 core: ([\d.]+) ns", re.M)
 DEM_RE = re.compile(r"^\s+(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s+(\S+)\s+(\S+)\s+(\d+)\s*$", re.M)
 TABLES_RE = re.compile(r"^tables: 42 wave runs, (\d+) workers, wall ([\d.]+) s", re.M)

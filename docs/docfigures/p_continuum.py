@@ -196,15 +196,16 @@ def crack_path(ctx):
 
 @producer("objectivity", "python -m continuum.objectivity", expensive=True)
 def objectivity(ctx):
-    """The crack-band refinement study (continuum.objectivity.study, the function the command
-    prints): a periodic tension bar on four mesh kinds and four spacings, with and without
-    band_length; per run the peak stress and the released and surface energies."""
+    """The softening's refinement study (continuum.objectivity.study, the function the command
+    prints): a periodic tension bar on four mesh kinds and four spacings, unregularised, with
+    band_length and with nonlocal_radius; per run the peak stress and the released and surface
+    energies."""
     import time
 
     from continuum import objectivity as obj
     t = time.perf_counter()
-    rows = obj.study(obj.SPACINGS, obj.MESH_KINDS, obj.Bar(), obj.BAND_LENGTHS)
-    keep = ("band_length", "kind", "h", "elements", "peak_pa", "released", "surface", "damaged_rows")
+    rows = obj.study(obj.SPACINGS, obj.MESH_KINDS, obj.Bar())
+    keep = ("regularisation", "kind", "h", "elements", "peak_pa", "released", "surface", "damaged_rows")
     return {"bar": {k: v for k, v in obj.Bar().__dict__.items() if isinstance(v, (int, float))},
             "end_strain": obj.END_STRAIN,
             "rows": [{k: (float(r[k]) if isinstance(r[k], (float, np.floating)) else r[k]) for k in keep}

@@ -7,10 +7,14 @@ from .registry import producer
 
 RUNS = (("tension", 1.0), ("tension", 100.0), ("compression", 1.0), ("compression", 100.0),
         ("brazilian", 1.0), ("brazilian", 100.0), ("spall", 200.0), ("spall", 600.0))
-SEED_RUNS = (("tension", 1.0, 2), ("tension", 100.0, 2), ("tension", 1.0, 3), ("tension", 100.0, 3))
+# the seed ensemble: the tests that meet aims on seed 1, on seven more seeded samples
+ENSEMBLE_TESTS = (("tension", 1.0), ("tension", 100.0), ("spall", 200.0))
+ENSEMBLE_SEEDS = tuple(range(2, 9))
+SEED_RUNS = tuple((t, r, n) for n in ENSEMBLE_SEEDS for t, r in ENSEMBLE_TESTS)
 COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --preset 270 --out DIR "
            "(TEST, R: " + ", ".join(f"{t} {r:g}" for t, r in RUNS) + ", seed 1; "
-           + ", ".join(f"{t} {r:g} seed {n}" for t, r, n in SEED_RUNS) + ")")
+           + ", ".join(f"{t} {r:g}" for t, r in ENSEMBLE_TESTS)
+           + f", seeds {ENSEMBLE_SEEDS[0]} to {ENSEMBLE_SEEDS[-1]})")
 FIG = "docs/figures"
 BLOCK_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "dissipated_from", "first_growth_bins",
               "first_growth_stress_pa", "first_growth_strain", "first_peak_pa", "concentration",

@@ -11,7 +11,8 @@ LAW_LABELS = {"fast": "Griffith on, no bond can crack (cached moduli + exact Gri
               "growing": "every element cracking: bins + subcycled growth + moduli refresh"}
 FE_LABELS = {"elastic": "elastic", "granular-36": "granular, 36 bins, Griffith on (fast path)",
              "granular-bins": "granular, 36-bin loop in every element (crack closure on)",
-             "granular-growing": "granular, cracks growing in every bin of every element (Griffith subcycling)"}
+             "granular-growing": "granular, cracks growing in every bin of every element (Griffith subcycling)",
+             "granular-nonlocal": "the same with nonlocal_radius = 3 element sides (the strain's bell average in every element)"}
 AIM_ELASTIC = 0.2       # elastic cycle / Akantu's, at most
 AIM_DEM = 10.0          # DEM bond-updates/s / LAMMPS BPM's, at least, at every size
 AIM_DEM_CRACKING = 4.0  # ... while cracks grow (against LAMMPS's elastic loop)

@@ -118,26 +118,30 @@ def t6_dispersion_table(e):
 
 @block("objectivity_table", "objectivity")
 def objectivity_table(e):
-    """The refinement study: per band length and mesh kind, the three spacings side by side."""
+    """The refinement study: per regularisation and mesh kind, the spacings side by side, the
+    damaged zone's height in elements and in mm."""
     rows = e["values"]["rows"]
     groups = {}
     for r in rows:
-        groups.setdefault((r["band_length"], r["kind"]), []).append(r)
+        groups.setdefault((r["regularisation"], r["kind"]), []).append(r)
     out = []
     for (L, kind), rs in groups.items():
         rs = sorted(rs, key=lambda r: -r["h"])
         fine = [100 * (rs[-1][k] / rs[-2][k] - 1) for k in ("peak_pa", "released")]
-        out.append(("none" if L is None else f"{L * 1e3:g} mm", kind, " / ".join(f"{r['h'] * 1e3:g}" for r in rs),
+        out.append((L, kind, " / ".join(f"{r['h'] * 1e3:g}" for r in rs),
                     " / ".join(f"{r['peak_pa'] / 1e6:.2f}" for r in rs),
                     " / ".join(f"{r['released']:.2f}" for r in rs), f"{fine[0]:+.1f} % / {fine[1]:+.1f} %",
                     " / ".join(f"{r['surface']:.2f}" for r in rs),
-                    " / ".join(f"{r['damaged_rows']:.1f}" for r in rs)))
+                    " / ".join(f"{r['damaged_rows']:.1f}" for r in rs),
+                    " / ".join(f"{r['damaged_rows'] * r['h'] * 1e3:.1f}" for r in rs)))
     b = e["values"]["bar"]
-    return (table(("band_length", "mesh", "h (mm)", "peak (MPa)", "released (J/m^2)",
-                   "two finest: peak / released", "surface (J/m^2)", "damaged element rows"), out)
+    return (table(("regularisation", "mesh", "h (mm)", "peak (MPa)", "released (J/m^2)",
+                   "two finest: peak / released", "surface (J/m^2)", "damaged element rows", "damaged height (mm)"),
+                  out)
             + f"\n\n(tension bar {b['width'] * 1e3:g} x {b['height'] * 1e3:g} mm, periodic sides, pulled at "
               f"{b['strain_rate']:g}/s to {e['values']['end_strain']:g} times the threshold strain, T = {b['T']:g} J/m^2, "
-              f"beta0 = {b['beta0']:g} with a weak row at {b['beta_weak']:g}; energies per unit width; "
+              f"beta0 = {b['beta0']:g} with a weak row at {b['beta_weak']:g} (one element thick, 1 mm with the nonlocal "
+              f"law); energies per unit width; "
               f"{provenance(e)}.)")
 
 

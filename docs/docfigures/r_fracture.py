@@ -73,20 +73,53 @@ def fracture_concentration(e):
             f"concentration depends on the load, and the law's one c is the tensile one")
 
 
+def _ensemble_rows(e):
+    """Every run of an ensemble test (p_fracture.ENSEMBLE_TESTS): seed 1's and the other seeds'."""
+    from .p_fracture import ENSEMBLE_TESTS
+    v = e["values"]
+    rows = [dict(r, seed=1) for r in v["runs"] if (r["test"], r["rate_per_s"]) in ENSEMBLE_TESTS]
+    return rows + v.get("seed_runs", [])
+
+
+def _mean_sd(xs):
+    import statistics
+    xs = [x for x in xs if x is not None]
+    return (statistics.mean(xs), statistics.stdev(xs)) if len(xs) > 1 else (None, None)
+
+
 @block("fracture_compare_seeds", "fracture_compare")
 def fracture_compare_seeds(e):
-    v = e["values"]
-    rows = [dict(r, seed=1) for r in v["runs"] if r["test"] == "tension"] + v.get("seed_runs", [])
-    out = []
-    for r in sorted(rows, key=lambda r: (r["rate_per_s"], r["seed"])):
+    """Per test and seed the two solvers' strength and dissipation, then per test the ensemble:
+    mean +- standard deviation over the seeds of each solver's figure and of the ratios, and how
+    many seeds meet each aim."""
+    rows = _ensemble_rows(e)
+    out, summary = [], []
+    groups = {}
+    for r in sorted(rows, key=lambda r: (r["test"], r["rate_per_s"], r["seed"])):
+        groups.setdefault((r["test"], r["rate_per_s"]), []).append(r)
         d, c, q = r["dem"], r["continuum"], r["ratios"]
-        out.append((f"{r['rate_per_s']:g}", r["seed"], f"{_mpa(d['strength_pa'])} / {_mpa(c['strength_pa'])}",
+        out.append((r["test"], f"{r['rate_per_s']:g}", r["seed"], f"{_mpa(d['strength_pa'])} / {_mpa(c['strength_pa'])}",
                     _ratio(q["strength_pa"]), f"{d['dissipated_j_per_m']:.3g} / {c['dissipated_j_per_m']:.3g}",
                     _ratio(q["dissipated_j_per_m"]), "" if r["rose_r"] is None else f"{r['rose_r']:.2f}",
                     f"{c['concentration']:.3f}", " ".join(k for k, ok in aims_met(r).items() if ok) or "none"))
-    return ("\n" + table(("rate (1/s)", "seed", "strength DEM / continuum (MPa)", "ratio",
+    for (test, rate), rs in groups.items():
+        ms = lambda xs, f: "{} +- {}".format(*(f(x) for x in _mean_sd(xs)))
+        met = [aims_met(r) for r in rs]
+        summary.append((test, f"{rate:g}", len(rs),
+                        ms([r["dem"]["strength_pa"] for r in rs], _mpa) + " / "
+                        + ms([r["continuum"]["strength_pa"] for r in rs], _mpa),
+                        ms([r["ratios"]["strength_pa"] for r in rs], _ratio),
+                        ms([r["dem"]["dissipated_j_per_m"] for r in rs], lambda x: f"{x:.3g}") + " / "
+                        + ms([r["continuum"]["dissipated_j_per_m"] for r in rs], lambda x: f"{x:.3g}"),
+                        ms([r["ratios"]["dissipated_j_per_m"] for r in rs], _ratio),
+                        ms([r["rose_r"] for r in rs], _ratio),
+                        ", ".join(f"{k} {sum(m[k] for m in met)}" for k in AIMS)))
+    return ("\n" + table(("test", "rate (1/s)", "seed", "strength DEM / continuum (MPa)", "ratio",
                           "dissipated DEM / continuum (J/m)", "ratio", "rose r", "c", "aims met"), out)
-            + f"\n\n(tension, 270 preset; each seed its own sample, c measured on it; {provenance(e)}.)\n")
+            + "\n\nThe ensemble (mean +- standard deviation over the seeds):\n\n"
+            + table(("test", "rate (1/s)", "seeds", "strength DEM / continuum (MPa)", "ratio",
+                     "dissipated DEM / continuum (J/m)", "ratio", "rose r", "seeds meeting each aim"), summary)
+            + f"\n\n(270 preset; each seed its own sample, c measured on it; {provenance(e)}.)\n")
 
 
 @block("fracture_compare_figures", "fracture_compare")
@@ -363,7 +396,7 @@ def readme_fracture(e):
     v = e["values"]
     runs = {(r["test"], r["rate_per_s"]): r for r in v["runs"]}
     t1, t100, sp = runs[("tension", 1.0)], runs[("tension", 100.0)], runs[("spall", 200.0)]
-    seeds = [r for r in [t1] + v.get("seed_runs", []) if r["rate_per_s"] == 1.0]
+    seeds = [r["ratios"]["strength_pa"] for r in _ensemble_rows(e) if (r["test"], r["rate_per_s"]) == ("tension", 1.0)]
     met = [k for k, r in runs.items() if all(aims_met(r)[a] for a in ("strength", "energy"))]
     return (f"**Fracture, the continuum against the DEM** (`docs/fracture.md`; {provenance(e)}). Same seeded "
             f"270-disk sample, nothing fitted: the continuum takes the sample's fabric and bond constants, a crack "
@@ -373,8 +406,8 @@ def readme_fracture(e):
             f"({_ratio(t1['ratios']['strength_pa'])}x), dissipated {t1['continuum']['dissipated_j_per_m']:.3g} "
             f"against {t1['dem']['dissipated_j_per_m']:.3g} J/m ({_ratio(t1['ratios']['dissipated_j_per_m'])}x); "
             f"at 100/s {_ratio(t100['ratios']['strength_pa'])}x and {_ratio(t100['ratios']['dissipated_j_per_m'])}x; "
-            f"the 1/s strength ratio on {len(seeds)} seeds "
-            + " / ".join(_ratio(r["ratios"]["strength_pa"]) for r in seeds)
+            f"the 1/s strength ratio over {len(seeds)} seeded samples "
+            + "{} +- {}".format(*map(_ratio, _mean_sd(seeds))) + f" ({_ratio(min(seeds))} to {_ratio(max(seeds))})"
             + f"; spall at 200/s {_ratio(sp['ratios']['strength_pa'])}x and "
               f"{_ratio(sp['ratios']['dissipated_j_per_m'])}x. Strength and energy within 15 % / 25 % in "
               f"{len(met)} of {len(runs)} (test, rate) cells; compression and the Brazilian disk are not: what carries the load "
