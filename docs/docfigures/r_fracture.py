@@ -101,7 +101,8 @@ def fracture_compare_seeds(e):
         out.append((r["test"], f"{r['rate_per_s']:g}", r["seed"], f"{_mpa(d['strength_pa'])} / {_mpa(c['strength_pa'])}",
                     _ratio(q["strength_pa"]), f"{d['dissipated_j_per_m']:.3g} / {c['dissipated_j_per_m']:.3g}",
                     _ratio(q["dissipated_j_per_m"]), "" if r["rose_r"] is None else f"{r['rose_r']:.2f}",
-                    f"{c['concentration']:.3f}", " ".join(k for k, ok in aims_met(r).items() if ok) or "none"))
+                    "-" if c["concentration"] is None else f"{c['concentration']:.3f}",
+                    " ".join(k for k, ok in aims_met(r).items() if ok) or "none"))
     for (test, rate), rs in groups.items():
         ms = lambda xs, f: "{} +- {}".format(*(f(x) for x in _mean_sd(xs)))
         met = [aims_met(r) for r in rs]
