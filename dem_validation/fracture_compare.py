@@ -3,7 +3,8 @@
 
     python -m dem_validation fracture --test tension|compression|brazilian|spall [--rate R] [--seed N]
         [--preset 1042|270] [--beta0 B] [--v-max-fraction F] [--solvers dem,continuum]
-        [--element-diameters H] [--band-diameters L] [--concentration measured|none] [--out DIR]
+        [--element-diameters H] [--band-diameters L | --nonlocal-diameters R] [--concentration measured|none]
+        [--out DIR]
 
 runs the DEM test (`fracture.run_test`) and its continuum counterpart
 (`fracture_continuum.run_test`) on the same seeded sample and writes
@@ -147,9 +148,14 @@ def build_compare_parser():
                     metavar="H", help="continuum element size in mean grain diameters (default 1)")
     ap.add_argument("--band-diameters", type=number_option(float, "expected a number >= 0 and <= 20",
                                                            lambda v: math.isfinite(v) and 0.0 <= v <= 20.0),
-                    default=ContinuumSettings.band_diameters, metavar="L",
+                    default=None, metavar="L",
                     help="the continuum's crack band length in mean grain diameters, 0 for none (default 2: the DEM's "
-                         "tensile band)")
+                         "tensile band; 0 with --nonlocal-diameters)")
+    ap.add_argument("--nonlocal-diameters", type=number_option(float, "expected a number > 0 and <= 20",
+                                                               lambda v: math.isfinite(v) and 0.0 < v <= 20.0),
+                    default=0.0, metavar="R",
+                    help="instead of the crack band, the continuum's nonlocal driving strain over this radius in mean "
+                         "grain diameters ([material.griffith] nonlocal_radius; 1: half the DEM's tensile band)")
     ap.add_argument("--concentration", choices=("measured", "none"), default="measured",
                     help="the continuum's Eq. 2 on the sample's force concentration from its statics (measured, the "
                          "default) or on the mean-field bond force (none)")
@@ -160,9 +166,13 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else list(argv)
     args = build_compare_parser().parse_args(argv)
     try:
+        band = args.band_diameters
+        if band is None:
+            band = 0.0 if args.nonlocal_diameters > 0 else ContinuumSettings.band_diameters
+        cs = ContinuumSettings(element_diameters=args.element_diameters, band_diameters=band,
+                               nonlocal_diameters=args.nonlocal_diameters, concentration=args.concentration == "measured")
+        cs.check()                    # before prepare_run makes the output folder
         out, smp, material, settings = prepare_run(args, argv, f"out/fracture_{args.test}")
-        cs = ContinuumSettings(element_diameters=args.element_diameters, band_diameters=args.band_diameters,
-                               concentration=args.concentration == "measured")
         results = {}
         for name in SOLVERS:
             if name in args.solvers:
@@ -170,7 +180,8 @@ def main(argv=None):
                                  else continuum_run_test(args.test, smp, material, settings, cs))
         doc = comparison(results, args.test, settings.rate)
         doc.update(preset=args.preset, seed=args.seed, beta0=settings.beta0, element_diameters=cs.element_diameters,
-                   band_diameters=cs.band_diameters, concentration=args.concentration,
+                   band_diameters=cs.band_diameters, nonlocal_diameters=cs.nonlocal_diameters,
+                   concentration=args.concentration,
                    v_max_m_per_s=material.v_max)
         _atomic(out / "comparison.json", lambda p: p.write_text(json.dumps(doc, indent=1, default=_jsonable)))
         _atomic(out / "curves.csv", lambda p: write_curves(results, p))

@@ -51,6 +51,7 @@ BOOKS_EVERY = 16          # a continuum run keeps its energy books every this ma
 class ContinuumSettings:
     element_diameters: float = 1.0      # element size in mean grain diameters
     band_diameters: float = 2.0         # crack band length L in mean grain diameters (0: none)
+    nonlocal_diameters: float = 0.0     # nonlocal radius R_nl in mean grain diameters (0: none; band_diameters 0)
     imperfection: float = 0.02          # tension / compression: the mid-height element row's beta0 is this much larger
     concentration: bool = True          # Eq. 2 on the sample's measured force concentration (force_concentration.py)
     b1: float = 0.0                     # bulk viscosity (the DEM has no damping)
@@ -65,16 +66,27 @@ class ContinuumSettings:
             raise DEMInputError(f"continuum settings: 'imperfection' must be in [0, 1], got {self.imperfection!r}")
         if not (np.isfinite(self.band_diameters) and 0.0 <= self.band_diameters <= 20.0):
             raise DEMInputError(f"continuum settings: 'band_diameters' must be in [0, 20], got {self.band_diameters!r}")
+        if not (np.isfinite(self.nonlocal_diameters) and 0.0 <= self.nonlocal_diameters <= 20.0):
+            raise DEMInputError(f"continuum settings: 'nonlocal_diameters' must be in [0, 20], "
+                                f"got {self.nonlocal_diameters!r}")
+        if self.nonlocal_diameters > 0 and self.band_diameters > 0:
+            raise DEMInputError("continuum settings: 'band_diameters' and 'nonlocal_diameters' are two regularisations "
+                                "of one band; set one of them to 0")
 
     def band_length(self, smp: Sample):
         """The crack band's L (m): band_diameters mean grain diameters, None when 0."""
         return float(self.band_diameters * 2.0 * np.mean(smp.rad)) if self.band_diameters > 0 else None
 
+    def nonlocal_radius(self, smp: Sample):
+        """The nonlocal radius R_nl (m): nonlocal_diameters mean grain diameters, None when 0."""
+        return float(self.nonlocal_diameters * 2.0 * np.mean(smp.rad)) if self.nonlocal_diameters > 0 else None
+
 
 def granular_material(smp: Sample, material: Material, rho, beta0, cs: ContinuumSettings, closure=False):
     """The case's [material] table from the sample and the DEM's material (nothing fitted:
     `sample.continuum_material`), isotropic initial damage beta0 and the DEM's crack growth, with
-    the crack band of `cs` (L from the DEM's tensile band, docs/fracture.md section 5) and, with
+    the crack band of `cs` (L from the DEM's tensile band, docs/fracture.md section 5) or its
+    nonlocal radius, and, with
     cs.concentration, the sample's force concentration from its statics
     (`force_concentration.force_concentration`)."""
     griffith = {"T": material.T, "v_max": material.v_max, "dbeta_max": material.dbeta_max}
@@ -83,6 +95,8 @@ def granular_material(smp: Sample, material: Material, rho, beta0, cs: Continuum
         griffith["concentration"] = max(force_concentration(smp, material, beta0).concentration, 1.0)
     if cs.band_length(smp) is not None:
         griffith["band_length"] = cs.band_length(smp)
+    if cs.nonlocal_radius(smp) is not None:
+        griffith["nonlocal_radius"] = cs.nonlocal_radius(smp)
     return {**continuum_material(smp, material, rho, N_BINS), "damage": {"kind": "isotropic", "beta0": float(beta0)},
             "griffith": griffith, "crack_closure": bool(closure)}
 
@@ -247,9 +261,11 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
     mat = granular_material(smp, material, bulk_density(smp, material), settings.beta0, cs,
                              closure=test == "compression")
     sets = {"bottom": {"y_max": 0.0}, "top": {"y_min": height}}
-    if cs.imperfection > 0:     # one element row at mid-height a little weaker: where the band forms
-        row = (ny // 2) * height / ny
-        sets["weak_row"] = {"y_min": row, "y_max": row + height / ny}
+    if cs.imperfection > 0:     # an element row at mid-height a little weaker: where the band forms
+        # (as many rows as the nonlocal radius spans: the average dilutes a thinner seed as h falls)
+        rows = max(1, int(round((cs.nonlocal_radius(smp) or 0.0) * ny / height)))
+        row = (ny // 2 - rows // 2) * height / ny
+        sets["weak_row"] = {"y_min": row, "y_max": row + rows * height / ny}
         mat["damage_region"] = [{"set": "weak_row", "damage": {"kind": "isotropic",
                                                                "beta0": float(settings.beta0 * (1 + cs.imperfection))}}]
     raw = _case(test, {"kind": "rectangle", "x_max": width, "y_max": height, "nx": nx, "ny": ny}, sets, mat,

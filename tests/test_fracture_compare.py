@@ -85,7 +85,8 @@ def test_command_writes_the_documented_keys(smp, tmp_path):
 
 @pytest.mark.parametrize("bad", [["--solvers", "dem,fem"], ["--solvers", "dem,dem"], ["--solvers", ""],
                                  ["--rate", "-1"], ["--rate", "nan"], ["--element-diameters", "0"],
-                                 ["--element-diameters", "1e9"], ["--test", "shear"], ["--seed", "-3"]])
+                                 ["--element-diameters", "1e9"], ["--test", "shear"], ["--seed", "-3"],
+                                 ["--nonlocal-diameters", "0"], ["--nonlocal-diameters", "nan"]])
 def test_hostile_options_refused(bad, tmp_path, capsys):
     argv = (["--test", "tension"] if "--test" not in bad else []) + bad + ["--out", str(tmp_path / "o")]
     with pytest.raises(SystemExit) as exc:
@@ -93,6 +94,14 @@ def test_hostile_options_refused(bad, tmp_path, capsys):
     assert exc.value.code == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "error" in err[0]
+    assert not (tmp_path / "o").exists()
+
+
+def test_crack_band_and_nonlocal_radius_together_are_refused(tmp_path, capsys):
+    argv = ["--test", "tension", "--band-diameters", "2", "--nonlocal-diameters", "1", "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "'band_diameters' and 'nonlocal_diameters' are two regularisations" in err
     assert not (tmp_path / "o").exists()
 
 

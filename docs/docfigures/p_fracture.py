@@ -42,6 +42,38 @@ def fracture_compare(ctx):
     return {"runs": runs, "seed_runs": seeds, "timing": timing, "concentration": _concentration(smp)}
 
 
+# the continuum's tension test at 1/s on seed 1 under refinement: (label, CLI options, element sizes)
+REFINEMENT = (("none", ["--band-diameters", 0], (1.0, 0.5, 0.25)),
+              ("crack band L = 2 diameters", ["--band-diameters", 2], (1.0, 0.5, 0.25)),
+              ("nonlocal R_nl = 1 diameter", ["--nonlocal-diameters", 1], (0.5, 0.25, 0.125)))
+REFINEMENT_COMMAND = ("python -m dem_validation fracture --test tension --rate 1 --seed 1 --preset 270 --solvers continuum "
+                      "--element-diameters H [--band-diameters L | --nonlocal-diameters R] --out DIR ("
+                      + "; ".join(f"{' '.join(map(str, o))}: H = " + ", ".join(f"{h:g}" for h in hs)
+                                  for _, o, hs in REFINEMENT) + ")")
+
+
+@producer("fracture_refinement", REFINEMENT_COMMAND, expensive=True)
+def fracture_refinement(ctx):
+    """The continuum half of the tension comparison (1/s, seed 1) on three element sizes per
+    regularisation: strength, dissipated energy and the band's width, beside the DEM's."""
+    smp = ctx.dem_sample(270, 1)
+    rows = []
+    t = time.perf_counter()
+    for label, opts, sizes in REFINEMENT:
+        for h in sizes:
+            d = ctx.out(f"fracture_refine_{'_'.join(map(str, opts)).strip('-')}_{h:g}")
+            if not (d / "sample.npz").exists():
+                smp.save(d / "sample.npz")
+            ctx.run(["-m", "dem_validation", "fracture", "--test", "tension", "--rate", 1, "--seed", 1, "--preset", 270,
+                     "--solvers", "continuum", "--element-diameters", h, *opts, "--out", d])
+            c = ctx.read_json(d / "comparison.json")["continuum"]
+            rows.append({"regularisation": label, "element_diameters": h, "strength_pa": c["strength_pa"],
+                         "dissipated_j_per_m": c["dissipated_j_per_m"], "band_width_diameters": c["band_width_diameters"]})
+            print(f"  {label}, h = {h:g} diameters: strength {c['strength_pa'] / 1e6:.3f} MPa, dissipated "
+                  f"{c['dissipated_j_per_m']:.3f} J/m, band {c['band_width_diameters']:g} diameters")
+    return {"rows": rows, "timing": {"wall_s": time.perf_counter() - t}}
+
+
 def _compare(ctx, test, rate, seed, smp, timing):
     """One `python -m dem_validation fracture` run on the seeded 270 sample: its folder and comparison.json."""
     key = f"{test}_{rate:g}" + (f"_seed{seed}" if seed != 1 else "")

@@ -123,6 +123,25 @@ def fracture_compare_seeds(e):
             + f"\n\n(270 preset; each seed its own sample, c measured on it; {provenance(e)}.)\n")
 
 
+@block("fracture_refinement_table", "fracture_refinement")
+def fracture_refinement_table(e):
+    """Per regularisation the three element sizes side by side and the change between the two finest."""
+    groups = {}
+    for r in e["values"]["rows"]:
+        groups.setdefault(r["regularisation"], []).append(r)
+    out = []
+    for label, rs in groups.items():
+        rs = sorted(rs, key=lambda r: -r["element_diameters"])
+        fine = [100 * (rs[-1][k] / rs[-2][k] - 1) for k in ("strength_pa", "dissipated_j_per_m")]
+        out.append((label, " / ".join(f"{r['element_diameters']:g}" for r in rs),
+                    " / ".join(_mpa(r["strength_pa"]) for r in rs),
+                    " / ".join(f"{r['dissipated_j_per_m']:.3g}" for r in rs), f"{fine[0]:+.1f} % / {fine[1]:+.1f} %",
+                    " / ".join(f"{r['band_width_diameters']:g}" for r in rs)))
+    return ("\n" + table(("regularisation", "element size (diameters)", "strength (MPa)", "dissipated (J/m)",
+                          "two finest: strength / dissipated", "band width (diameters)"), out)
+            + f"\n\n(the continuum's tension test, 1/s, seed 1; band width in slabs of one diameter; {provenance(e)}.)\n")
+
+
 @block("fracture_compare_figures", "fracture_compare")
 def fracture_compare_figures(e):
     return "\n" + "\n".join(f"![{r['test']}, {r['rate_per_s']:g}/s](docs/figures/{figure_name(r['test'], r['rate_per_s'])})"
