@@ -4,7 +4,7 @@
     python -m dem_validation fracture --test tension|compression|brazilian|spall [--rate R] [--seed N]
         [--preset 1042|270] [--beta0 B] [--v-max-fraction F] [--solvers dem,continuum]
         [--element-diameters H] [--band-diameters L | --nonlocal-diameters R] [--concentration measured|none]
-        [--out DIR]
+        [--stiffness-model affine|relaxed] [--out DIR]
 
 runs the DEM test (`fracture.run_test`) and its continuum counterpart
 (`fracture_continuum.run_test`) on the same seeded sample and writes
@@ -20,6 +20,7 @@ import csv
 import json
 import math
 import sys
+from dataclasses import replace
 
 import numpy as np
 
@@ -29,7 +30,7 @@ from .__main__ import _atomic, _jsonable
 from .errors import DEMInputError, UnstableRunError
 from .fracture import run_test as dem_run_test
 from .fracture_cli import bounded_float, build_parser, prepare_run
-from .fracture_continuum import ContinuumSettings
+from .fracture_continuum import ContinuumSettings, measure_relaxed_tensors
 from .fracture_continuum import run_test as continuum_run_test
 from .fracture_run import bin_centres_deg
 
@@ -156,6 +157,9 @@ def build_compare_parser():
                     default=0.0, metavar="R",
                     help="instead of the crack band, the continuum's nonlocal driving strain over this radius in mean "
                          "grain diameters ([material.griffith] nonlocal_radius; 1: half the DEM's tensile band)")
+    ap.add_argument("--stiffness-model", choices=("affine", "relaxed"), default="affine",
+                    help="the continuum's moduli: affine (the kinematic constraint, the default) or relaxed (the "
+                         "sample's own non-affine tangents by statics, written to DIR/relaxed_tensors.npz; tension only)")
     ap.add_argument("--concentration", choices=("measured", "none"), default="measured",
                     help="the continuum's Eq. 2 on the sample's force concentration from its statics (measured, the "
                          "default) or on the mean-field bond force (none)")
@@ -172,7 +176,13 @@ def main(argv=None):
         cs = ContinuumSettings(element_diameters=args.element_diameters, band_diameters=band,
                                nonlocal_diameters=args.nonlocal_diameters, concentration=args.concentration == "measured")
         cs.check()                    # before prepare_run makes the output folder
+        if args.stiffness_model == "relaxed" and args.test != "tension":
+            raise DEMInputError(f"fracture: --stiffness-model relaxed: the {args.test} test uses crack closure, which "
+                                "the relaxed moduli cannot take; tension only")
         out, smp, material, settings = prepare_run(args, argv, f"out/fracture_{args.test}")
+        if args.stiffness_model == "relaxed" and "continuum" in args.solvers:
+            path = measure_relaxed_tensors(smp, material, settings.beta0, out / "relaxed_tensors.npz")
+            cs = replace(cs, relaxed_tensors=str(path))
         results = {}
         for name in SOLVERS:
             if name in args.solvers:
@@ -181,6 +191,7 @@ def main(argv=None):
         doc = comparison(results, args.test, settings.rate)
         doc.update(preset=args.preset, seed=args.seed, beta0=settings.beta0, element_diameters=cs.element_diameters,
                    band_diameters=cs.band_diameters, nonlocal_diameters=cs.nonlocal_diameters,
+                   stiffness_model=args.stiffness_model,
                    concentration=args.concentration,
                    v_max_m_per_s=material.v_max)
         _atomic(out / "comparison.json", lambda p: p.write_text(json.dumps(doc, indent=1, default=_jsonable)))

@@ -32,8 +32,11 @@ stiffness-drop release of the cracking elements, docs/continuum.md "Energy accou
 work balance W - (E + K - E_0 - K_0) is kept beside it.
 """
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
+
+from constitutive import damage
 
 from .errors import DEMInputError, UnstableRunError
 from .fracture import FractureResult, FractureSettings, _check_duration, _load, _Recorder, layered_setup
@@ -52,6 +55,7 @@ class ContinuumSettings:
     element_diameters: float = 1.0      # element size in mean grain diameters
     band_diameters: float = 2.0         # crack band length L in mean grain diameters (0: none)
     nonlocal_diameters: float = 0.0     # nonlocal radius R_nl in mean grain diameters (0: none; band_diameters 0)
+    relaxed_tensors: str = None         # a tensor file (`measure_relaxed_tensors`): relaxed moduli; None: affine
     imperfection: float = 0.02          # tension / compression: the mid-height element row's beta0 is this much larger
     concentration: bool = True          # Eq. 2 on the sample's measured force concentration (force_concentration.py)
     b1: float = 0.0                     # bulk viscosity (the DEM has no damping)
@@ -97,8 +101,27 @@ def granular_material(smp: Sample, material: Material, rho, beta0, cs: Continuum
         griffith["band_length"] = cs.band_length(smp)
     if cs.nonlocal_radius(smp) is not None:
         griffith["nonlocal_radius"] = cs.nonlocal_radius(smp)
+    moduli = {}
+    if cs.relaxed_tensors is not None:
+        if closure:
+            raise DEMInputError("continuum settings: relaxed moduli (--stiffness-model relaxed) cannot take crack "
+                                "closure, which the compression, Brazilian and spall tests use: tension only")
+        moduli = {"stiffness_model": "relaxed", "relaxed_tensors": Path(cs.relaxed_tensors).name}
     return {**continuum_material(smp, material, rho, N_BINS), "damage": {"kind": "isotropic", "beta0": float(beta0)},
-            "griffith": griffith, "crack_closure": bool(closure)}
+            "griffith": griffith, "crack_closure": bool(closure), **moduli}
+
+
+def measure_relaxed_tensors(smp: Sample, material: Material, beta0, path, refs=6, ref_seed=11):
+    """The non-affine law's tensor file of the sample itself (docs/model.md section 6, "Relaxed
+    moduli"; `longwave.measure_tensors`): its relaxed tangents by statics at the test's initial
+    damage (isotropic beta0) and refs - 1 seeded random patterns, written to `path`."""
+    from constitutive.nonaffine import save_tensors
+    from .longwave import measure_tensors, random_patterns
+    pats = [damage.isotropic(beta0)] + random_patterns(ref_seed, refs - 1, N_BINS, material.alpha)
+    t = measure_tensors(smp, material, pats, N_BINS)
+    t.info.update(command="dem_validation.fracture_continuum.measure_relaxed_tensors", ref_seed=ref_seed)
+    save_tensors(path, t)
+    return path
 
 
 def ramp_table(value, t_ramp, t0=0.0):
@@ -114,13 +137,15 @@ def _case(name, mesh, sets, material_table, bcs, cs: ContinuumSettings, periodic
             "bc": bcs, "output": {"vtu": False}}
 
 
-def build_solver(raw):
-    """Validate a case dict and build its solver (continuum.runner.build); CaseError -> DEMInputError."""
+def build_solver(raw, cs: ContinuumSettings):
+    """Validate a case dict and build its solver (continuum.runner.build); CaseError -> DEMInputError.
+    The case's folder is the relaxed tensor file's, if any (a case's files stay inside its folder)."""
     from continuum import case as case_mod
     from continuum import runner
     from continuum.case import CaseError
+    base = str(Path(cs.relaxed_tensors).parent) if cs.relaxed_tensors is not None else "."
     try:
-        c = case_mod.from_dict(raw, base_dir=".", name=f"<{raw['case']['name']} case>")
+        c = case_mod.from_dict(raw, base_dir=base, name=f"<{raw['case']['name']} case>")
         sim, _ = runner.build(c)
     except CaseError as exc:
         raise DEMInputError(str(exc)) from None
@@ -274,7 +299,7 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
                  {"set": "top", "type": "velocity", "component": "y",
                   "function": {"kind": "table", "t": t, "values": vals}}],
                 cs, True, settings.max_strain / settings.rate)
-    sim = build_solver(raw)
+    sim = build_solver(raw, cs)
     top_nodes = sim.mesh.node_sets["top"]
     run = ContinuumRun(sim, [top_nodes], width * height)
     masters = run.platens[0]
@@ -309,7 +334,7 @@ def brazilian(smp: Sample, material: Material, settings: FractureSettings = Frac
     raw = _case("brazilian", {"kind": "disk", "radius": R, "n_rings": n_rings},
                 {"top_cap": {"y_min": R - cap}, "bottom_cap": {"y_max": -(R - cap)}}, mat, bcs, cs, False,
                 settings.max_strain / settings.rate)
-    sim = build_solver(raw)
+    sim = build_solver(raw, cs)
     run = ContinuumRun(sim, [sim.mesh.node_sets["top_cap"], sim.mesh.node_sets["bottom_cap"]], np.pi * R * R)
     top, bot = run.platens
     return _record(run, settings, sim.dt,
@@ -338,7 +363,7 @@ def spall(smp: Sample, material: Material, settings: FractureSettings = Fracture
     raw = _case("spall", {"kind": "rectangle", "x_max": width, "y_max": height, "nx": nx, "ny": ny},
                 {"bottom": {"y_max": 0.0}}, granular_material(smp, material, rho, settings.beta0, cs, closure=True), [], cs, True,
                 t_pulse + 2.0 * t_rise + 2.5 * height / c_p)
-    sim = build_solver(raw)
+    sim = build_solver(raw, cs)
     Z = float(np.sqrt(rho * sim.material.law.voigt[0, 1]))
     t_up, v_up = ramp_table(1.0, t_rise)
     t_dn, v_dn = ramp_table(1.0, t_rise, t_pulse)

@@ -132,3 +132,33 @@ def test_first_peak_is_the_load_at_the_first_drop_after_growth():
     assert first_peak(_curve_result("tension", rise, growth_at=3)) == 10.0
     assert first_peak(_curve_result("tension", [0.0, 1.0, 2.0], growth_at=None)) is None
     assert first_peak(_curve_result("spall", rise, growth_at=3)) is None
+
+
+def _initial_slope(res):
+    """The stress-strain slope over the first half of the rise to the peak (a least-squares line)."""
+    m = (res.strain > 0.1 * res.strain_at_peak) & (res.strain < 0.5 * res.strain_at_peak)
+    return float(np.polyfit(res.strain[m], res.stress[m], 1)[0])
+
+
+def test_relaxed_moduli_soften_the_continuum_at_the_same_first_crack_strain(smp, continuum_tension, tmp_path):
+    """--stiffness-model relaxed: the sample's own non-affine tangents (statics) replace the affine
+    moduli, an upper bound of the same network's (the relaxed state minimises the energy the affine
+    one bounds), so the continuum's initial slope falls; Eq. 2 keeps the affine driving force, so
+    the brittle peak comes at the same strain (within 3 %) and the strength falls by the ratio of
+    the slopes (within 5 %).  (The DEM test's own slope, platens and contacts included, is not
+    bounded by either: on this sample it is above both, on the 270 preset's seed 1 between them.)"""
+    from dem_validation.fracture_continuum import ContinuumSettings, measure_relaxed_tensors
+    path = measure_relaxed_tensors(smp, MAT, FractureSettings().beta0, tmp_path / "relaxed_tensors.npz")
+    relaxed = continuum_uniaxial(smp, MAT, "tension", FractureSettings(rate=1.0),
+                                 ContinuumSettings(relaxed_tensors=str(path)))
+    affine = continuum_tension[1.0]
+    s_rel, s_aff = _initial_slope(relaxed), _initial_slope(affine)
+    assert s_rel < 0.97 * s_aff
+    assert relaxed.strain_at_peak == pytest.approx(affine.strain_at_peak, rel=0.03)
+    assert relaxed.strength_pa / affine.strength_pa == pytest.approx(s_rel / s_aff, rel=0.05)
+
+
+def test_relaxed_moduli_are_refused_where_crack_closure_is_on(tmp_path, capsys):
+    assert main(["--test", "compression", "--stiffness-model", "relaxed", "--out", str(tmp_path / "o")]) == 2
+    assert "cannot take; tension only" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

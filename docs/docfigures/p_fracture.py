@@ -11,10 +11,14 @@ RUNS = (("tension", 1.0), ("tension", 100.0), ("compression", 1.0), ("compressio
 ENSEMBLE_TESTS = (("tension", 1.0), ("tension", 100.0), ("spall", 200.0))
 ENSEMBLE_SEEDS = tuple(range(2, 9))
 SEED_RUNS = tuple((t, r, n) for n in ENSEMBLE_SEEDS for t, r in ENSEMBLE_TESTS)
-COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --preset 270 --out DIR "
-           "(TEST, R: " + ", ".join(f"{t} {r:g}" for t, r in RUNS) + ", seed 1; "
+# the tension ensemble again with the sample's relaxed (non-affine) moduli, seeds 1 to 8
+RELAXED_TESTS = (("tension", 1.0), ("tension", 100.0))
+RELAXED_RUNS = tuple((t, r, n) for n in (1,) + ENSEMBLE_SEEDS for t, r in RELAXED_TESTS)
+COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --preset 270 [--stiffness-model relaxed] "
+           "--out DIR (TEST, R: " + ", ".join(f"{t} {r:g}" for t, r in RUNS) + ", seed 1; "
            + ", ".join(f"{t} {r:g}" for t, r in ENSEMBLE_TESTS)
-           + f", seeds {ENSEMBLE_SEEDS[0]} to {ENSEMBLE_SEEDS[-1]})")
+           + f", seeds {ENSEMBLE_SEEDS[0]} to {ENSEMBLE_SEEDS[-1]}; --stiffness-model relaxed: "
+           + ", ".join(f"{t} {r:g}" for t, r in RELAXED_TESTS) + f", seeds 1 to {ENSEMBLE_SEEDS[-1]})")
 FIG = "docs/figures"
 BLOCK_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "dissipated_from", "first_growth_bins",
               "first_growth_stress_pa", "first_growth_strain", "first_peak_pa", "concentration",
@@ -39,7 +43,12 @@ def fracture_compare(ctx):
     for test, rate, seed in SEED_RUNS:
         _, doc = _compare(ctx, test, rate, seed, ctx.dem_sample(270, seed), timing)
         seeds.append(dict(_row(test, rate, doc), seed=seed))
-    return {"runs": runs, "seed_runs": seeds, "timing": timing, "concentration": _concentration(smp)}
+    relaxed = []
+    for test, rate, seed in RELAXED_RUNS:
+        _, doc = _compare(ctx, test, rate, seed, ctx.dem_sample(270, seed), timing, ["--stiffness-model", "relaxed"])
+        relaxed.append(dict(_row(test, rate, doc), seed=seed))
+    return {"runs": runs, "seed_runs": seeds, "relaxed_runs": relaxed, "timing": timing,
+            "concentration": _concentration(smp)}
 
 
 # the continuum's tension test at 1/s on seed 1 under refinement: (label, CLI options, element sizes)
@@ -74,15 +83,15 @@ def fracture_refinement(ctx):
     return {"rows": rows, "timing": {"wall_s": time.perf_counter() - t}}
 
 
-def _compare(ctx, test, rate, seed, smp, timing):
+def _compare(ctx, test, rate, seed, smp, timing, options=()):
     """One `python -m dem_validation fracture` run on the seeded 270 sample: its folder and comparison.json."""
-    key = f"{test}_{rate:g}" + (f"_seed{seed}" if seed != 1 else "")
+    key = f"{test}_{rate:g}" + (f"_seed{seed}" if seed != 1 else "") + ("_relaxed" if options else "")
     d = ctx.out(f"fracture_{key}")
     if not (d / "sample.npz").exists():
         smp.save(d / "sample.npz")
     t0 = time.perf_counter()
     ctx.run(["-m", "dem_validation", "fracture", "--test", test, "--rate", rate, "--seed", seed, "--preset", 270,
-             "--out", d])
+             *options, "--out", d])
     timing[key] = time.perf_counter() - t0
     doc = ctx.read_json(d / "comparison.json")
     q = doc["ratios_continuum_over_dem"]

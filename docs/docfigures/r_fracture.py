@@ -103,24 +103,43 @@ def fracture_compare_seeds(e):
                     _ratio(q["dissipated_j_per_m"]), "" if r["rose_r"] is None else f"{r['rose_r']:.2f}",
                     "-" if c["concentration"] is None else f"{c['concentration']:.3f}",
                     " ".join(k for k, ok in aims_met(r).items() if ok) or "none"))
-    for (test, rate), rs in groups.items():
-        ms = lambda xs, f: "{} +- {}".format(*(f(x) for x in _mean_sd(xs)))
-        met = [aims_met(r) for r in rs]
-        summary.append((test, f"{rate:g}", len(rs),
-                        ms([r["dem"]["strength_pa"] for r in rs], _mpa) + " / "
-                        + ms([r["continuum"]["strength_pa"] for r in rs], _mpa),
-                        ms([r["ratios"]["strength_pa"] for r in rs], _ratio),
-                        ms([r["dem"]["dissipated_j_per_m"] for r in rs], lambda x: f"{x:.3g}") + " / "
-                        + ms([r["continuum"]["dissipated_j_per_m"] for r in rs], lambda x: f"{x:.3g}"),
-                        ms([r["ratios"]["dissipated_j_per_m"] for r in rs], _ratio),
-                        ms([r["rose_r"] for r in rs], _ratio),
-                        ", ".join(f"{k} {sum(m[k] for m in met)}" for k in AIMS)))
+    summary = [ensemble_summary(test, rate, rs) for (test, rate), rs in groups.items()]
     return ("\n" + table(("test", "rate (1/s)", "seed", "strength DEM / continuum (MPa)", "ratio",
                           "dissipated DEM / continuum (J/m)", "ratio", "rose r", "c", "aims met"), out)
             + "\n\nThe ensemble (mean +- standard deviation over the seeds):\n\n"
-            + table(("test", "rate (1/s)", "seeds", "strength DEM / continuum (MPa)", "ratio",
-                     "dissipated DEM / continuum (J/m)", "ratio", "rose r", "seeds meeting each aim"), summary)
+            + table(ENSEMBLE_HEAD, summary)
             + f"\n\n(270 preset; each seed its own sample, c measured on it; {provenance(e)}.)\n")
+
+
+ENSEMBLE_HEAD = ("test", "rate (1/s)", "seeds", "strength DEM / continuum (MPa)", "ratio",
+                 "dissipated DEM / continuum (J/m)", "ratio", "rose r", "seeds meeting each aim")
+
+
+def ensemble_summary(label, rate, rs):
+    """One row of ENSEMBLE_HEAD: mean +- standard deviation over the runs rs of one cell."""
+    ms = lambda xs, f: "{} +- {}".format(*(f(x) for x in _mean_sd(xs)))   # noqa: E731
+    met = [aims_met(r) for r in rs]
+    return (label, f"{rate:g}", len(rs),
+            ms([r["dem"]["strength_pa"] for r in rs], _mpa) + " / " + ms([r["continuum"]["strength_pa"] for r in rs], _mpa),
+            ms([r["ratios"]["strength_pa"] for r in rs], _ratio),
+            ms([r["dem"]["dissipated_j_per_m"] for r in rs], lambda x: f"{x:.3g}") + " / "
+            + ms([r["continuum"]["dissipated_j_per_m"] for r in rs], lambda x: f"{x:.3g}"),
+            ms([r["ratios"]["dissipated_j_per_m"] for r in rs], _ratio), ms([r["rose_r"] for r in rs], _ratio),
+            ", ".join(f"{k} {sum(m[k] for m in met)}" for k in AIMS))
+
+
+@block("fracture_compare_relaxed", "fracture_compare")
+def fracture_compare_relaxed(e):
+    """The tension ensemble with the affine moduli (the default) and with the sample's relaxed ones."""
+    v = e["values"]
+    affine = [r for r in _ensemble_rows(e) if r["test"] == "tension"]
+    rows = []
+    for rate in sorted({r["rate_per_s"] for r in affine}):
+        rows.append(ensemble_summary("tension, affine", rate, [r for r in affine if r["rate_per_s"] == rate]))
+        rows.append(ensemble_summary("tension, relaxed", rate, [r for r in v["relaxed_runs"] if r["rate_per_s"] == rate]))
+    return ("\n" + table(ENSEMBLE_HEAD, rows)
+            + f"\n\n(270 preset, seeds 1 to {max(r['seed'] for r in v['relaxed_runs'])}, the same DEM runs "
+              f"under both; relaxed: `--stiffness-model relaxed`; {provenance(e)}.)\n")
 
 
 @block("fracture_refinement_table", "fracture_refinement")
@@ -428,6 +447,11 @@ def readme_fracture(e):
             f"at 100/s {_ratio(t100['ratios']['strength_pa'])}x and {_ratio(t100['ratios']['dissipated_j_per_m'])}x; "
             f"the 1/s strength ratio over {len(seeds)} seeded samples "
             + "{} +- {}".format(*map(_ratio, _mean_sd(seeds))) + f" ({_ratio(min(seeds))} to {_ratio(max(seeds))})"
+            + "; with the sample's relaxed moduli instead "
+            + "; ".join(f"{rate:g}/s " + "{} +- {}".format(*map(_ratio, _mean_sd(rel))) + f" (within 15 % on "
+                        f"{sum(abs(x - 1) <= AIMS['strength'] for x in rel)} of {len(rel)})"
+                        for rate, rel in ((rate, [r["ratios"]["strength_pa"] for r in v["relaxed_runs"]
+                                                  if r["rate_per_s"] == rate]) for rate in (1.0, 100.0)))
             + f"; spall at 200/s {_ratio(sp['ratios']['strength_pa'])}x and "
               f"{_ratio(sp['ratios']['dissipated_j_per_m'])}x. Strength and energy within 15 % / 25 % in "
               f"{len(met)} of {len(runs)} (test, rate) cells; compression and the Brazilian disk are not: what carries the load "
