@@ -104,6 +104,19 @@ def test_plate_impact_continued_from_a_checkpoint_equals_the_run_in_one_go(impac
     assert_same_run(a, b, sa, sb, sim_a, sim_b, "plate_impact")
 
 
+def test_nonlocal_run_continued_from_a_checkpoint_equals_the_run_in_one_go(tmp_path, monkeypatch):
+    """The same with [material.griffith] nonlocal_radius: the driving strain is recomputed from u
+    each step (no state of its own), so a continued run equals the one in one go bit for bit."""
+    over = IMPACT + ["material.griffith.nonlocal_radius=2e-3"]
+    a, b = tmp_path / "A", tmp_path / "B"
+    sa, sim_a = run_keeping_solver(monkeypatch, ROOT / "cases" / "plate_impact", over, a)
+    assert sa["status"] == "ok" and sa["damaged_elements"] > 0 and sim_a.Ed.shape[0] == sim_a.mesh.n_elements
+    shutil.copytree(a, b)
+    first = sorted((b / "restart").iterdir())[0]
+    sb, sim_b = run_keeping_solver(monkeypatch, ROOT / "cases" / "plate_impact", over, b, first)
+    assert_same_run(a, b, sa, sb, sim_a, sim_b, "plate_impact")
+
+
 def test_interrupted_wave_run_continues_bitwise(tmp_path, monkeypatch, capsys):
     """plane_wave_p (periodic, pulse, dashpots, wave pick) interrupted by SIGINT after 40
     compiled calls writes a checkpoint where it stopped (then its last row and snapshot); `run
