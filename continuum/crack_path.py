@@ -112,6 +112,35 @@ def band_axis(centroids, area, grown, inside=None):
             math.sqrt(12.0 * max(vals.min(), 0.0)))
 
 
+def local_band_axes(centroids, damage, centre, r_min, r_max, probe, elongation=4.0, lower_only=True):
+    """The local direction of the crack bands in an annulus around `centre` (a source's radial
+    cracks): at every element with more than half the largest damage whose centroid lies within
+    r_min..r_max of the centre (below it if lower_only: a buried source's spall layer above it
+    is left out), the principal axis of the damaged centroids within `probe` of it, where they
+    are line-like (the axes' variances differ by at least `elongation`).  Returns (band axis,
+    radial axis), degrees, one pair per such element: axis_distance(band, radial) is how far a
+    band strays from the radial direction, nearest_mesh_line how close it lies to a mesh line."""
+    import scipy.spatial
+    hot = np.asarray(damage) > 0.5 * np.max(damage)
+    P = np.asarray(centroids, dtype=float)[hot]
+    d = P - np.asarray(centre, dtype=float)
+    r = np.hypot(d[:, 0], d[:, 1])
+    keep = (r > r_min) & (r < r_max) & ((d[:, 1] < 0.0) if lower_only else True)
+    tree = scipy.spatial.cKDTree(P)
+    band, radial = [], []
+    for i in np.nonzero(keep)[0]:
+        nb = tree.query_ball_point(P[i], probe)
+        if len(nb) < 6:
+            continue
+        Q = P[nb] - P[nb].mean(axis=0)
+        vals, vecs = np.linalg.eigh(Q.T @ Q)
+        if vals[1] < elongation * vals[0]:
+            continue
+        band.append(math.degrees(math.atan2(vecs[1, 1], vecs[0, 1])))
+        radial.append(math.degrees(math.atan2(d[i, 1], d[i, 0])))
+    return fold_angle(band), fold_angle(radial)
+
+
 def mean_axis(deg, weights):
     """The weighted mean of undirected axes (degrees), averaged as doubled angles, folded to (-90, 90]."""
     a = np.radians(2.0 * np.asarray(deg, dtype=float))

@@ -170,3 +170,20 @@ def test_bad_load_is_refused():
     with pytest.raises(SystemExit) as e:
         cp.main(["--fine"])
     assert e.value.code == 2
+
+
+def test_local_band_axes_find_radial_rays_and_their_mesh_lines():
+    """Damaged points along 11 rays below a centre (every 15 degrees): each point's band axis is
+    its ray's, within a degree; the rays along 90 and 45 degrees (pointing at -90 and -135) lie on
+    lines of the right-triangle mesh, the one along 30 degrees (at -150) 15 degrees from one."""
+    from continuum import crack_path as cp
+    phis = np.arange(-165.0, 0.0, 15.0)
+    s = np.arange(0.1, 0.32, 0.004)
+    P = np.concatenate([np.column_stack([s * np.cos(np.radians(p)), s * np.sin(np.radians(p))]) for p in phis])
+    band, radial = cp.local_band_axes(P + [0.0, -0.5], np.ones(len(P)), (0.0, -0.5), 0.12, 0.3, 0.02)
+    assert len(band) > 0.8 * len(phis) * np.count_nonzero((s > 0.12) & (s < 0.3))
+    assert np.max(cp.axis_distance(band, radial)) < 1.0
+    for ray, to_line in ((-90.0, 0.0), (-135.0, 0.0), (-150.0, 15.0)):
+        on_ray = np.abs(cp.axis_distance(radial, ray)) < 1e-6
+        assert on_ray.any()
+        assert all(abs(cp.nearest_mesh_line("diagonal", b)[1] - to_line) < 1.0 for b in band[on_ray])

@@ -129,6 +129,44 @@ def case_brazilian_disk(ctx):
     return v
 
 
+# the buried source at 8 mm elements, local and with the nonlocal driving strain over 2.5 elements
+SOURCE_SETS = ("mesh.nx=500", "mesh.ny=250")
+SOURCE_RADIUS = 0.02
+
+
+@producer("buried_source_nonlocal", "python -m continuum run cases/buried_source --set mesh.nx=500 --set mesh.ny=250 "
+          f"[--set material.griffith.nonlocal_radius={SOURCE_RADIUS:g}]; continuum.crack_path.local_band_axes",
+          expensive=True)
+def buried_source_nonlocal(ctx):
+    """The buried source's radial cracks with and without the nonlocal driving strain: the final
+    damage pictures and, below the hole, how far the local band directions stray from the radial
+    one and how close they lie to the mesh's lines (0, 45, 90, 135 degrees)."""
+    import meshio
+
+    from continuum import crack_path as cp
+    out = {}
+    for key, extra in (("local", ()), ("nonlocal", (f"material.griffith.nonlocal_radius={SOURCE_RADIUS:g}",))):
+        s, d = run_case(ctx, "buried_source", SOURCE_SETS + extra, threads=ctx.threads,
+                        tag=f"buried_source_{key}")
+        m = meshio.read(sorted((d / "vtu").glob("*.vtu"))[-1])
+        tri = m.cells_dict["triangle"]
+        cen = m.points[tri, :2].mean(axis=1)
+        band, radial = cp.local_band_axes(cen, np.asarray(m.cell_data["damage"][0]).ravel(), (0.0, -0.5), 0.12, 0.3,
+                                          0.04)
+        to_mesh = np.array([cp.nearest_mesh_line("diagonal", b)[1] for b in band])
+        v = {"elements": s["n_elements"], "damaged_elements": s["damaged_elements"], "points": int(len(band)),
+             "off_radial_deg_median": float(np.median(cp.axis_distance(band, radial))),
+             "to_mesh_line_deg_mean": float(to_mesh.mean()), "within_3_deg_of_a_mesh_line": float((to_mesh < 3.0).mean()),
+             "ns_per_element_cycle": s["ns_per_element_cycle"], "png": copy_png(s, f"buried_source_{key}.png")}
+        print(f"  {key}: {v['points']} band points, median {v['off_radial_deg_median']:.1f} deg off radial, "
+              f"{v['to_mesh_line_deg_mean']:.1f} deg from a mesh line on average, "
+              f"{100 * v['within_3_deg_of_a_mesh_line']:.0f} % within 3 deg")
+        out[key] = v
+    even = np.array([cp.nearest_mesh_line("diagonal", a)[1] for a in np.linspace(-90.0, 90.0, 3600, endpoint=False)])
+    out["evenly_spread"] = {"to_mesh_line_deg_mean": float(even.mean()), "within_3_deg_of_a_mesh_line": float((even < 3.0).mean())}
+    return out
+
+
 @producer("case_buried_source", "python -m continuum run cases/buried_source", expensive=True)
 def case_buried_source(ctx):
     """The 1e6-element case: size, steps, wall time on ctx.threads threads, cracked share."""

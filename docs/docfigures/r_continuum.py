@@ -168,3 +168,21 @@ def crack_path_table(e):
               f"angle the principal axis of their centroids; `bar`: pulled along y, sides free; `plate`: "
               f"boundary driven with a uniaxial stress's velocity; `traction`: its tractions; "
               f"{provenance(e)}.)\n")
+
+
+@block("buried_source_nonlocal", "buried_source_nonlocal")
+def buried_source_nonlocal(e):
+    """The two damage pictures and the band-direction figures, local beside nonlocal."""
+    v = e["values"]
+    lo, nl = v["local"], v["nonlocal"]
+    line = lambda x: (f"{x['points']} band points, median {x['off_radial_deg_median']:.1f} degrees off the radial "  # noqa: E731
+                      f"direction, on average {x['to_mesh_line_deg_mean']:.1f} degrees from the nearest mesh line, "
+                      f"{100 * x['within_3_deg_of_a_mesh_line']:.0f} % within 3 degrees of one; "
+                      f"{x['ns_per_element_cycle']:.1f} ns per element-cycle")
+    return (f"\n![buried source, local law]({lo['png']})\n![buried source, nonlocal_radius]({nl['png']})\n\n"
+            f"(`cases/buried_source` at 8 mm elements, {lo['elements']:,} triangles, the end of the run; above: the "
+            f"local law, below: nonlocal_radius = 20 mm, 2.5 elements.  Below the hole, 0.12 to 0.3 m from its centre, "
+            f"the local direction of the damaged bands (`crack_path.local_band_axes`): local {line(lo)}; nonlocal "
+            f"{line(nl)}; directions spread evenly would lie {v['evenly_spread']['to_mesh_line_deg_mean']:.1f} degrees "
+            f"from the nearest line on average, {100 * v['evenly_spread']['within_3_deg_of_a_mesh_line']:.0f} % within "
+            f"3 degrees; {provenance(e)}.)\n")
