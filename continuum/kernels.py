@@ -719,7 +719,7 @@ def boundary_fixups(t, dt, kind, voigt, gvoigt, rho, minv, mass, X, u, v, vold, 
         out[0] += apply_velocity_bcs(vb_node, vb_dir, vb_tab, tabval, mass, v, u, vb_old, dt)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, fastmath={"contract"})
 def element_strains(tri, G, u, out):
     """Every element's Green-Lagrange strain (E11, E22, 2 E12) into out (n_el, 3)."""
     for e in prange(tri.shape[0]):
@@ -730,9 +730,13 @@ def element_strains(tri, G, u, out):
 
 @njit(cache=True)
 def driving_strains(tri, G, u, nl, gvoigt, Ed):
-    """The nonlocal driving strain Ed of the 3-node elements at displacement u
-    (continuum.nonlocal_strain.driving_strains of `element_strains`)."""
-    element_strains(tri, G, u, nl[6])
+    """The nonlocal driving strain Ed of the law points at displacement u
+    (continuum.nonlocal_strain.driving_strains of the points' own strains: `element_strains` for
+    3-node triangles, kernels_t6.point_strains for 6-node ones)."""
+    if tri.shape[1] == 6:
+        kernels_t6.point_strains(tri, G, u, nl[6])
+    else:
+        element_strains(tri, G, u, nl[6])
     nonlocal_strain.driving_strains(nl[6], nl, gvoigt, Ed)
 
 

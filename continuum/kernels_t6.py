@@ -190,13 +190,15 @@ def point_deformation(e, q, tri, G6, u):
 
 @njit(cache=True, inline="always", fastmath={"contract"})
 def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, has_s0, dt,
-                   rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, S_out, store):
+                   rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, Ed, S_out, store):
     """One T6 element: at each integration point q strain -> the law at point 3 e + q
     (kernels.point_stress) -> P = F S (+ bulk viscosity, kernels.piola_stress), the nodal forces
     -w_q P grad_X N_a added into f.  The checks of the P1 element (kernels.element_update) at
     each point: J > 0 and the critical step (kernels.step_too_long with the corner triangle's
-    1/h^2 and the point's stab).  Returns (bad_finite, bad_dt, viscous power, fracture energy, the
-    law's released and surface energies)."""
+    1/h^2 and the point's stab).  The growth at point k is driven by Ed[k], the nonlocal driving
+    strain (continuum.nonlocal_strain over the integration points), when Ed has a row per point,
+    else by the point's own strain.  Returns (bad_finite, bad_dt, viscous power, fracture energy,
+    the law's released and surface energies)."""
     hinv2 = G6[e, ROW - 1]
     # the bulk viscosity's length: the node spacing, half the corner triangle's height
     L = 0.5 / math.sqrt(hinv2) if visc else 0.0
@@ -220,9 +222,11 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
         if kind == kernels.GRANULAR:
             a *= stab[k]
         bad_dt += kernels.step_too_long(E11, E22, J, a)
-        # a local law: the point's own strain drives the growth (a nonlocal radius needs 3-node triangles)
-        S11, S22, S12, released, Sb11, Sb22, Sb12, wr, ws = kernels.point_stress(k, E11, E22, G12, E11, E22, G12, dt,
-                                                                                 kind, voigt, beta, gvoigt, bound,
+        D11, D22, DG12 = E11, E22, G12
+        if Ed.shape[0] > 0:
+            D11, D22, DG12 = Ed[k, 0], Ed[k, 1], Ed[k, 2]
+        S11, S22, S12, released, Sb11, Sb22, Sb12, wr, ws = kernels.point_stress(k, E11, E22, G12, D11, D22, DG12,
+                                                                                 dt, kind, voigt, beta, gvoigt, bound,
                                                                                  params, cs, sn, w, closure, stab,
                                                                                  m0inv)
         w_rel += wq * wr
@@ -257,9 +261,8 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
 def element_stage_scatter(tri, G6, u, v, fT, kind, voigt, beta, gvoigt, bound, params, cs, sn,
                           w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, Ed, S_out, store, lo, hi):
     """The T6 element stage of the elements lo:hi with the P1 stage's arguments
-    (kernels.element_stage_scatter; Ed, the nonlocal driving strain, is empty: T6 points take their
-    own strain): one contiguous chunk of them per thread, each adding into
-    its own nodal array fT[t].
+    (kernels.element_stage_scatter; Ed the nonlocal driving strain per integration point, or
+    empty): one contiguous chunk of them per thread, each adding into its own nodal array fT[t].
     Returns (status, viscous power, fracture energy released, law's released, surface energy)."""
     n = tri.shape[0]
     has_s0, visc, closure = kernels.stage_switches(N_POINTS * n, S0, b1, b2, kind, params)   # S0 per point
@@ -274,7 +277,7 @@ def element_stage_scatter(tri, G6, u, v, fT, kind, voigt, beta, gvoigt, bound, p
         for e in range(lo + (t * (hi - lo)) // fT.shape[0], lo + ((t + 1) * (hi - lo)) // fT.shape[0]):
             bf, bd, pv, wf, wr, ws = element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn,
                                             w, S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv,
-                                            S_out, store)
+                                            Ed, S_out, store)
             bad_finite += bf
             bad_dt += bd
             p_visc += pv
@@ -282,6 +285,18 @@ def element_stage_scatter(tri, G6, u, v, fT, kind, voigt, beta, gvoigt, bound, p
             w_rel += wr
             w_surf += ws
     return kernels.stage_status(bad_finite, bad_dt), p_visc, w_frac, w_rel, w_surf
+
+
+@njit(cache=True, parallel=True, fastmath={"contract"})
+def point_strains(tri, G6, u, out):
+    """The Green-Lagrange strain (E11, E22, 2 E12) of every integration point into out
+    (3 n_el, 3), point q of element e at row 3 e + q (contracted as in element_update, so that a
+    point's own strain here is the one its update computes)."""
+    for e in prange(tri.shape[0]):
+        for q in range(N_POINTS):
+            F11, F12, F21, F22 = point_deformation(e, q, tri, G6, u)
+            out[N_POINTS * e + q, 0], out[N_POINTS * e + q, 1], out[N_POINTS * e + q, 2] = \
+                kernels.green_lagrange(F11, F12, F21, F22)
 
 
 @njit(cache=True, parallel=True)

@@ -76,13 +76,17 @@ def bell_weights(centroids, area, radius, period_x=None):
 def cells(centroids, radius, period_x=None):
     """The screening's cells: (cell_of (n_el,) int64, grid = [nx, ny, wrap_x]) with square-ish
     cells of sides >= radius over the centroids' box (nx cells exactly tiling the period when
-    periodic, so that the 3 x 3 block wraps)."""
+    periodic, so that the 3 x 3 block wraps), and no more cells than points: a radius far below
+    the spacing takes larger cells (the screen stays valid, only looser)."""
     P = np.asarray(centroids, dtype=np.float64)
     x0, y0 = P.min(axis=0)
     span_x = period_x if period_x is not None else max(float(np.ptp(P[:, 0])), radius)
     span_y = max(float(np.ptp(P[:, 1])), radius)
-    nx = max(1, int(span_x // radius))
-    ny = max(1, int(span_y // radius))
+    nx = min(span_x / radius, float(P.shape[0]))
+    ny = min(span_y / radius, float(P.shape[0]))
+    shrink = min(1.0, math.sqrt(P.shape[0] / max(nx * ny, 1.0)))
+    nx = max(1, int(nx * shrink))
+    ny = max(1, int(ny * shrink))
     ix = np.minimum(((P[:, 0] - x0) / (span_x / nx)).astype(np.int64), nx - 1)
     iy = np.minimum(((P[:, 1] - y0) / (span_y / ny)).astype(np.int64), ny - 1)
     return np.ascontiguousarray(iy * nx + ix), np.array([nx, ny, 1 if period_x is not None else 0], dtype=np.int64)

@@ -94,21 +94,24 @@ def band_regularisation(granular_law, area, n_points):
     return granular_law.set_crack_band(np.repeat(g.band_length / h, n_points))
 
 
-def nonlocal_setup(material, mesh, area, order, slaves):
+def nonlocal_setup(material, mesh, area, order, slaves, G):
     """(nl, Ed) of kernels.run_steps: with [material.griffith] nonlocal_radius R the bell weights
-    over R (across the periodic sides' offset when `slaves` pairs them) and an (n_el, 3) driving
-    strain; nonlocal_strain.off() and an empty one otherwise.  NonlocalError for 6-node triangles
-    (their points' average is not built)."""
+    over R between the law points (the centroids of 3-node triangles with their areas, the three
+    integration points of 6-node ones with their quadrature weights, from G), across the periodic sides' offset
+    when `slaves` pairs them, and a (n_points, 3) driving strain; nonlocal_strain.off() and an
+    empty one otherwise."""
     g = material.law.griffith if material.kind == kernels.GRANULAR else None
     radius = getattr(g, "nonlocal_radius", None)
     if radius is None:
         return nonlocal_strain.off(), np.zeros((0, 3))
-    if order != 1:
-        raise nonlocal_strain.NonlocalError("a nonlocal radius needs 3-node triangles (the average over 6-node "
-                                            "triangles' integration points is not built)")
+    if order == 1:
+        points, weights = mesh.centroids(), area
+    else:
+        points = kernels_t6.point_positions(mesh.X, mesh.tri)
+        weights = np.ascontiguousarray(G[:, [13 * q + 12 for q in range(kernels_t6.N_POINTS)]]).ravel()
     period = float(np.median(mesh.X[slaves[:, 1], 0] - mesh.X[slaves[:, 0], 0])) if slaves.size else None
-    nl = nonlocal_strain.build(mesh.centroids(), area, float(radius), period)
-    return nl, np.zeros((mesh.n_elements, 3))
+    nl = nonlocal_strain.build(points, weights, float(radius), period)
+    return nl, np.zeros((points.shape[0], 3))
 
 
 def with_balances(d):
@@ -219,7 +222,7 @@ class Solver:
         self.band_coarse = band_regularisation(material.law, area, self.n_points) \
             if material.kind == kernels.GRANULAR else 0
         # the nonlocal driving strain of the Griffith growth (continuum.nonlocal_strain), if any
-        self.nl, self.Ed = nonlocal_setup(material, mesh, area, self.order, self.slaves)
+        self.nl, self.Ed = nonlocal_setup(material, mesh, area, self.order, self.slaves, G)
         self.M_max = _max_p_modulus(material.voigt_max())
         self.c_max = math.sqrt(self.M_max / rho)
         # per element: the bound s_e of its largest wave modulus over the intact M_max (the step

@@ -285,9 +285,6 @@ TABLE = [
     # -- the nonlocal driving strain
     P(case_with(GRANULAR, ("n_theta = 8", "n_theta = 8\n" + NONLOCAL.format("band_length = 0.002, nonlocal_radius = 0.002"))),
       r"\[material\.griffith\] keys 'band_length' and 'nonlocal_radius': two regularisations", id="band-and-nonlocal"),
-    P(case_with(GRANULAR, ("n_theta = 8", "n_theta = 8\n" + NONLOCAL.format("nonlocal_radius = 0.002")),
-                ("ny = 2", "ny = 2\norder = 2")),
-      r"\[material\.griffith\] key 'nonlocal_radius': a nonlocal radius needs 3-node triangles", id="nonlocal-on-t6"),
     P(case_with(GRANULAR, ("n_theta = 8", "n_theta = 8\n" + NONLOCAL.format("nonlocal_radius = 100.0"))),
       r"\[material\.griffith\] key 'nonlocal_radius': a nonlocal radius of 100 m needs about 2\.\d+e\+10 neighbour entries",
       id="nonlocal-radius-too-many-neighbours"),

@@ -83,6 +83,13 @@ def test_screen_never_skips_an_element_the_average_would_crack():
         assert (bound > 1.0).sum() > 10 and kept.sum() > 100 and (~kept).sum() > 100     # both branches taken
 
 
+def test_a_radius_far_below_the_spacing_takes_no_more_cells_than_points():
+    m = mesh_mod.rectangle(0.0, 1.0, 0.0, 1.0, 10, 10, "diagonal")
+    for period in (None, 1.0):
+        cell_of, grid = nls.cells(m.centroids(), 1e-9, period)
+        assert 1 <= grid[0] * grid[1] <= m.n_elements and cell_of.max() < grid[0] * grid[1]
+
+
 def test_too_many_neighbours_are_refused_before_building():
     m = mesh_mod.rectangle(0.0, 1.0, 0.0, 1.0, 100, 100, "diagonal")
     with pytest.raises(nls.NonlocalError, match=r"needs about .* neighbour entries .* more than the 5e\+07"):
@@ -117,3 +124,31 @@ def test_nonlocal_band_releases_the_same_energy_on_the_two_finest_meshes(kind):
     height = [r["damaged_rows"] * h for r, h in ((coarse, 0.25e-3), (fine, 0.125e-3))]
     assert height[1] == pytest.approx(height[0], rel=0.15)
     assert min(height) > 2.0 * bar.nonlocal_radius
+
+
+def _impact(tmp, name, *sets):
+    """The shrunk plate impact (Griffith on, the target spalls) on 6-node triangles: its summary."""
+    from pathlib import Path
+
+    from continuum import case, runner
+    root = Path(__file__).resolve().parents[1]
+    over = ["mesh.nx=2", "mesh.ny=100", "mesh.order=2", "output.vtu=false", *sets]
+    return runner.run(case.load(root / "cases" / "plate_impact", over), tmp / name, progress=False)
+
+
+def test_six_node_points_average_over_their_neighbours(tmp_path):
+    """On 6-node triangles the law points are the integration points: a radius below their
+    spacing reproduces the local run to round-off (the points' strains are computed again in the
+    driving-strain pass, whose compiled arithmetic may differ in the last bits: measured 1e-13
+    relative; the 3-node path is bit for bit), a radius of 2 mm (a few element sizes) changes the
+    cracking but keeps the energy books closed as tightly as the local run's."""
+    local = _impact(tmp_path, "local")
+    tiny = _impact(tmp_path, "tiny", "material.griffith.nonlocal_radius=1e-9")
+    wide = _impact(tmp_path, "wide", "material.griffith.nonlocal_radius=2e-3")
+    assert local["status"] == tiny["status"] == wide["status"] == "ok"
+    for k, x in local["energy_J_per_m"].items():
+        assert tiny["energy_J_per_m"][k] == pytest.approx(x, rel=1e-9, abs=1e-12), k
+    assert tiny["damaged_elements"] == local["damaged_elements"]
+    assert local["damaged_elements"] > 0 and wide["damaged_elements"] > 0
+    assert wide["energy_J_per_m"]["fracture"] != local["energy_J_per_m"]["fracture"]
+    assert abs(wide["energy_balance_error"]) <= max(2.0 * abs(local["energy_balance_error"]), 1e-3)
