@@ -102,10 +102,12 @@ def same(a, b, where):
             same(x, y, f"{where}[{i}]")
     elif isinstance(a, float) and not isinstance(b, bool) and where.endswith("energy_balance_error"):
         # a residual of energies that cancel, in units of the run's energy scale: reproducible to the
-        # round-off of those energies (absolute, ~1e-16 a step), not to a fraction of itself: measured,
-        # plane_wave_p's 4.2e-7 took two values 8e-14 apart depending on whether the run compiled its
-        # kernels or loaded them from numba's cache
-        assert b == pytest.approx(a, rel=0, abs=1e-12), f"{where}: {a} now {b}"
+        # round-off of those energies, not to a fraction of itself, so held to the 1e-9 of the scale
+        # that every other float is held to relatively.  Measured: plane_wave_p's 4.2e-7 took two values
+        # 8e-14 apart depending on whether the run compiled its kernels or loaded them from numba's
+        # cache, and its 5.3e-7 moved by 1.0e-12 on another machine of the same kind (its compiled sums
+        # reassociate differently); 884 steps of 1600-element sums bound the round-off at ~1e-10
+        assert b == pytest.approx(a, rel=0, abs=1e-9), f"{where}: {a} now {b}"
     elif isinstance(a, float) and not isinstance(b, bool):
         assert b == pytest.approx(a, rel=1e-9, abs=1e-300), f"{where}: {a} now {b}"   # round-off only
     else:
