@@ -28,10 +28,12 @@ below 1 costs one 3x3 product.  Only elements that may crack loop over their bin
 
 State per element (structure of arrays, float64, C-contiguous):
     beta   (n_el, n_theta)      crack half-width over R per bin
-    voigt  (n_el, 9)            C11, C22, C33, C12, C13, C23 of S = C [E11, E22, 2 E12], then the
+    voigt  (n_el, 10)           C11, C22, C33, C12, C13, C23 of S = C [E11, E22, 2 E12], then the
                                 Griffith bound's A, B: everything the fast path reads, in one row;
                                 then (V_TFAC) the element's crack-band ratio r = max(1, L / h_e), 0
-                                without a crack band (`GranularLaw.set_crack_band`)
+                                without a crack band (`GranularLaw.set_crack_band`), and (V_CONC)
+                                its force concentration c (`GriffithParams.concentration` unless
+                                `GranularLaw.set_concentration` gave each element its own)
     kbins  (n_el, 2 n_theta)    k_n then k_s per bin (a cache for the bin loops); `GranularLaw.bound`
                                 is the same array (the name the continuum's kernels pass it by); with
                                 a crack band (n_el, 4 n_theta): then each bin's initial crack beta_c
@@ -65,9 +67,11 @@ N_PARAMS = 21
 MODULI_AFFINE = 0.0
 MODULI_RELAXED = 1.0
 MODULI_MODELS = {"affine": MODULI_AFFINE, "relaxed": MODULI_RELAXED}
-# the voigt row: 6 moduli, the Griffith bound's A and B, then the element's crack-band ratio
+# the voigt row: 6 moduli, the Griffith bound's A and B, then the element's crack-band ratio and
+# its force concentration
 V_TFAC = 8
-N_VOIGT = 9
+V_CONC = 9
+N_VOIGT = 10
 
 
 @dataclass(frozen=True)
@@ -172,7 +176,7 @@ def refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w):
     amax = 0.0
     bmax = 0.0
     if params[P_GRIFFITH] > 0.5:
-        cd = params[P_CONC] * d
+        cd = voigt[e, V_CONC] * d
         for k in range(n):
             # f_k = A_k max(eps_n, 0)^2 + B_k gamma_k^2: Eq. 2 for the bin's forces c k u with
             # u = d eps, the very (k_n, k_s) of the affine stress above, which the crack growth also uses
@@ -246,10 +250,11 @@ def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
 
 
 @njit(cache=True, error_model="numpy")
-def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, r):
+def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, r, conc):
     """Step 3 of the constitutive cycle: Griffith growth (Eq. 2, subcycled, surface energy T; with
     the element's crack-band ratio r > 0 the R-curve `griffith.crack_band_factor` from each bin's
-    initial crack, kbins' last two blocks) in every bin of e, from the cached bin stiffnesses; a
+    initial crack, kbins' last two blocks; conc the element's force concentration c, Eq. 2 seeing
+    c times each bin's mean bond force) in every bin of e, from the cached bin stiffnesses; a
     bin that grows gets its new stiffnesses in kbins (so only the moduli sum is left to refresh:
     `refresh_moduli`).  Returns (changed, surface): whether any beta changed, and per unit
     reference area the surface energy the growth was charged (`bin_surface_charge` of the
@@ -264,7 +269,7 @@ def grow_element_cracks(e, E11, E22, G12, dt, beta, kbins, params, cs, sn, w, r)
     model, k0n, k0s, k0b = params[P_STIFFNESS], params[P_KN0], params[P_KS0], params[P_KB0]
     table = params[N_PARAMS:int(params[P_RELAXED_AT])] if params[P_MODULI] > 0.5 else params[N_PARAMS:]
     shear = 1.0 if params[P_SHEAR] > 0.5 else 0.0
-    cd = params[P_CONC] * d               # Eq. 2 sees the most loaded bond's stretch c d eps
+    cd = conc * d                         # Eq. 2 sees the most loaded bond's stretch c d eps
     changed = False
     grown = 0.0
     for k in range(n):
@@ -347,7 +352,7 @@ def granular_stress_bins(e, E11, E22, G12, D11, D22, DG12, dt, beta, voigt, kbin
     if params[P_GRIFFITH] > 0.5 and griffith_bound(voigt, e, D11, D22, DG12) > 1.0:
         before = stored_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w)
         changed, surface = grow_element_cracks(e, D11, D22, DG12, dt, beta, kbins, params, cs, sn, w,
-                                               voigt[e, V_TFAC])
+                                               voigt[e, V_TFAC], voigt[e, V_CONC])
         if changed:
             refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w)
     if params[P_CLOSURE] > 0.5:
@@ -449,11 +454,13 @@ class GranularLaw:
             p = np.concatenate([p, pack_tensors(relaxed)])
         self.params = p
         self.voigt = np.zeros((beta.shape[0], N_VOIGT))
+        self.voigt[:, V_CONC] = p[P_CONC]
         self.kbins = np.zeros((beta.shape[0], 2 * n_theta))
         self.bound = self.kbins
         _refresh_all(self.beta, self.voigt, self.kbins, self.params, self.cos, self.sin, self.weights)
         intact = np.zeros((1, n_theta))
         v1, b1 = np.zeros((1, N_VOIGT)), np.zeros((1, 2 * n_theta))
+        v1[0, V_CONC] = p[P_CONC]
         refresh_element(0, intact, v1, b1, self.params, self.cos, self.sin, self.weights)
         self.voigt_max = _voigt_matrix(v1[0])
         # every moduli the law can reach lie below one of these (damage only softens each tangent)
@@ -464,6 +471,18 @@ class GranularLaw:
     @property
     def n_elements(self):
         return self.beta.shape[0]
+
+    def set_concentration(self, c):
+        """Each law point's own force concentration c (n_elements values >= 1 / 8 and <= 8): Eq. 2
+        sees c times each bin's mean bond force, as `GriffithParams.concentration` does for all
+        points (a heterogeneous material: the spread of the DEM network's most loaded bonds, slab
+        by slab, `dem_validation.force_concentration.concentration_profile`).  Refreshes the
+        Griffith bounds; the moduli do not depend on c."""
+        c = np.asarray(c, dtype=np.float64)
+        if c.shape != (self.n_elements,) or not np.all(np.isfinite(c) & (c >= 0.125) & (c <= 8.0)):
+            raise ValueError(f"the force concentrations must be {self.n_elements} numbers in [1/8, 8]")
+        self.voigt[:, V_CONC] = c
+        _refresh_all(self.beta, self.voigt, self.kbins, self.params, self.cos, self.sin, self.weights)
 
     def set_crack_band(self, ratio):
         """The crack band (`griffith.crack_band_factor`): every law point's ratio L / h_e

@@ -31,7 +31,7 @@ from . import kernels as K
 from .fracture import FractureSettings, layered_setup
 from .fracture_run import N_BINS
 from .materials import Material
-from .sample import Sample, continuum_material
+from .sample import Sample, continuum_material, sample_window
 from .statics import BondNetwork, relax
 
 
@@ -74,11 +74,16 @@ def relaxed_bond_ratios(smp: Sample, material: Material, strains, beta0=Fracture
     under each Voigt strain, relaxed with the bottom and top layers of the uniaxial tests
     (`fracture.uniaxial`'s platens) held at the affine field.  1 / sqrt of the largest is the
     strain at which linear statics puts the DEM's first crack growth."""
+    return _relaxed_ratios(smp, material, strains, beta0, settings)[1]
+
+
+def _relaxed_ratios(smp, material, strains, beta0, settings):
+    """(dem, ratios) of `relaxed_bond_ratios`: the prepared DEM whose intact bonds the ratios are of."""
     settings = FractureSettings(**{**settings.__dict__, "beta0": float(beta0)})
     area, dem, r0, surface, y, bottom, _ = layered_setup(smp, material, settings)
     top = y > surface - r0 - settings.layer * r0
     deformations, _ = relax(BondNetwork.from_dem(dem, area), held=bottom | top)
-    return bond_ratios(dem, deformations, np.atleast_2d(strains))
+    return dem, bond_ratios(dem, deformations, np.atleast_2d(strains))
 
 
 def concentrations(smp: Sample, material: Material, strains, beta0=FractureSettings.beta0,
@@ -95,3 +100,39 @@ def force_concentration(smp: Sample, material: Material = Material(), beta0=Frac
     phi = bin_centres(N_BINS)
     c, worst = concentrations(smp, material, uniaxial_voigt(phi), beta0, settings)
     return ForceConcentration(float(np.median(c)), np.rad2deg(phi), c, worst)
+
+
+@dataclass(frozen=True)
+class ConcentrationProfile:
+    edges_m: np.ndarray         # slab boundaries in the sample's heights (n_slabs + 1), from its lowest disk centre
+    c: np.ndarray               # each slab's c: sqrt(its most loaded bond's ratio / the law's bound), at least 1
+    bonds: np.ndarray           # the bonds per slab (by their midpoints)
+
+    def at(self, heights):
+        """c at sample heights (m): the slab's (the end slabs' beyond the ends)."""
+        k = np.searchsorted(self.edges_m, np.asarray(heights, dtype=np.float64), side="right") - 1
+        return self.c[np.clip(k, 0, self.c.size - 1)]
+
+
+def concentration_profile(smp: Sample, material: Material, strain, slab, beta0=FractureSettings.beta0,
+                          settings: FractureSettings = FractureSettings()):
+    """`ConcentrationProfile`: the force concentration slab by slab (slabs `slab` thick across the
+    sample's height), under one Voigt strain (a uniaxial test's own), from the same relaxed statics
+    as `concentrations`: the largest Eq.-2 ratio of the bonds whose midpoints lie in a slab over
+    the law's bound, c = sqrt of it, floored at 1 (the mean-field bond) as the sample's one c is.
+    Where the whole sample's c says how far its weakest bond is ahead of the law, the profile says
+    where along the load it lies and how much stronger the rest is: the heterogeneity that picks
+    the DEM's band, which a homogeneous continuum can only be given by a seeded weak row."""
+    strain = np.asarray(strain, dtype=np.float64).reshape(1, 3)
+    dem, ratios = _relaxed_ratios(smp, material, strain, beta0, settings)
+    bound = law_bounds(smp, material, beta0, strain)[0]
+    i, j = dem.bidx[:, dem.intact]
+    y = smp.pos[1]
+    mid = 0.5 * (y[i] + y[j])
+    _, _, surface = sample_window(smp)
+    n = max(int(np.ceil((surface - y.min()) / slab)), 1)
+    edges = float(y.min()) + slab * np.arange(n + 1)
+    k = np.clip(np.searchsorted(edges, mid, side="right") - 1, 0, n - 1)
+    worst = np.zeros(n)
+    np.maximum.at(worst, k, ratios[0])
+    return ConcentrationProfile(edges, np.maximum(np.sqrt(worst / bound), 1.0), np.bincount(k, minlength=n))

@@ -192,6 +192,7 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
                                            "n_top": int(top.sum()), "n_bottom": int(bottom.sum()),
                                            "area_m2": area})
     _band(res, dem, run, axis=1, lo=float(y.min()), hi=surface, r0=r0)
+    res.extra["band_height_m"] = res.extra["band_position_m"]     # above the lowest disk centre
     return res
 
 

@@ -95,6 +95,8 @@ def solver_block(res):
             "first_peak_pa": first_peak(res), "concentration": res.extra.get("concentration"),
             "grown_fraction_rose": res.roses[-1]["grown_fraction"],
             "band_width_diameters": res.extra.get("band_width_diameters"),
+            "band_height_m": res.extra.get("band_height_m"),
+            "concentration_profile": res.extra.get("concentration_profile"),
             "energies_j_per_m": res.energies}
 
 
@@ -160,9 +162,11 @@ def build_compare_parser():
     ap.add_argument("--stiffness-model", choices=("affine", "relaxed"), default="affine",
                     help="the continuum's moduli: affine (the kinematic constraint, the default) or relaxed (the "
                          "sample's own non-affine tangents by statics, written to DIR/relaxed_tensors.npz; tension only)")
-    ap.add_argument("--concentration", choices=("measured", "none"), default="measured",
+    ap.add_argument("--concentration", choices=("measured", "none", "profile"), default="measured",
                     help="the continuum's Eq. 2 on the sample's force concentration from its statics (measured, the "
-                         "default) or on the mean-field bond force (none)")
+                         "default), on the mean-field bond force (none), or, tension and compression only, on each "
+                         "element row's own: the concentration of the sample's slab one grain diameter thick at its "
+                         "height, with no seeded weak row (profile)")
     return ap
 
 
@@ -174,8 +178,12 @@ def main(argv=None):
         if band is None:
             band = 0.0 if args.nonlocal_diameters > 0 else ContinuumSettings.band_diameters
         cs = ContinuumSettings(element_diameters=args.element_diameters, band_diameters=band,
-                               nonlocal_diameters=args.nonlocal_diameters, concentration=args.concentration == "measured")
+                               nonlocal_diameters=args.nonlocal_diameters, concentration=args.concentration != "none",
+                               concentration_profile=args.concentration == "profile")
         cs.check()                    # before prepare_run makes the output folder
+        if cs.concentration_profile and args.test not in ("tension", "compression"):
+            raise DEMInputError(f"fracture: --concentration profile: slab by slab along the load of a uniaxial test; "
+                                f"tension or compression, not {args.test}")
         if args.stiffness_model == "relaxed" and args.test != "tension":
             raise DEMInputError(f"fracture: --stiffness-model relaxed: the {args.test} test uses crack closure, which "
                                 "the relaxed moduli cannot take; tension only")

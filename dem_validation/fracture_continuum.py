@@ -58,6 +58,7 @@ class ContinuumSettings:
     relaxed_tensors: str = None         # a tensor file (`measure_relaxed_tensors`): relaxed moduli; None: affine
     imperfection: float = 0.02          # tension / compression: the mid-height element row's beta0 is this much larger
     concentration: bool = True          # Eq. 2 on the sample's measured force concentration (force_concentration.py)
+    concentration_profile: bool = False  # tension / compression: c row by row from the sample's slabs, no weak row
     b1: float = 0.0                     # bulk viscosity (the DEM has no damping)
     b2: float = 0.0
     safety: float = 0.8
@@ -73,6 +74,9 @@ class ContinuumSettings:
         if not (np.isfinite(self.nonlocal_diameters) and 0.0 <= self.nonlocal_diameters <= 20.0):
             raise DEMInputError(f"continuum settings: 'nonlocal_diameters' must be in [0, 20], "
                                 f"got {self.nonlocal_diameters!r}")
+        if self.concentration_profile and not self.concentration:
+            raise DEMInputError("continuum settings: 'concentration_profile' is the measured concentration slab by "
+                                "slab; it needs 'concentration' on")
         if self.nonlocal_diameters > 0 and self.band_diameters > 0:
             raise DEMInputError("continuum settings: 'band_diameters' and 'nonlocal_diameters' are two regularisations "
                                 "of one band; set one of them to 0")
@@ -258,9 +262,9 @@ def _record(run, settings, dt, strain_of, stress_of, test, extra, axis, lo, hi, 
         if not rec.t:
             raise
         stop = str(exc)
-    from constitutive.law import P_CONC
+    from constitutive.law import V_CONC
     res = rec.finish(test, settings.rate, dict(extra, dt=dt, elements=int(run.sim.n_el), stop=stop,
-                                               concentration=float(run.law.params[P_CONC])))
+                                               concentration=float(run.law.voigt[:, V_CONC].max())))
     res.dissipated_key = "fracture"
     prof, centres, w, k = _element_damage_profile(run, axis, lo, hi, 2.0 * r0)
     res.extra.update(damage_profile=prof.tolist(), profile_centres_m=centres.tolist(),
@@ -286,7 +290,8 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
     mat = granular_material(smp, material, bulk_density(smp, material), settings.beta0, cs,
                              closure=test == "compression")
     sets = {"bottom": {"y_max": 0.0}, "top": {"y_min": height}}
-    if cs.imperfection > 0:     # an element row at mid-height a little weaker: where the band forms
+    if cs.imperfection > 0 and not cs.concentration_profile:
+        # an element row at mid-height a little weaker: where the band forms
         # (as many rows as the nonlocal radius spans: the average dilutes a thinner seed as h falls)
         rows = max(1, int(round((cs.nonlocal_radius(smp) or 0.0) * ny / height)))
         row = (ny // 2 - rows // 2) * height / ny
@@ -300,13 +305,29 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
                   "function": {"kind": "table", "t": t, "values": vals}}],
                 cs, True, settings.max_strain / settings.rate)
     sim = build_solver(raw, cs)
+    extra = {"height_m": height, "width_m": width, "c_p_dem": c_p, "mesh": [nx, ny], "t_ramp_s": t_ramp}
+    if cs.concentration_profile:
+        extra["concentration_profile"] = _set_concentration_profile(sim, smp, material, settings, sign,
+                                                                    float(y[bottom].mean()), r0)
     top_nodes = sim.mesh.node_sets["top"]
     run = ContinuumRun(sim, [top_nodes], width * height)
     masters = run.platens[0]
-    return _record(run, settings, sim.dt, lambda _t: float(sim.u[masters, 1].mean()) / height,
-                   lambda r: -sign * float(r[0][1]) / width, test,
-                   {"height_m": height, "width_m": width, "c_p_dem": c_p, "mesh": [nx, ny], "t_ramp_s": t_ramp},
-                   axis=1, lo=0.0, hi=height, r0=r0)
+    res = _record(run, settings, sim.dt, lambda _t: float(sim.u[masters, 1].mean()) / height,
+                  lambda r: -sign * float(r[0][1]) / width, test, extra, axis=1, lo=0.0, hi=height, r0=r0)
+    band = res.extra["band_position_m"]       # the block's y = 0 is the bottom layer's mean height
+    res.extra["band_height_m"] = None if band is None else band + float(y[bottom].mean() - y.min())
+    return res
+
+
+def _set_concentration_profile(sim, smp, material, settings, sign, y0, r0):
+    """Give each element row the force concentration of the sample's slab (one mean diameter) at its
+    height (`force_concentration.concentration_profile` under the test's uniaxial strain; the block's
+    y = 0 is the bottom platen layer's mean height y0); returns the profile for the result."""
+    from .force_concentration import concentration_profile
+    prof = concentration_profile(smp, material, [0.0, sign, 0.0], 2.0 * r0, settings.beta0, settings)
+    centroids = sim.mesh.centroids()
+    sim.material.law.set_concentration(prof.at(centroids[:, 1] + y0))
+    return {"slab_bottoms_m": (prof.edges_m[:-1] - y0).tolist(), "c": prof.c.tolist(), "bonds": prof.bonds.tolist()}
 
 
 def brazilian(smp: Sample, material: Material, settings: FractureSettings = FractureSettings(),

@@ -52,3 +52,21 @@ def test_statics_predicts_the_dem_first_crack(smp, tension):  # noqa: F811
     predicted = 1.0 / np.sqrt(relaxed_bond_ratios(smp, MAT, [0.0, 1.0, 0.0]).max())
     measured = tension.extra["first_growth"]["strain"]
     assert measured == pytest.approx(predicted, rel=0.10)
+
+
+def test_profile_partitions_the_bonds_and_its_worst_slab_holds_the_worst_bond(smp):  # noqa: F811
+    """`concentration_profile` under the tension test's strain: every intact bond in exactly one
+    slab, and the slabs' largest c is the whole sample's c under that strain (its most loaded
+    bond, `concentrations`), in the slab that holds that bond's midpoint; the other slabs' most
+    loaded bonds are weaker, so a slab of a grain diameter has a c of its own."""
+    from dem_validation.force_concentration import concentration_profile, concentrations
+    from dem_validation.fracture import FractureSettings, layered_setup
+    r0 = float(np.mean(smp.rad))
+    prof = concentration_profile(smp, MAT, [0.0, 1.0, 0.0], 2.0 * r0)
+    _, dem, *_ = layered_setup(smp, MAT, FractureSettings())
+    assert prof.bonds.sum() == np.count_nonzero(dem.intact)
+    c, worst = concentrations(smp, MAT, [0.0, 1.0, 0.0])
+    assert prof.c.max() == pytest.approx(max(float(c[0]), 1.0), rel=1e-12)
+    i, j = dem.bidx[:, dem.intact][:, worst[0]]
+    assert prof.at(0.5 * (smp.pos[1, i] + smp.pos[1, j])) == prof.c.max()
+    assert prof.c.min() < 0.9 * prof.c.max()

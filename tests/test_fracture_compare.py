@@ -162,3 +162,35 @@ def test_relaxed_moduli_are_refused_where_crack_closure_is_on(tmp_path, capsys):
     assert main(["--test", "compression", "--stiffness-model", "relaxed", "--out", str(tmp_path / "o")]) == 2
     assert "cannot take; tension only" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_concentration_profile_puts_the_first_crack_and_the_band_in_the_worst_slab(smp):
+    """`--concentration profile`: each element row takes its slab's c, with no seeded weak row, so
+    at 1/s the first crack grows where Eq. 2 first reaches 1 in the most concentrated slab, at
+    the strain 1 / (c_max sqrt(A)) of the law's intact bound A (within 2 %: the recorder's window
+    is 0.6 % of it, and the ramp's waves load the block a little unevenly), and the band forms in
+    that slab."""
+    from dem_validation.fracture_continuum import ContinuumSettings
+    res = continuum_uniaxial(smp, MAT, "tension", FractureSettings(rate=1.0), ContinuumSettings(concentration_profile=True))
+    prof = res.extra["concentration_profile"]
+    c, bottoms = np.array(prof["c"]), np.array(prof["slab_bottoms_m"])
+    A1 = _intact_bound_at_c1(smp)
+    assert res.extra["first_growth"]["strain"] == pytest.approx(1.0 / (c.max() * np.sqrt(A1)), rel=0.02)
+    k = int(np.argmax(c))
+    slab = bottoms[1] - bottoms[0]
+    assert bottoms[k] - 0.5 * slab <= res.extra["band_position_m"] <= bottoms[k] + 1.5 * slab
+
+
+def _intact_bound_at_c1(smp):
+    """The law's Griffith bound A (Eq. 2's worst-bin ratio per unit strain squared) of the
+    sample's intact material at c = 1 under a uniaxial stretch."""
+    from dem_validation.force_concentration import law_bounds
+    return float(law_bounds(smp, MAT, FractureSettings().beta0, np.array([[0.0, 1.0, 0.0]]))[0])
+
+
+def test_concentration_profile_only_for_the_uniaxial_tests(tmp_path, capsys):
+    argv = ["--test", "brazilian", "--concentration", "profile", "--out", str(tmp_path / "o")]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--concentration profile" in err[0] and "brazilian" in err[0]
+    assert not (tmp_path / "o").exists()

@@ -158,3 +158,28 @@ def test_clear_cache_deletes_the_packages_kernels_only(tmp_path):
     assert numba_cache.clear(tmp_path, cache) == 4
     left = sorted(p.name for p in tmp_path.rglob("*") if p.is_file())
     assert left == ["kernels.cpython-311.pyc"] * 3 + ["kernels.py"] * 3 + ["other.f-1.py311.nbi"]
+
+
+def test_each_element_can_carry_its_own_force_concentration():
+    """`GranularLaw.set_concentration`: Eq. 2's ratio is quadratic in the bond force, so an element
+    whose force concentration is c has its Griffith bound (the worst bin's ratio) c^2 times that
+    of c = 1 and first cracks at 1/c of the strain; under a strain between two elements'
+    thresholds only the more concentrated one grows, and an element given c on its own grows
+    exactly as a law whose every element has c (`GriffithParams.concentration`)."""
+    cs = np.array([1.0, 1.5, 2.0])
+    mat = law.GranularLaw(FAB, 3, damage.isotropic(0.05), n_theta=36, griffith=GP)
+    mat.set_concentration(cs)
+    np.testing.assert_allclose(mat.voigt[:, 6] / mat.voigt[0, 6], cs ** 2, rtol=1e-12)
+    eps1 = 1.0 / np.sqrt(mat.voigt[0, 6])                 # c = 1's first-crack strain in pure stretch
+    E = np.array([0.0, 0.8 * eps1, 0.0])                   # past c = 1.5's threshold (eps1 / 1.5), below c = 1's
+    beta0 = mat.beta.copy()
+    for e in range(3):
+        _call(mat, e, E, dt=1e-8)
+    grew = (mat.beta > beta0).any(axis=1)
+    assert list(grew) == [False, True, True]
+    uniform = law.GranularLaw(FAB, 1, damage.isotropic(0.05), n_theta=36, griffith=replace(GP, concentration=2.0))
+    _call(uniform, 0, E, dt=1e-8)
+    assert np.array_equal(uniform.beta[0], mat.beta[2])
+    for bad in (np.ones(2), np.array([1.0, np.nan, 1.0]), np.array([1.0, 0.0, 1.0]), np.array([1.0, 9.0, 1.0])):
+        with pytest.raises(ValueError, match="force concentrations must be 3 numbers"):
+            mat.set_concentration(bad)

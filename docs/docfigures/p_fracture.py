@@ -22,7 +22,7 @@ COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --pr
 FIG = "docs/figures"
 BLOCK_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "dissipated_from", "first_growth_bins",
               "first_growth_stress_pa", "first_growth_strain", "first_peak_pa", "concentration",
-              "band_width_diameters", "damage_rose")
+              "band_width_diameters", "band_height_m", "damage_rose")
 
 
 def figure_name(test, rate):
@@ -85,7 +85,7 @@ def fracture_refinement(ctx):
 
 def _compare(ctx, test, rate, seed, smp, timing, options=()):
     """One `python -m dem_validation fracture` run on the seeded 270 sample: its folder and comparison.json."""
-    key = f"{test}_{rate:g}" + (f"_seed{seed}" if seed != 1 else "") + ("_relaxed" if options else "")
+    key = f"{test}_{rate:g}" + (f"_seed{seed}" if seed != 1 else "") + "".join(f"_{str(o).lstrip('-')}" for o in options)
     d = ctx.out(f"fracture_{key}")
     if not (d / "sample.npz").exists():
         smp.save(d / "sample.npz")
@@ -120,6 +120,66 @@ def _concentration(smp):
     return {"median": fc.concentration, "c_min": float(fc.c.min()), "c_max": float(fc.c.max()),
             "phi_deg": fc.phi_deg.tolist(), "c": fc.c.tolist(), "statics_first_growth_strain": strain,
             "c_compression": c_comp}
+
+
+# the tension test with each element row's own force concentration (--concentration profile): the
+# ensemble of seeds 1 to 8 at two rates under both moduli, and seed 1 over four decades of rate
+# beside the sample's one c
+PROFILE_SEEDS = (1,) + ENSEMBLE_SEEDS
+PROFILE_RATES = (1.0, 100.0)
+MODULI = ("affine", "relaxed")
+SWEEP_RATES = (0.1, 1.0, 10.0, 100.0, 1000.0)
+SWEEP_VARIANTS = tuple((c, m) for c in ("measured", "profile") for m in MODULI)
+PROFILE_COMMAND = ("python -m dem_validation fracture --test tension --rate R --seed N --preset 270 --concentration "
+                   "C --stiffness-model M --out DIR (C profile, M affine and relaxed: R " + ", ".join(
+                       f"{r:g}" for r in PROFILE_RATES) + f", seeds 1 to {PROFILE_SEEDS[-1]}; seed 1: R "
+                   + ", ".join(f"{r:g}" for r in SWEEP_RATES) + ", C measured and profile)")
+
+
+def _profile_options(conc, moduli):
+    return ["--concentration", conc, "--stiffness-model", moduli]
+
+
+@producer("fracture_profile", PROFILE_COMMAND, expensive=True)
+def fracture_profile(ctx):
+    """Every run of PROFILE_COMMAND; the rate sweep's strength against rate as a figure."""
+    timing, docs = {}, {}
+
+    def run(rate, seed, conc, moduli):
+        key = (rate, seed, conc, moduli)
+        if key not in docs:
+            docs[key] = _compare(ctx, "tension", rate, seed, ctx.dem_sample(270, seed), timing,
+                                 _profile_options(conc, moduli))[1]
+        return dict(_row("tension", rate, docs[key]), seed=seed, concentration_mode=conc, moduli=moduli,
+                    profile=docs[key]["continuum"]["concentration_profile"])
+    ensemble = [run(r, n, "profile", m) for n in PROFILE_SEEDS for r in PROFILE_RATES for m in MODULI]
+    sweep = [run(r, 1, c, m) for r in SWEEP_RATES for c, m in SWEEP_VARIANTS]
+    _sweep_figure(sweep, f"{FIG}/fracture_rate_sweep.png")
+    return {"ensemble": ensemble, "sweep": sweep, "timing": timing}
+
+
+def _sweep_figure(sweep, path):
+    """Strength against rate: the DEM and each continuum variant of the sweep."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(6.0, 4.0))
+    dem = {r["rate_per_s"]: r["dem"]["strength_pa"] for r in sweep}
+    rates = sorted(dem)
+    ax.plot(rates, [dem[r] / 1e6 for r in rates], "ko-", lw=2, label="DEM")
+    for (c, m), style in zip(SWEEP_VARIANTS, ("C0s--", "C1s--", "C0^-", "C1^-")):
+        rs = sorted((r for r in sweep if (r["concentration_mode"], r["moduli"]) == (c, m)), key=lambda r: r["rate_per_s"])
+        ax.plot([r["rate_per_s"] for r in rs], [r["continuum"]["strength_pa"] / 1e6 for r in rs], style,
+                label=f"continuum, c {'per row' if c == 'profile' else 'uniform'}, {m}")
+    ax.set_xscale("log")
+    ax.set_xlabel("strain rate (1/s)")
+    ax.set_ylabel("tensile strength (MPa)")
+    ax.set_title("tension, 270 preset, seed 1")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 # --- sections 1-5: the DEM alone (`python -m dem_validation.fracture`) -------------------------------

@@ -456,3 +456,120 @@ def readme_fracture(e):
               f"{_ratio(sp['ratios']['dissipated_j_per_m'])}x. Strength and energy within 15 % / 25 % in "
               f"{len(met)} of {len(runs)} (test, rate) cells; compression and the Brazilian disk are not: what carries the load "
               f"after the bonds crack (the DEM's contacts and friction) the continuum's law does not have.")
+
+
+# --- the force concentration row by row (--concentration profile) ------------------------------
+
+def _profile_cells(e_prof, e_cmp):
+    """{(rate, label): runs}: the tension ensemble under the sample's one c (fracture_compare) and
+    under each row's own (fracture_profile), with each moduli."""
+    cmp_v = e_cmp["values"]
+    cells = {}
+    for r in _ensemble_rows(e_cmp):
+        if r["test"] == "tension":
+            cells.setdefault((r["rate_per_s"], "c uniform, affine"), []).append(r)
+    for r in cmp_v["relaxed_runs"]:
+        cells.setdefault((r["rate_per_s"], "c uniform, relaxed"), []).append(r)
+    for r in e_prof["values"]["ensemble"]:
+        cells.setdefault((r["rate_per_s"], f"c per row, {r['moduli']}"), []).append(r)
+    return cells
+
+
+PROFILE_LABELS = ("c uniform, affine", "c uniform, relaxed", "c per row, affine", "c per row, relaxed")
+
+
+@block("fracture_profile_table", "fracture_profile", "fracture_compare")
+def fracture_profile_table(e_prof, e_cmp):
+    """The tension ensemble under the four continuum variants at both rates, then the strength's
+    rise from the lower rate to the higher one, seed by seed, in the DEM and each variant."""
+    cells = _profile_cells(e_prof, e_cmp)
+    rates = sorted({rate for rate, _ in cells})
+    rows = [ensemble_summary(f"tension, {label}", rate, cells[(rate, label)]) for rate in rates for label in PROFILE_LABELS]
+    lo, hi = rates[0], rates[-1]
+
+    def rises(label, side):
+        by_seed = {(rate, r["seed"]): r[side]["strength_pa"] for rate in (lo, hi) for r in cells[(rate, label)]}
+        return [by_seed[(hi, s)] / by_seed[(lo, s)] for (rate, s) in by_seed if rate == lo]
+    rise_rows = [("DEM", "{:.2f} +- {:.2f}".format(*_mean_sd(rises(PROFILE_LABELS[0], "dem"))))]
+    rise_rows += [(f"continuum, {label}", "{:.2f} +- {:.2f}".format(*_mean_sd(rises(label, "continuum"))))
+                  for label in PROFILE_LABELS]
+    return ("\n" + table(ENSEMBLE_HEAD, rows)
+            + f"\n\nThe strength at {hi:g}/s over that at {lo:g}/s, seed by seed (mean +- standard deviation):\n\n"
+            + table(("solver", f"strength {hi:g}/s / {lo:g}/s"), rise_rows)
+            + f"\n\n(270 preset, seeds 1 to {max(r['seed'] for r in e_prof['values']['ensemble'])}, the same DEM runs "
+              f"under every variant; {provenance(e_prof, e_cmp)}.)\n")
+
+
+def _height(x):
+    return "-" if x is None else f"{x * 1e3:.1f}"
+
+
+@block("fracture_profile_bands", "fracture_profile")
+def fracture_profile_bands(e):
+    """Seed by seed: the most concentrated slab and the bands' heights in both solvers at both
+    rates (the continuum's with each row's own c and the relaxed moduli)."""
+    runs = [r for r in e["values"]["ensemble"] if r["moduli"] == "relaxed"]
+    rates = sorted({r["rate_per_s"] for r in runs})
+    rows, near, chance = [], {rate: 0 for rate in rates}, {rate: 0.0 for rate in rates}
+    for seed in sorted({r["seed"] for r in runs}):
+        by_rate = {r["rate_per_s"]: r for r in runs if r["seed"] == seed}
+        prof = by_rate[rates[0]]["profile"]
+        slab = prof["slab_bottoms_m"][1] - prof["slab_bottoms_m"][0]
+        c = prof["c"]
+        k = max(range(len(c)), key=lambda i: c[i])
+        cells = [seed, f"{_height((k + 0.5) * slab)} ({c[k]:.2f}; {min(c):.2f} .. {max(c):.2f})"]
+        for rate in rates:
+            d, q = by_rate[rate]["dem"]["band_height_m"], by_rate[rate]["continuum"]["band_height_m"]
+            cells.append(f"{_height(d)} / {_height(q)}")
+            near[rate] += d is not None and q is not None and abs(d - q) <= slab
+            # a band at a random height of the sample: the share of its height within one slab of the DEM's band
+            top = len(c) * slab
+            chance[rate] += 0.0 if d is None else (min(d + slab, top) - max(d - slab, 0.0)) / top
+        rows.append(tuple(cells))
+    return ("\n" + table(("seed", "most concentrated slab (mm; its c; c over the slabs)",
+                          *(f"band {rate:g}/s DEM / continuum (mm)" for rate in rates)), rows)
+            + "\n\n(heights of slab and band centres above the sample's lowest disk centre, slabs one mean grain "
+              "diameter thick; the continuum's bands with c per row and the relaxed moduli; bands within one "
+              "diameter of each other: " + ", ".join(f"{near[r]} of {len(rows)} seeds at {r:g}/s" for r in rates)
+            + "; a band at a random height would be, on average: "
+            + ", ".join(f"{chance[r]:.1f} of {len(rows)} at {r:g}/s" for r in rates)
+            + f"; {provenance(e)}.)\n")
+
+
+@block("fracture_rate_sweep", "fracture_profile")
+def fracture_rate_sweep(e):
+    """Seed 1's tensile strength over four decades of rate: the DEM and each continuum variant."""
+    from .p_fracture import SWEEP_VARIANTS
+    sweep = e["values"]["sweep"]
+    rows = []
+    for rate in sorted({r["rate_per_s"] for r in sweep}):
+        rs = {(r["concentration_mode"], r["moduli"]): r for r in sweep if r["rate_per_s"] == rate}
+        dem = next(iter(rs.values()))["dem"]["strength_pa"]
+        rows.append((f"{rate:g}", _mpa(dem), *(f"{_mpa(rs[v]['continuum']['strength_pa'])} "
+                                              f"({_ratio(rs[v]['ratios']['strength_pa'])})" for v in SWEEP_VARIANTS)))
+    head = ("rate (1/s)", "DEM (MPa)", *(f"c {'per row' if c == 'profile' else 'uniform'}, {m} (MPa; ratio)"
+                                        for c, m in SWEEP_VARIANTS))
+    return ("\n" + table(head, rows) + "\n\n![tensile strength against rate](docs/figures/fracture_rate_sweep.png)\n\n"
+            + f"(270 preset, seed 1; {provenance(e)}.)\n")
+
+
+@block("readme_fracture_profile", "fracture_profile", "fracture_compare")
+def readme_fracture_profile(e_prof, e_cmp):
+    cells = _profile_cells(e_prof, e_cmp)
+    label = "c per row, relaxed"
+    rates = sorted({rate for rate, _ in cells})
+    parts = []
+    for rate in rates:
+        q = [r["ratios"]["strength_pa"] for r in cells[(rate, label)]]
+        parts.append(f"{rate:g}/s " + "{} +- {}".format(*map(_ratio, _mean_sd(q)))
+                     + f" (within 15 % on {sum(abs(x - 1) <= AIMS['strength'] for x in q)} of {len(q)})")
+
+    def rise(lab, side):
+        s = {(rate, r["seed"]): r[side]["strength_pa"] for rate in rates for r in cells[(rate, lab)]}
+        return _mean_sd([s[(rates[-1], n)] / s[(rates[0], n)] for (rate, n) in s if rate == rates[0]])[0]
+    return (f"**The force concentration element row by element row** (`docs/fracture.md` section 6; "
+            f"{provenance(e_prof)}): the same statics, slab by slab, give each row of the continuum's block "
+            f"the c of the sample's slab at its height. With the relaxed moduli the tension strength ratio over "
+            f"the 8 seeds is " + "; ".join(parts) + f"; from {rates[0]:g} to {rates[-1]:g}/s the strength rises "
+            f"{rise(label, 'dem'):.2f}x in the DEM and {rise(label, 'continuum'):.2f}x in the continuum "
+            f"({rise('c uniform, relaxed', 'continuum'):.2f}x with the sample's one c).")
