@@ -473,14 +473,15 @@ class GranularLaw:
         return self.beta.shape[0]
 
     def set_concentration(self, c):
-        """Each law point's own force concentration c (n_elements values >= 1 / 8 and <= 8): Eq. 2
+        """Each law point's own force concentration c (n_elements values in [1, 100], the range of
+        `GriffithParams.concentration` in a case): Eq. 2
         sees c times each bin's mean bond force, as `GriffithParams.concentration` does for all
         points (a heterogeneous material: the spread of the DEM network's most loaded bonds, slab
         by slab, `dem_validation.force_concentration.concentration_profile`).  Refreshes the
         Griffith bounds; the moduli do not depend on c."""
         c = np.asarray(c, dtype=np.float64)
-        if c.shape != (self.n_elements,) or not np.all(np.isfinite(c) & (c >= 0.125) & (c <= 8.0)):
-            raise ValueError(f"the force concentrations must be {self.n_elements} numbers in [1/8, 8]")
+        if c.shape != (self.n_elements,) or not np.all(np.isfinite(c) & (c >= 1.0) & (c <= 100.0)):
+            raise ValueError(f"the force concentrations must be {self.n_elements} numbers in [1, 100]")
         self.voigt[:, V_CONC] = c
         _refresh_all(self.beta, self.voigt, self.kbins, self.params, self.cos, self.sin, self.weights)
 

@@ -178,6 +178,10 @@ SCHEMA = {
                              "it), with n_theta bins and the case's alpha and stiffness"),
         "damage_region": K(list, None, "granular: [[material.damage_region]] set = name, damage = {...}",
                            items="table"),
+        "concentration_region": K(list, None, "granular with [material.griffith]: [[material.concentration_region]] "
+                                  "set = name, concentration = c: that element set's force concentration, in place "
+                                  "of [material.griffith] concentration (a heterogeneous strength; a later region "
+                                  "wins where sets overlap; docs/model.md section 6)", items="table"),
     },
     "solver": {
         "t_end": R(NUM, "end time (s)", positive=True),
@@ -598,6 +602,17 @@ def _check_material(mat, given, file, base_dir):
         regs.append(r)
     if regs:
         mat["damage_region"] = regs
+    conc = []
+    for i, r in enumerate(mat.get("concentration_region") or []):
+        w = f"material.concentration_region.{i}"
+        if mat["griffith"] == "off":
+            raise CaseError(f"{file}: [{w}]: a force concentration scales Eq. 2's bond force; it needs "
+                            "[material.griffith] (crack growth), which is off")
+        conc.append(check_table(r, {"set": R(str, "element set"),
+                                    "concentration": R(NUM, GRIFFITH["concentration"].doc, range=(1.0, 100.0))},
+                                w, file))
+    if conc:
+        mat["concentration_region"] = conc
 
 
 def relaxed_tensors(mat, file, base_dir):

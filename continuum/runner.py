@@ -103,6 +103,13 @@ def build_material(c, msh):
         law_obj = materials.granular_from_spec(mat, points * msh.n_elements, beta, case_mod.relaxed_tensors_of(c))
     except ValueError as exc:
         raise CaseError(f"{c['_file']}: [material] {exc}") from None
+    regions = mat.get("concentration_region", [])
+    if regions:
+        conc = np.full(points * msh.n_elements, float(mat["griffith"]["concentration"]))
+        for i, r in enumerate(regions):
+            els = _set(c, msh, r["set"], f"material.concentration_region.{i}", "element")
+            conc[(points * np.asarray(els)[:, None] + np.arange(points)).ravel()] = r["concentration"]
+        law_obj.set_concentration(conc)
     return materials.Granular(law_obj, mat["density"])
 
 

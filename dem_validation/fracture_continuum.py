@@ -298,6 +298,10 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
         sets["weak_row"] = {"y_min": row, "y_max": row + rows * height / ny}
         mat["damage_region"] = [{"set": "weak_row", "damage": {"kind": "isotropic",
                                                                "beta0": float(settings.beta0 * (1 + cs.imperfection))}}]
+    extra = {"height_m": height, "width_m": width, "c_p_dem": c_p, "mesh": [nx, ny], "t_ramp_s": t_ramp}
+    if cs.concentration_profile:
+        extra["concentration_profile"] = _concentration_regions(smp, material, settings, sign, float(y[bottom].mean()),
+                                                                r0, height, sets, mat)
     raw = _case(test, {"kind": "rectangle", "x_max": width, "y_max": height, "nx": nx, "ny": ny}, sets, mat,
                 [{"set": "bottom", "type": "fixed", "component": "both"},
                  {"set": "top", "type": "fixed", "component": "x"},
@@ -305,10 +309,6 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
                   "function": {"kind": "table", "t": t, "values": vals}}],
                 cs, True, settings.max_strain / settings.rate)
     sim = build_solver(raw, cs)
-    extra = {"height_m": height, "width_m": width, "c_p_dem": c_p, "mesh": [nx, ny], "t_ramp_s": t_ramp}
-    if cs.concentration_profile:
-        extra["concentration_profile"] = _set_concentration_profile(sim, smp, material, settings, sign,
-                                                                    float(y[bottom].mean()), r0)
     top_nodes = sim.mesh.node_sets["top"]
     run = ContinuumRun(sim, [top_nodes], width * height)
     masters = run.platens[0]
@@ -319,14 +319,20 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
     return res
 
 
-def _set_concentration_profile(sim, smp, material, settings, sign, y0, r0):
+def _concentration_regions(smp, material, settings, sign, y0, r0, height, sets, mat):
     """Give each element row the force concentration of the sample's slab (one mean diameter) at its
-    height (`force_concentration.concentration_profile` under the test's uniaxial strain; the block's
-    y = 0 is the bottom platen layer's mean height y0); returns the profile for the result."""
+    height (`force_concentration.concentration_profile` under the test's uniaxial strain): one
+    element set per slab (the block's y = 0 is the bottom platen layer's mean height y0; the end
+    slabs reach past the block) and its [[material.concentration_region]], added to `sets` and
+    `mat`; returns the profile for the result."""
     from .force_concentration import concentration_profile
     prof = concentration_profile(smp, material, [0.0, sign, 0.0], 2.0 * r0, settings.beta0, settings)
-    centroids = sim.mesh.centroids()
-    sim.material.law.set_concentration(prof.at(centroids[:, 1] + y0))
+    lo = prof.edges_m - y0
+    lo[0], lo[-1] = min(lo[0], 0.0) - r0, max(lo[-1], height) + r0
+    mat["concentration_region"] = []
+    for k, c in enumerate(prof.c):
+        sets[f"slab_{k}"] = {"y_min": float(lo[k]), "y_max": float(lo[k + 1])}
+        mat["concentration_region"].append({"set": f"slab_{k}", "concentration": float(c)})
     return {"slab_bottoms_m": (prof.edges_m[:-1] - y0).tolist(), "c": prof.c.tolist(), "bonds": prof.bonds.tolist()}
 
 

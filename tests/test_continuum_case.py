@@ -46,6 +46,13 @@ def write_case(tmp_path, text):
      r"\[material.griffith\] key 'band_tail'"),
     (("griffith = \"off\"", "griffith = { T = 1.0, v_max = 100.0, nonlocal_radius = -1e-3 }"),
      r"\[material.griffith\] key 'nonlocal_radius'"),
+    (("griffith = \"off\"", "griffith = \"off\"\nconcentration_region = [{ set = \"top\", concentration = 2.0 }]"),
+     r"\[material.concentration_region.0\]: a force concentration .* needs \[material.griffith\]"),
+    (("griffith = \"off\"", "griffith = { T = 1.0, v_max = 100.0 }\n"
+      "concentration_region = [{ set = \"top\", concentration = 0.5 }]"),
+     r"\[material.concentration_region.0\] key 'concentration'"),
+    (("griffith = \"off\"", "griffith = { T = 1.0, v_max = 100.0 }\nconcentration_region = [{ set = \"top\" }]"),
+     r"\[material.concentration_region.0\] missing required key 'concentration'"),
 ])
 def test_bad_case_files_name_file_key_and_expectation(tmp_path, edit, message):
     old, new = edit
@@ -352,3 +359,23 @@ def test_empty_physical_group_is_named_on_stderr(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "warning: " in err and "m.msh: physical group 'lid' (dimension 1, tag 2) has no cells" in err
     assert "'base'" not in err and "'rock'" not in err
+
+
+CONCENTRATED = GOOD.replace("griffith = \"off\"", "griffith = { T = 1.0, v_max = 100.0, concentration = 1.5 }\n"
+                            "concentration_region = [{ set = \"mid\", concentration = 3.0 }]").replace(
+    "[sets.top]", "[sets.mid]\ny_min = 0.2\ny_max = 0.3\n\n[sets.top]")
+
+
+def test_concentration_region_sets_its_elements_c(tmp_path):
+    """[[material.concentration_region]]: the set's elements (centroids in 0.2 <= y <= 0.3) take its c,
+    the others [material.griffith]'s; an unknown set is named at build time."""
+    from constitutive.law import V_CONC
+    sim, _ = runner.build(case.load(write_case(tmp_path, CONCENTRATED)))
+    y = sim.mesh.centroids()[:, 1]
+    c = sim.material.law.voigt[:, V_CONC]
+    inside = (y >= 0.2) & (y <= 0.3)
+    assert inside.any() and (~inside).any()
+    assert np.all(c[inside] == 3.0) and np.all(c[~inside] == 1.5)
+    d = write_case(tmp_path, CONCENTRATED.replace('set = "mid"', 'set = "core"'))
+    with pytest.raises(CaseError, match=r"\[material.concentration_region.0\] key 'set': unknown element set 'core'"):
+        runner.build(case.load(d))

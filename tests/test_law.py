@@ -180,6 +180,6 @@ def test_each_element_can_carry_its_own_force_concentration():
     uniform = law.GranularLaw(FAB, 1, damage.isotropic(0.05), n_theta=36, griffith=replace(GP, concentration=2.0))
     _call(uniform, 0, E, dt=1e-8)
     assert np.array_equal(uniform.beta[0], mat.beta[2])
-    for bad in (np.ones(2), np.array([1.0, np.nan, 1.0]), np.array([1.0, 0.0, 1.0]), np.array([1.0, 9.0, 1.0])):
+    for bad in (np.ones(2), np.array([1.0, np.nan, 1.0]), np.array([1.0, 0.5, 1.0]), np.array([1.0, 101.0, 1.0])):
         with pytest.raises(ValueError, match="force concentrations must be 3 numbers"):
             mat.set_concentration(bad)
