@@ -301,7 +301,7 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
     extra = {"height_m": height, "width_m": width, "c_p_dem": c_p, "mesh": [nx, ny], "t_ramp_s": t_ramp}
     if cs.concentration_profile:
         extra["concentration_profile"] = _concentration_regions(smp, material, settings, sign, float(y[bottom].mean()),
-                                                                r0, height, sets, mat)
+                                                                r0, height, ny, sets, mat)
     raw = _case(test, {"kind": "rectangle", "x_max": width, "y_max": height, "nx": nx, "ny": ny}, sets, mat,
                 [{"set": "bottom", "type": "fixed", "component": "both"},
                  {"set": "top", "type": "fixed", "component": "x"},
@@ -319,20 +319,20 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
     return res
 
 
-def _concentration_regions(smp, material, settings, sign, y0, r0, height, sets, mat):
-    """Give each element row the force concentration of the sample's slab (one mean diameter) at its
-    height (`force_concentration.concentration_profile` under the test's uniaxial strain): one
-    element set per slab (the block's y = 0 is the bottom platen layer's mean height y0; the end
-    slabs reach past the block) and its [[material.concentration_region]], added to `sets` and
-    `mat`; returns the profile for the result."""
+def _concentration_regions(smp, material, settings, sign, y0, r0, height, ny, sets, mat):
+    """Give each of the block's ny element rows the force concentration of the sample's slab (one
+    mean diameter) at the row's mid-height (`force_concentration.concentration_profile` under the
+    test's uniaxial strain; the block's y = 0 is the bottom platen layer's mean height y0): an
+    element set per row and its [[material.concentration_region]], added to `sets` and `mat`;
+    returns the profile for the result."""
     from .force_concentration import concentration_profile
     prof = concentration_profile(smp, material, [0.0, sign, 0.0], 2.0 * r0, settings.beta0, settings)
-    lo = prof.edges_m - y0
-    lo[0], lo[-1] = min(lo[0], 0.0) - r0, max(lo[-1], height) + r0
+    hy = height / ny
+    c = prof.at(y0 + hy * (np.arange(ny) + 0.5))
     mat["concentration_region"] = []
-    for k, c in enumerate(prof.c):
-        sets[f"slab_{k}"] = {"y_min": float(lo[k]), "y_max": float(lo[k + 1])}
-        mat["concentration_region"].append({"set": f"slab_{k}", "concentration": float(c)})
+    for j in range(ny):
+        sets[f"row_{j}"] = {"y_min": j * hy, "y_max": (j + 1) * hy}
+        mat["concentration_region"].append({"set": f"row_{j}", "concentration": float(c[j])})
     return {"slab_bottoms_m": (prof.edges_m[:-1] - y0).tolist(), "c": prof.c.tolist(), "bonds": prof.bonds.tolist()}
 
 
