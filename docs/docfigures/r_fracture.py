@@ -500,6 +500,12 @@ def fracture_profile_table(e_prof, e_cmp):
               f"under every variant; {provenance(e_prof, e_cmp)}.)\n")
 
 
+def _depth_r(pairs):
+    from dem_validation.fracture_compare import rose_correlation
+    r = rose_correlation([p[0] for p in pairs], [p[1] for p in pairs]) if len(pairs) > 2 else None
+    return "-" if r is None else f"{r:.2f}"
+
+
 def _height(x):
     return "-" if x is None else f"{x * 1e3:.1f}"
 
@@ -511,6 +517,7 @@ def fracture_profile_bands(e):
     runs = [r for r in e["values"]["ensemble"] if r["moduli"] == "relaxed"]
     rates = sorted({r["rate_per_s"] for r in runs})
     rows, near, chance = [], {rate: 0 for rate in rates}, {rate: 0.0 for rate in rates}
+    depth_energy = {(rate, side): [] for rate in rates for side in ("dem", "continuum")}
     for seed in sorted({r["seed"] for r in runs}):
         by_rate = {r["rate_per_s"]: r for r in runs if r["seed"] == seed}
         prof = by_rate[rates[0]]["profile"]
@@ -522,6 +529,9 @@ def fracture_profile_bands(e):
             d, q = by_rate[rate]["dem"]["band_height_m"], by_rate[rate]["continuum"]["band_height_m"]
             cells.append(f"{_height(d)} / {_height(q)}")
             near[rate] += d is not None and q is not None and abs(d - q) <= slab
+            for side, h in (("dem", d), ("continuum", q)):      # the band's depth below the top slab's top
+                if h is not None:
+                    depth_energy[(rate, side)].append((len(c) * slab - h, by_rate[rate][side]["dissipated_j_per_m"]))
             # a band at a random height of the sample: the share of its height within one slab of the DEM's band
             top = len(c) * slab
             chance[rate] += 0.0 if d is None else (min(d + slab, top) - max(d - slab, 0.0)) / top
@@ -533,6 +543,9 @@ def fracture_profile_bands(e):
               "diameter of each other: " + ", ".join(f"{near[r]} of {len(rows)} seeds at {r:g}/s" for r in rates)
             + "; a band at a random height would be, on average: "
             + ", ".join(f"{chance[r]:.1f} of {len(rows)} at {r:g}/s" for r in rates)
+            + "; Pearson r of the dissipation against the band's depth below the pulled top, over the seeds: "
+            + ", ".join(f"{side} {_depth_r(depth_energy[(r, side)])} at {r:g}/s" for r in rates
+                        for side in ("dem", "continuum"))
             + f"; {provenance(e)}.)\n")
 
 
