@@ -26,6 +26,7 @@ instead: a refused restart exits 2 on every rank, a part not written stops the r
 """
 import signal
 import sys
+import time
 import traceback
 
 import numpy as np
@@ -42,12 +43,18 @@ STATE = ("u", "v", "S", "fT", "vold", "fe", "energy", "ct_force", "ct_open", "st
 ENERGY_ORDER = ("kinetic", "internal", "external", "viscous", "fracture", "absorbed", "contact", "released", "surface")
 
 
+ABORT_GRACE_S = 1.0
+
+
 def _abort(comm, exc):
     print(f"error: rank {comm.Get_rank()} of {comm.Get_size()}: {type(exc).__name__}: {exc}", file=sys.stderr,
           flush=True)
     if not isinstance(exc, OSError):             # a file that cannot be written needs no traceback
         traceback.print_exc(file=sys.stderr)
     sys.stderr.flush()
+    # the abort kills the world at once, and mpiexec drops what it has not yet forwarded of a
+    # rank's stderr: seen under load, the message was lost; a pause lets it pass on first
+    time.sleep(ABORT_GRACE_S)
     comm.Abort(1)
 
 

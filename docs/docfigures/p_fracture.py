@@ -130,10 +130,12 @@ PROFILE_RATES = (1.0, 100.0)
 MODULI = ("affine", "relaxed")
 SWEEP_RATES = (0.1, 1.0, 10.0, 100.0, 1000.0)
 SWEEP_VARIANTS = tuple((c, m) for c in ("measured", "profile") for m in MODULI)
-PROFILE_COMMAND = ("python -m dem_validation fracture --test tension --rate R --seed N --preset 270 --concentration "
-                   "C --stiffness-model M --out DIR (C profile, M affine and relaxed: R " + ", ".join(
-                       f"{r:g}" for r in PROFILE_RATES) + f", seeds 1 to {PROFILE_SEEDS[-1]}; seed 1: R "
-                   + ", ".join(f"{r:g}" for r in SWEEP_RATES) + ", C measured and profile)")
+COMPRESSION_RATES = (1.0, 100.0)      # seed 1, the affine moduli (crack closure)
+PROFILE_COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --preset 270 --concentration "
+                   "C --stiffness-model M --out DIR (tension, C profile, M affine and relaxed: R " + ", ".join(
+                       f"{r:g}" for r in PROFILE_RATES) + f", seeds 1 to {PROFILE_SEEDS[-1]}; tension, seed 1: R "
+                   + ", ".join(f"{r:g}" for r in SWEEP_RATES) + ", C measured and profile; compression, seed 1, "
+                   "C profile, M affine: R " + ", ".join(f"{r:g}" for r in COMPRESSION_RATES) + ")")
 
 
 def _profile_options(conc, moduli):
@@ -145,17 +147,18 @@ def fracture_profile(ctx):
     """Every run of PROFILE_COMMAND; the rate sweep's strength against rate as a figure."""
     timing, docs = {}, {}
 
-    def run(rate, seed, conc, moduli):
-        key = (rate, seed, conc, moduli)
+    def run(rate, seed, conc, moduli, test="tension"):
+        key = (test, rate, seed, conc, moduli)
         if key not in docs:
-            docs[key] = _compare(ctx, "tension", rate, seed, ctx.dem_sample(270, seed), timing,
+            docs[key] = _compare(ctx, test, rate, seed, ctx.dem_sample(270, seed), timing,
                                  _profile_options(conc, moduli))[1]
-        return dict(_row("tension", rate, docs[key]), seed=seed, concentration_mode=conc, moduli=moduli,
+        return dict(_row(test, rate, docs[key]), seed=seed, concentration_mode=conc, moduli=moduli,
                     profile=docs[key]["continuum"]["concentration_profile"])
     ensemble = [run(r, n, "profile", m) for n in PROFILE_SEEDS for r in PROFILE_RATES for m in MODULI]
     sweep = [run(r, 1, c, m) for r in SWEEP_RATES for c, m in SWEEP_VARIANTS]
+    compression = [run(r, 1, "profile", "affine", "compression") for r in COMPRESSION_RATES]
     _sweep_figure(sweep, f"{FIG}/fracture_rate_sweep.png")
-    return {"ensemble": ensemble, "sweep": sweep, "timing": timing}
+    return {"ensemble": ensemble, "sweep": sweep, "compression": compression, "timing": timing}
 
 
 def _sweep_figure(sweep, path):

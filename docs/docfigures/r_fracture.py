@@ -586,3 +586,23 @@ def readme_fracture_profile(e_prof, e_cmp):
             f"the 8 seeds is " + "; ".join(parts) + f"; from {rates[0]:g} to {rates[-1]:g}/s the strength rises "
             f"{rise(label, 'dem'):.2f}x in the DEM and {rise(label, 'continuum'):.2f}x in the continuum "
             f"({rise('c uniform, relaxed', 'continuum'):.2f}x with the sample's one c).")
+
+
+@block("fracture_profile_compression", "fracture_profile", "fracture_compare")
+def fracture_profile_compression(e_prof, e_cmp):
+    """Seed 1's compression test: first growth and peak in the DEM and the continuum under the
+    sample's one (tensile) c and under each row's c measured under the compression's own strain."""
+    one = {r["rate_per_s"]: r for r in e_cmp["values"]["runs"] if r["test"] == "compression"}
+    rows = []
+    for r in e_prof["values"]["compression"]:
+        u = one[r["rate_per_s"]]
+
+        def growth(b):
+            return f"{_mpa(b['first_growth_stress_pa'])} at {b['first_growth_strain']:.3g}"
+        rows.append((f"{r['rate_per_s']:g}", growth(r["dem"]), growth(u["continuum"]), growth(r["continuum"]),
+                     f"{_mpa(r['dem']['strength_pa'])} / {_mpa(u['continuum']['strength_pa'])} / "
+                     f"{_mpa(r['continuum']['strength_pa'])}",
+                     f"{max(r['profile']['c']):.2f}"))
+    return ("\n" + table(("rate (1/s)", "first growth, DEM (MPa at strain)", "continuum, one c",
+                          "continuum, c per row", "peak DEM / one c / c per row (MPa)", "largest row c"), rows)
+            + f"\n\n(270 preset, seed 1, the affine moduli with crack closure; {provenance(e_prof, e_cmp)}.)\n")
