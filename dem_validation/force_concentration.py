@@ -136,3 +136,28 @@ def concentration_profile(smp: Sample, material: Material, strain, slab, beta0=F
     worst = np.zeros(n)
     np.maximum.at(worst, k, ratios[0])
     return ConcentrationProfile(edges, np.maximum(np.sqrt(worst / bound), 1.0), np.bincount(k, minlength=n))
+
+
+def brazilian_first_crack(smp: Sample, material: Material, beta0=FractureSettings.beta0,
+                          settings: FractureSettings = FractureSettings()):
+    """Where and when linear statics puts the Brazilian disk's first crack: the disk of
+    `fracture.brazilian_disk` with its caps held at a uniform closing strain and the rest relaxed,
+    every bond's Eq.-2 ratio; returns {strain: the nominal strain closure / D at which the most
+    loaded bond's ratio reaches 1, r_over_radius: that bond's midpoint distance from the disk's
+    centre over D / 2}.  The caps are rigid, as the DEM's: each moves by its disks' mean affine
+    displacement, without rotating."""
+    from .fracture import brazilian_disk
+    settings = FractureSettings(**{**settings.__dict__, "beta0": float(beta0)})
+    dem, D, (xc, yc), top, bottom = brazilian_disk(smp, material, settings)
+    y = dem.pos[1]
+    held_v = np.zeros((3 * dem.n, 3))
+    for cap in (top, bottom):          # unit e22: the affine u_y = y; a rigid cap moves by its mean
+        held_v[3 * np.flatnonzero(cap) + 1, 1] = y[cap].mean() - y[cap]
+    deformations, _ = relax(BondNetwork.from_dem(dem, float(np.pi * D * D / 4.0)), held=top | bottom, held_v=held_v)
+    f = bond_ratios(dem, deformations, np.array([[0.0, -1.0, 0.0]]))[0]
+    k = int(np.argmax(f))
+    i, j = dem.bidx[:, dem.intact][:, k]
+    mid = 0.5 * (dem.pos[:, i] + dem.pos[:, j])
+    gap = float(dem.pos[1, top].mean() - dem.pos[1, bottom].mean())
+    return {"strain": gap / D / float(np.sqrt(f[k])),
+            "r_over_radius": float(np.hypot(mid[0] - xc, mid[1] - yc) / (0.5 * D))}

@@ -230,11 +230,11 @@ def _band(res, dem, run, axis, lo, hi, r0):
                      severed_bonds=int(np.count_nonzero(~dem.intact)), bonds=int(dem.n_bonds))
 
 
-def brazilian(smp: Sample, material: Material, settings: FractureSettings = FractureSettings()):
-    """Brazilian disk: a disk of diameter D cut from the sample's middle (bonds inside kept, no
-    periodicity), loaded by two caps of disks at the poles closing at rate x D; P = mean of the caps'
-    reactions, stress = 2 P / (pi D) (the disk's centre tension), strain = closure / D."""
-    settings.check(material.alpha)
+def brazilian_disk(smp: Sample, material: Material, settings: FractureSettings):
+    """The Brazilian disk ready to load: (dem, diameter D, centre (xc, yc), top-cap mask,
+    bottom-cap mask): the disks of the sample's middle within D / 2 - a mean radius of its centre,
+    the bonds between them (no periodicity), the caps the disks within brazilian_cap mean radii
+    of the top and bottom."""
     r0 = float(np.mean(smp.rad))
     _, _, surface = sample_window(smp)
     D = settings.brazilian_diameter * min(smp.width, surface)
@@ -248,10 +248,20 @@ def brazilian(smp: Sample, material: Material, settings: FractureSettings = Frac
     dem = DEM(smp.pos[:, idx], smp.rad[idx], material, width=0.0)
     dem.add_bonds(new[bi[keep]], new[bj[keep]])
     _prepare(dem, settings)
-    area = float(np.pi * D * D / 4.0)
     y = dem.pos[1]
     cap = settings.brazilian_cap * r0
-    top, bottom = y > y.max() - cap, y < y.min() + cap
+    return dem, D, (xc, yc), y > y.max() - cap, y < y.min() + cap
+
+
+def brazilian(smp: Sample, material: Material, settings: FractureSettings = FractureSettings()):
+    """Brazilian disk: a disk of diameter D cut from the sample's middle (bonds inside kept, no
+    periodicity), loaded by two caps of disks at the poles closing at rate x D; P = mean of the caps'
+    reactions, stress = 2 P / (pi D) (the disk's centre tension), strain = closure / D."""
+    settings.check(material.alpha)
+    r0 = float(np.mean(smp.rad))
+    dem, D, (xc, yc), top, bottom = brazilian_disk(smp, material, settings)
+    area = float(np.pi * D * D / 4.0)
+    y = dem.pos[1]
     c_p = _p_speed(dem, Sample(dem.pos, dem.rad, 0.0, dem.bidx), material, area)
     t_ramp = settings.ramp_transits * D / c_p
     v = 0.5 * settings.rate * D

@@ -159,11 +159,13 @@ def bond_operators(net: BondNetwork):
     return B, D
 
 
-def relaxed_fluctuations(net: BondNetwork, held=None):
+def relaxed_fluctuations(net: BondNetwork, held=None, held_v=None):
     """(v, B, D): the relaxed fluctuation field v (3n dofs x, y, w per disk; 3 unit strains)
     and the operators of `bond_operators`.
 
-    Disks in `held` (boolean per disk) keep the affine displacement (v = w = 0); with no held
+    Disks in `held` (boolean per disk) keep the affine displacement (v = w = 0), or with held_v
+    ((3n, 3), read at the held disks' dofs) the fluctuation given there (a rigid platen: its
+    displacement minus the affine one); with no held
     disk (a network periodic in every direction) disk 0's translation is fixed, which only
     removes the rigid translation.  Dofs without stiffness (rattlers) are held; a floppy
     mechanism among the free dofs is regularised by 1e-12 of each dof's own diagonal."""
@@ -178,14 +180,18 @@ def relaxed_fluctuations(net: BondNetwork, held=None):
     free = np.flatnonzero(~held3)
     Kff = Kmat[free][:, free] + diags(1e-12 * diag[free])
     v = np.zeros((3 * net.n, 3))
+    if held_v is not None:
+        fixed = np.flatnonzero(held3)
+        v[fixed] = np.asarray(held_v, dtype=np.float64)[fixed]
+        rhs = rhs - Kmat[:, fixed] @ v[fixed]
     v[free] = splu(Kff.tocsc()).solve(np.ascontiguousarray(rhs[free]))
     return v, B, D
 
 
-def relax(net: BondNetwork, held=None):
+def relax(net: BondNetwork, held=None, held_v=None):
     """Relaxed bond deformations (3 kinds, n_bonds, 3 unit strains) and the affine ones
-    (`relaxed_fluctuations` for the held disks and the gauge)."""
-    v, B, D = relaxed_fluctuations(net, held)
+    (`relaxed_fluctuations` for the held disks, their given fluctuations and the gauge)."""
+    v, B, D = relaxed_fluctuations(net, held, held_v)
     return np.stack([D[k] + B[k] @ v for k in range(3)]), D
 
 

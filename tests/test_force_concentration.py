@@ -70,3 +70,15 @@ def test_profile_partitions_the_bonds_and_its_worst_slab_holds_the_worst_bond(sm
     i, j = dem.bidx[:, dem.intact][:, worst[0]]
     assert prof.at(0.5 * (smp.pos[1, i] + smp.pos[1, j])) == prof.c.max()
     assert prof.c.min() < 0.9 * prof.c.max()
+
+
+def test_statics_predicts_the_brazilian_disks_first_crack(smp):  # noqa: F811
+    """The Brazilian disk's first crack by linear statics (rigid caps, `brazilian_first_crack`)
+    against the DEM run's first growth on the same disk (quasi-static 1/s, ramped, window-averaged):
+    the nominal strain within 10 %, as for the tension test."""
+    from dem_validation.force_concentration import brazilian_first_crack
+    from dem_validation.fracture import FractureSettings, brazilian
+    predicted = brazilian_first_crack(smp, MAT)
+    measured = brazilian(smp, MAT, FractureSettings(rate=1.0)).extra["first_growth"]["strain"]
+    assert 0.0 <= predicted["r_over_radius"] <= 1.0
+    assert measured == pytest.approx(predicted["strain"], rel=0.10)

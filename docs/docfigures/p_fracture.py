@@ -110,7 +110,8 @@ def _concentration(smp):
     """The sample's force concentration (dem_validation.force_concentration) and the statics'
     first-crack strain under the tension test's uniaxial strain."""
     import numpy as np
-    from dem_validation.force_concentration import concentrations, force_concentration, relaxed_bond_ratios
+    from dem_validation.force_concentration import (brazilian_first_crack, concentrations, force_concentration,
+                                                    relaxed_bond_ratios)
     from dem_validation.materials import Material
     fc = force_concentration(smp)
     strain = 1.0 / float(np.sqrt(relaxed_bond_ratios(smp, Material(), [0.0, 1.0, 0.0]).max()))
@@ -119,7 +120,7 @@ def _concentration(smp):
           f"directions); statics' first-crack strain in tension {strain:.4g}")
     return {"median": fc.concentration, "c_min": float(fc.c.min()), "c_max": float(fc.c.max()),
             "phi_deg": fc.phi_deg.tolist(), "c": fc.c.tolist(), "statics_first_growth_strain": strain,
-            "c_compression": c_comp}
+            "c_compression": c_comp, "brazilian_statics": brazilian_first_crack(smp, Material())}
 
 
 # the tension test with each element row's own force concentration (--concentration profile): the

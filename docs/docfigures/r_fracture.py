@@ -606,3 +606,22 @@ def fracture_profile_compression(e_prof, e_cmp):
     return ("\n" + table(("rate (1/s)", "first growth, DEM (MPa at strain)", "continuum, one c",
                           "continuum, c per row", "peak DEM / one c / c per row (MPa)", "largest row c"), rows)
             + f"\n\n(270 preset, seed 1, the affine moduli with crack closure; {provenance(e_prof, e_cmp)}.)\n")
+
+
+@block("fracture_brazilian_first_crack", "fracture_compare", "fracture_dem")
+def fracture_brazilian_first_crack(e_cmp, e_dem):
+    """The Brazilian disk's first crack at 1/s: where the statics put it, where the DEM and the
+    continuum grew it, and the two disks' secant stiffness there."""
+    st = e_cmp["values"]["concentration"]["brazilian_statics"]
+    run = next(r for r in e_cmp["values"]["runs"] if (r["test"], r["rate_per_s"]) == ("brazilian", 1.0))
+    d, c = run["dem"], run["continuum"]
+    r_dem = e_dem["values"]["runs"][run_key("brazilian", 1.0, 1, None)]["first_growth_r_over_radius"]
+    k = lambda b: b["first_growth_stress_pa"] / b["first_growth_strain"] / 1e9   # noqa: E731
+    return (f"linear statics of the disk between its two rigid caps put the first crack "
+            f"at strain {st['strain']:.3g} in a bond {st['r_over_radius']:.2f} of the radius from the centre; the "
+            f"DEM run grew it at strain {d['first_growth_strain']:.3g}, {r_dem:.2f} of the radius from the centre, "
+            f"and the continuum at strain {c['first_growth_strain']:.3g} "
+            f"({c['first_growth_strain'] / d['first_growth_strain']:.2f} of the DEM's), but at "
+            f"{c['first_growth_stress_pa'] / d['first_growth_stress_pa']:.2f} times its stress: the continuum's disk is "
+            f"stiffer between its caps (2P/(pi D) over closure / D at the first growth: {k(c):.2f} against "
+            f"{k(d):.2f} GPa)")
