@@ -194,3 +194,15 @@ def test_concentration_profile_only_for_the_uniaxial_tests(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--concentration profile" in err[0] and "brazilian" in err[0]
     assert not (tmp_path / "o").exists()
+
+
+def test_rows_of_their_own_strength_raise_the_rate_effect(smp, continuum_tension):
+    """With each element row's own c (the sample's slabs) the block is heterogeneous along the
+    load: at 100/s the loading wave passes the strong rows next to the pulled platen and the block
+    breaks later, in a weak one, at a larger platen stress, so from 1 to 100/s the strength rises
+    more than in the homogeneous block with the seeded weak row (docs/fracture.md section 6)."""
+    from dem_validation.fracture_continuum import ContinuumSettings
+    rows = {rate: continuum_uniaxial(smp, MAT, "tension", FractureSettings(rate=rate),
+                                     ContinuumSettings(concentration_profile=True)).strength_pa for rate in (1.0, 100.0)}
+    one = continuum_tension[100.0].strength_pa / continuum_tension[1.0].strength_pa
+    assert rows[100.0] / rows[1.0] > one + 0.02
