@@ -197,6 +197,8 @@ DEM_COMMAND = ("python -m dem_validation.fracture --test TEST --rate R --seed N 
                "--out DIR (" + ", ".join(f"{t} {r:g} seed {s}" + (f" F {v:g}" if v else "") for t, r, s, v in DEM_RUNS)
                + "); from Python: fracture.run_test('brazilian', ..., FractureSettings(brazilian_cap=C)), C = "
                + ", ".join(f"{c:g}" for c in BRAZILIAN_CAPS)
+               + "; force_concentration.brazilian_first_crack and the continuum's fracture_continuum.run_test("
+               "'brazilian', ...) at 1/s, C = " + ", ".join(f"{c:g}" for c in BRAZILIAN_CAPS) + ", 3"
                + "; fracture_analysis.bending_at_first_growth_and_peak (tension 1/s, seed 1)")
 
 
@@ -278,6 +280,24 @@ def _brazilian_caps(smp):
     return out
 
 
+def _brazilian_first_cracks(smp):
+    """Per cap depth (BRAZILIAN_CAPS and the default 3): the first crack by the disk's statics
+    (force_concentration.brazilian_first_crack) and as the DEM and the continuum (1/s) grow it."""
+    from dem_validation.force_concentration import brazilian_first_crack
+    from dem_validation.fracture import FractureSettings, run_test
+    from dem_validation.fracture_continuum import run_test as continuum_test
+    from dem_validation.materials import Material
+    out = []
+    for cap in BRAZILIAN_CAPS + (FractureSettings.brazilian_cap,):
+        st = FractureSettings(rate=1.0, brazilian_cap=cap)
+        row = {"cap_radii": cap, "statics": brazilian_first_crack(smp, Material(), settings=st)}
+        for name, run in (("dem", run_test), ("continuum", continuum_test)):
+            fg = run("brazilian", smp, settings=st).extra["first_growth"]
+            row[name] = {"strain": fg["strain"], "stress_pa": fg["stress"]}
+        out.append(row)
+    return out
+
+
 def _threshold_energy(smp):
     """Median over the bonds (crack beta0 = 0.05) of the threshold energy over Eq. 2's charge."""
     import numpy as np
@@ -328,5 +348,9 @@ def fracture_dem(ctx):
     timing["bending"] = time.perf_counter() - t0
     print(f"  bending: share above 1 at first growth {bending['first_growth']['share_above_1']}, "
           f"at the peak {bending['peak']['share_above_1']}")
-    return {"runs": runs, "brazilian_caps": caps, "threshold_energy_over_charge_median": _threshold_energy(smp),
+    t0 = time.perf_counter()
+    first_cracks = _brazilian_first_cracks(smp)
+    timing["brazilian_first_cracks"] = time.perf_counter() - t0
+    return {"runs": runs, "brazilian_caps": caps, "brazilian_first_cracks": first_cracks,
+            "threshold_energy_over_charge_median": _threshold_energy(smp),
             "bending": bending, "timing": timing}

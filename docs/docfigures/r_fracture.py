@@ -625,3 +625,20 @@ def fracture_brazilian_first_crack(e_cmp, e_dem):
             f"{c['first_growth_stress_pa'] / d['first_growth_stress_pa']:.2f} times its stress: the continuum's disk is "
             f"stiffer between its caps (2P/(pi D) over closure / D at the first growth: {k(c):.2f} against "
             f"{k(d):.2f} GPa)")
+
+
+@block("fracture_brazilian_cap_stiffness", "fracture_dem")
+def fracture_brazilian_cap_stiffness(e):
+    """The Brazilian disk's first crack under three cap depths: the statics' strain and place, the
+    DEM's and the continuum's strain and stress, and their secant stiffness there."""
+    rows = []
+    for r in e["values"]["brazilian_first_cracks"]:
+        st, d, c = r["statics"], r["dem"], r["continuum"]
+        k = lambda b: f"{b['stress_pa'] / b['strain'] / 1e9:.2f}"   # noqa: E731
+        rows.append((f"{r['cap_radii']:g}", f"{st['strain']:.3g} ({st['r_over_radius']:.2f})",
+                     f"{d['strain']:.3g} / {c['strain']:.3g}", f"{_mpa(d['stress_pa'])} / {_mpa(c['stress_pa'])}",
+                     f"{k(d)} / {k(c)}"))
+    return ("\n" + table(("cap depth (mean radii)", "statics: first-crack strain (r / R)",
+                          "first growth strain DEM / continuum", "its stress DEM / continuum (MPa)",
+                          "secant 2P/(pi D) over closure / D, DEM / continuum (GPa)"), rows)
+            + f"\n\n(270 preset, seed 1, 1/s; {provenance(e)}.)\n")
