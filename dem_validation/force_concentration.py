@@ -141,8 +141,8 @@ def concentration_profile(smp: Sample, material: Material, strain, slab, beta0=F
 def brazilian_first_crack(smp: Sample, material: Material, beta0=FractureSettings.beta0,
                           settings: FractureSettings = FractureSettings()):
     """Where and when linear statics puts the Brazilian disk's first crack: the disk of
-    `fracture.brazilian_disk` with its caps held at a uniform closing strain and the rest relaxed,
-    every bond's Eq.-2 ratio; returns {strain: the nominal strain closure / D at which the most
+    `fracture.brazilian_disk` closed by its two caps, the rest relaxed, every bond's Eq.-2 ratio;
+    returns {strain: the nominal strain closure / D at which the most
     loaded bond's ratio reaches 1, r_over_radius: that bond's midpoint distance from the disk's
     centre over D / 2}.  The caps are rigid, as the DEM's: each moves by its disks' mean affine
     displacement, without rotating."""
