@@ -410,3 +410,24 @@ def test_two_ranks_equal_the_serial_run_with_6_node_triangles(tmp_path):
     assert r.returncode == 0, r.stderr
     ss, sp = _compare(serial, par)
     assert ss["damaged_elements"] > 0 and sp["damaged_elements"] == ss["damaged_elements"]
+
+
+@needs_mpi
+def test_two_ranks_keep_each_elements_force_concentration(tmp_path):
+    """[[material.concentration_region]] lives in the law's per-point state, not in the case's
+    material spec that every rank builds its law from: rank 0 sends each piece its points' c, and
+    the cracking run (a more concentrated ring around the borehole) equals the serial one."""
+    edits = CASES["buried_source"] + ['material.concentration_region=[{ set = "borehole", concentration = 3.0 }]']
+    serial, par = tmp_path / "serial", tmp_path / "mpi"
+    r = _run("buried_source", serial, edits)
+    assert r.returncode == 0, r.stderr
+    r = _run("buried_source", par, edits, ranks=2)
+    assert r.returncode == 0, r.stderr
+    ss, sp = _compare(serial, par)
+    plain = tmp_path / "plain"
+    assert _run("buried_source", plain, CASES["buried_source"]).returncode == 0
+    without = json.loads((plain / "summary.json").read_text())
+    # the region changes the run (its bonds crack earlier, releasing more per surface charged), so
+    # a rank that dropped it could not have matched the serial run above
+    assert sp["damaged_elements"] == ss["damaged_elements"] > 0
+    assert abs(ss["released_over_surface"] / without["released_over_surface"] - 1.0) > 0.01

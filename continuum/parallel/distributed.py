@@ -30,6 +30,7 @@ import time
 import traceback
 
 import numpy as np
+from constitutive import law
 
 from .. import materials, restart, runner
 from ..case import CaseError, relaxed_tensors_of
@@ -93,8 +94,10 @@ def payload(c, g, piece):
     # three per 6-node element (point q of element e is row 3 e + q)
     rows = els if g.tri.shape[1] == 3 else (3 * np.asarray(els)[:, None] + np.arange(3)).ravel()
     beta = g.material.law.beta[rows] if g.material.kind == 1 else None
+    # each point's force concentration ([[material.concentration_region]]): not in the case's spec
+    conc = g.material.law.voigt[rows, law.V_CONC] if g.material.kind == 1 else None
     return dict(piece, X=g.mesh.X[nodes], mass=g.mass[nodes], minv=g.minv[nodes], v=g.v[nodes], dt=g.dt,
-                S0=g.S0[rows] if g.S0.shape[0] else None, beta=beta, tables=list(g.tables._tabs),
+                S0=g.S0[rows] if g.S0.shape[0] else None, beta=beta, conc=conc, tables=list(g.tables._tabs),
                 vb=vb, tr=tr, dp=dp, ct=ct)
 
 
@@ -105,8 +108,10 @@ def local_solver(c, p):
     if mat["model"] == "elastic":
         material = materials.Elastic(mat["E"], mat["nu"], mat["density"])
     else:
-        material = materials.Granular(materials.granular_from_spec(mat, p["beta"].shape[0], p["beta"],
-                                                                   relaxed_tensors_of(c)), mat["density"])
+        gl = materials.granular_from_spec(mat, p["beta"].shape[0], p["beta"], relaxed_tensors_of(c))
+        if mat.get("concentration_region"):
+            gl.set_concentration(p["conc"])
+        material = materials.Granular(gl, mat["density"])
     sol = c["solver"]
     sim = Solver(Mesh(p["X"], p["tri"]), material, periodic=p["slaves"] if len(p["slaves"]) else False,
                  bulk_viscosity=(sol["b1"], sol["b2"]), safety=sol["safety"],
