@@ -86,6 +86,12 @@ def _set(c, msh, name, where, kind):
     return s
 
 
+def law_points(els, points):
+    """The law's rows of elements `els`: the element's own, or with `points` integration points per
+    element (6-node triangles: 3) rows points e .. points e + points - 1."""
+    return (points * np.asarray(els)[:, None] + np.arange(points)).ravel()
+
+
 def build_material(c, msh):
     mat = c["material"]
     if mat["model"] == "elastic":
@@ -97,8 +103,7 @@ def build_material(c, msh):
     beta = np.tile(bb, (points * msh.n_elements, 1))
     for i, r in enumerate(mat.get("damage_region", [])):
         els = _set(c, msh, r["set"], f"material.damage_region.{i}", "element")
-        beta[(points * np.asarray(els)[:, None] + np.arange(points)).ravel()] = \
-            materials.damage_pattern(r["damage"]).bins(n_theta)[1]
+        beta[law_points(els, points)] = materials.damage_pattern(r["damage"]).bins(n_theta)[1]
     try:
         law_obj = materials.granular_from_spec(mat, points * msh.n_elements, beta, case_mod.relaxed_tensors_of(c))
     except ValueError as exc:
@@ -108,7 +113,7 @@ def build_material(c, msh):
         conc = np.full(points * msh.n_elements, float(mat["griffith"]["concentration"]))
         for i, r in enumerate(regions):
             els = _set(c, msh, r["set"], f"material.concentration_region.{i}", "element")
-            conc[(points * np.asarray(els)[:, None] + np.arange(points)).ravel()] = r["concentration"]
+            conc[law_points(els, points)] = r["concentration"]
         law_obj.set_concentration(conc)
     return materials.Granular(law_obj, mat["density"])
 

@@ -92,7 +92,7 @@ def payload(c, g, piece):
         ct = (g2l[a[keep]], g2l[b[keep]], n[keep])
     # the law's state and the initial stress live per integration point: one per P1 element,
     # three per 6-node element (point q of element e is row 3 e + q)
-    rows = els if g.tri.shape[1] == 3 else (3 * np.asarray(els)[:, None] + np.arange(3)).ravel()
+    rows = runner.law_points(els, 1 if g.tri.shape[1] == 3 else 3)
     beta = g.material.law.beta[rows] if g.material.kind == 1 else None
     # each point's force concentration ([[material.concentration_region]]): not in the case's spec
     conc = g.material.law.voigt[rows, law.V_CONC] if g.material.kind == 1 else None

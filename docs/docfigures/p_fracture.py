@@ -275,26 +275,28 @@ def _brazilian_caps(smp):
     for cap in BRAZILIAN_CAPS:
         res = run_test("brazilian", smp, settings=FractureSettings(brazilian_cap=cap))
         x = res.extra
+        fg = x["first_growth"]
         out.append({"cap_radii": cap, "strength_pa": res.strength_pa, "n_top": x["n_top"], "n_bottom": x["n_bottom"],
-                    "first_growth_r_over_radius": _from_centre(x, smp.width)})
+                    "first_growth_r_over_radius": _from_centre(x, smp.width),
+                    "first_growth": {"stress_pa": fg["stress"], "strain": fg["strain"]}})
     return out
 
 
-def _brazilian_first_cracks(smp):
+def _brazilian_first_cracks(smp, dem_first_growths):
     """Per cap depth (BRAZILIAN_CAPS and the default 3): the first crack by the disk's statics
-    (force_concentration.brazilian_first_crack) and as the DEM and the continuum (1/s) grow it."""
+    (force_concentration.brazilian_first_crack), as the continuum (1/s) grows it, and beside them
+    the DEM's runs' first growths ({cap: {stress_pa, strain}}, the runs above)."""
     from dem_validation.force_concentration import brazilian_first_crack
-    from dem_validation.fracture import FractureSettings, run_test
+    from dem_validation.fracture import FractureSettings
     from dem_validation.fracture_continuum import run_test as continuum_test
     from dem_validation.materials import Material
     out = []
-    for cap in BRAZILIAN_CAPS + (FractureSettings.brazilian_cap,):
+    for cap, dem in dem_first_growths.items():
         st = FractureSettings(rate=1.0, brazilian_cap=cap)
-        row = {"cap_radii": cap, "statics": brazilian_first_crack(smp, Material(), settings=st)}
-        for name, run in (("dem", run_test), ("continuum", continuum_test)):
-            fg = run("brazilian", smp, settings=st).extra["first_growth"]
-            row[name] = {"strain": fg["strain"], "stress_pa": fg["stress"]}
-        out.append(row)
+        fg = continuum_test("brazilian", smp, settings=st).extra["first_growth"]
+        out.append({"cap_radii": cap, "statics": brazilian_first_crack(smp, Material(), settings=st),
+                    "dem": {"strain": dem["strain"], "stress_pa": dem["stress_pa"]},
+                    "continuum": {"strain": fg["strain"], "stress_pa": fg["stress"]}})
     return out
 
 
@@ -349,7 +351,10 @@ def fracture_dem(ctx):
     print(f"  bending: share above 1 at first growth {bending['first_growth']['share_above_1']}, "
           f"at the peak {bending['peak']['share_above_1']}")
     t0 = time.perf_counter()
-    first_cracks = _brazilian_first_cracks(smp)
+    from dem_validation.fracture import FractureSettings
+    dem_growths = {c["cap_radii"]: c["first_growth"] for c in caps}
+    dem_growths[FractureSettings.brazilian_cap] = runs[run_key("brazilian", 1.0, 1, None)]["first_growth"]
+    first_cracks = _brazilian_first_cracks(smp, dem_growths)
     timing["brazilian_first_cracks"] = time.perf_counter() - t0
     return {"runs": runs, "brazilian_caps": caps, "brazilian_first_cracks": first_cracks,
             "threshold_energy_over_charge_median": _threshold_energy(smp),
