@@ -111,9 +111,14 @@ def corner_heights(X, tri):
     return a2 / np.sqrt((e ** 2).sum(axis=2).max(axis=1))
 
 
+def point_weights(G6):
+    """(n_el, 3) the integration points' weights w_q (their reference areas)."""
+    return G6[:, 12:ROW - 1:13]
+
+
 def element_areas(G6):
     """Reference areas: the sum of the integration weights."""
-    return G6[:, 12:ROW - 1:13].sum(axis=1)
+    return point_weights(G6).sum(axis=1)
 
 
 def hrz_mass(X, tri, rho, n_nodes, nodes=None):

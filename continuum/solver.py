@@ -108,7 +108,7 @@ def nonlocal_setup(material, mesh, area, order, slaves, G):
         points, weights = mesh.centroids(), area
     else:
         points = kernels_t6.point_positions(mesh.X, mesh.tri)
-        weights = np.ascontiguousarray(G[:, [13 * q + 12 for q in range(kernels_t6.N_POINTS)]]).ravel()
+        weights = np.ascontiguousarray(kernels_t6.point_weights(G)).ravel()     # point 3 e + q: row e, column q
     period = float(np.median(mesh.X[slaves[:, 1], 0] - mesh.X[slaves[:, 0], 0])) if slaves.size else None
     nl = nonlocal_strain.build(points, weights, float(radius), period)
     return nl, np.zeros((points.shape[0], 3))
