@@ -58,9 +58,14 @@ from .theory import BondFabric
 # relaxed tensors' block (nonaffine.pack_tensors) starts in params (0: none)
 # P_BAND_TAIL: the crack band's tail start lam (`griffith.crack_band_factor`)
 # P_CONC: the force concentration c (`GriffithParams.concentration`): Eq. 2 sees c times the bin's mean bond force
+# P_CLOSURE: CLOSURE_OFF, CLOSURE_INTACT or CLOSURE_CONTACT; P_KC, P_KT, P_MU: the contact closure's normal and
+# tangential stiffness per bond (each times the touching fraction) and its friction (`ContactParams`)
 (P_ALPHA, P_R, P_D, P_EB, P_NUB, P_T, P_VMAX, P_DBETA, P_NB, P_GRIFFITH, P_CLOSURE, P_SHEAR, P_STIFFNESS, P_DELTA,
- P_KN0, P_KS0, P_KB0, P_MODULI, P_RELAXED_AT, P_BAND_TAIL, P_CONC) = range(21)
-N_PARAMS = 21
+ P_KN0, P_KS0, P_KB0, P_MODULI, P_RELAXED_AT, P_BAND_TAIL, P_CONC, P_KC, P_KT, P_MU) = range(24)
+N_PARAMS = 24
+CLOSURE_OFF = 0.0
+CLOSURE_INTACT = 1.0      # a compressed bin carries the intact bond's normal stiffness k_n(0)
+CLOSURE_CONTACT = 2.0     # a severed compressed bin carries the grains' frictional contact (`ContactParams`)
 # params[N_PARAMS:]: with the "exact" stiffness model, the representative bond's `bond.fibre_table`
 # (the crack growth reads Eq. 1 from it: one table lookup per sub-step instead of an arcsine and
 # an arctangent); empty for "linear".  Then, with "relaxed" moduli, the tensors' block.
@@ -113,6 +118,34 @@ class GriffithParams:
             raise ValueError(f"griffith.band_tail must lie in (0, 0.75), got {self.band_tail!r}")
         if not (np.isfinite(self.concentration) and 1.0 <= self.concentration <= 100.0):
             raise ValueError(f"griffith.concentration must lie in [1, 100], got {self.concentration!r}")
+
+
+@dataclass(frozen=True)
+class ContactParams:
+    """The contact closure (docs/model.md section 6): what a bin's bonds carry once their cement
+    is severed, as the DEM's grains do when a severed bonded pair touches.  kn, kt: the contact's
+    normal and tangential spring stiffness per bond (N/m per unit thickness, the DEM's
+    `Material.contact_kn` and its ratio), friction: its Coulomb coefficient, touching_fraction:
+    the fraction of the bonded pairs whose grains touch in the reference state (the others have
+    a gap and carry nothing after severance).  A severed bin in compression (eps_n < 0) then
+    carries F_n = phi kn d eps_n and F_s = phi sign(gamma) min(kt d |gamma|, mu kn d |eps_n|),
+    phi the touching fraction; a severed bin in tension, nothing; a bin whose cement still holds
+    carries its bond whatever the sign, as in the DEM (a compressed crack is not closed).  The
+    tangential spring is measured from the reference state, not from the severance, and has no
+    slip memory: a monotonic-loading closure (a frictional contact's stick-slip history would
+    need a state per bin)."""
+    kn: float
+    kt: float
+    friction: float
+    touching_fraction: float = 1.0
+
+    def __post_init__(self):
+        for k in ("kn", "kt", "friction"):
+            v = getattr(self, k)
+            if not (np.isfinite(v) and v >= 0):
+                raise ValueError(f"contact.{k} must be a number >= 0, got {v!r}")
+        if not (np.isfinite(self.touching_fraction) and 0.0 <= self.touching_fraction <= 1.0):
+            raise ValueError(f"contact.touching_fraction must lie in [0, 1], got {self.touching_fraction!r}")
 
 
 def elastic_voigt(E, nu):
@@ -222,7 +255,11 @@ def griffith_bound(voigt, e, E11, E22, G12):
 
 @njit(cache=True, fastmath=True)  # reassociating the bin sums lets them vectorise
 def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
-    """Bin-sum stress with crack closure: a compressed bond carries its intact (beta = 0) normal stiffness."""
+    """Bin-sum stress with crack closure: with CLOSURE_INTACT a compressed bond carries its intact
+    (beta = 0) normal stiffness; with CLOSURE_CONTACT a severed compressed bin carries the grains'
+    frictional contact (`ContactParams`) and every other bin its bond."""
+    if params[P_CLOSURE] > 1.5:
+        return contact_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
     n = cs.shape[0]
     scale = params[P_NB] * params[P_D] * params[P_D]
     kn0 = params[P_KN0]
@@ -243,6 +280,45 @@ def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
         kn = kn if en >= 0.0 else kn0
         fn = w[k] * kn * en
         fs = w[k] * row[n + k] * gam
+        S11 += fn * cc - fs * cs_
+        S22 += fn * ss + fs * cs_
+        S12 += fn * cs_ + fs * h
+    return scale * S11, scale * S22, scale * S12
+
+
+@njit(cache=True)
+def contact_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
+    """The bin sum of CLOSURE_CONTACT (`ContactParams`): a bin whose cement holds (beta < alpha)
+    carries its bond, k_n eps_n and k_s gamma per unit d, in tension and compression alike; a
+    severed bin in compression the contact, phi k_c eps_n and the Coulomb-capped
+    sign(gamma) min(phi k_t |gamma|, mu phi k_c |eps_n|) (P_KC, P_KT hold phi k_c, phi k_t)."""
+    n = cs.shape[0]
+    scale = params[P_NB] * params[P_D] * params[P_D]
+    alpha, kc, kt, mu = params[P_ALPHA], params[P_KC], params[P_KT], params[P_MU]
+    S11 = 0.0
+    S22 = 0.0
+    S12 = 0.0
+    row = kbins[e]
+    for k in range(n):
+        c = cs[k]
+        s = sn[k]
+        cc = c * c
+        ss = s * s
+        cs_ = c * s
+        h = 0.5 * (cc - ss)
+        en = cc * E11 + ss * E22 + cs_ * G12
+        gam = cs_ * (E22 - E11) + h * G12
+        if beta[e, k] < alpha:
+            fn = w[k] * row[k] * en
+            fs = w[k] * row[n + k] * gam
+        elif en < 0.0:
+            fn = w[k] * kc * en
+            cap = -mu * kc * en
+            ft = kt * abs(gam)
+            fs = w[k] * math.copysign(ft if ft < cap else cap, gam)
+        else:
+            fn = 0.0
+            fs = 0.0
         S11 += fn * cc - fs * cs_
         S22 += fn * ss + fs * cs_
         S12 += fn * cs_ + fs * h
@@ -318,8 +394,10 @@ def stored_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     growth, per bin n_b d^2 p_k (dk_n eps_n^2 + dk_s gamma^2) / 2 for the bin's stiffness drop,
     summed here through the moduli (two 3x3 products: a sum in the growth loop was measured to
     cost 115 ns of a ~900 ns growing update).  With relaxed moduli it is the drop of the relaxed
-    energy, the one the stress stores."""
-    if params[P_CLOSURE] > 0.5:
+    energy, the one the stress stores.  With CLOSURE_CONTACT it is the bonds' energy alone (the
+    cached moduli: a severed bin's contact is not the bond's, and the DEM's books also take a
+    severed bond's release as its own springs' drop, the contact that then forms being apart)."""
+    if params[P_CLOSURE] > 0.5 and params[P_CLOSURE] < 1.5:
         return closure_energy(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
     return strain_energy(voigt, e, E11, E22, G12)
 
@@ -360,7 +438,10 @@ def granular_stress_bins(e, E11, E22, G12, D11, D22, DG12, dt, beta, voigt, kbin
     else:
         S11, S22, S12 = voigt_stress(voigt, e, E11, E22, G12)
     if changed:     # the stored energy after the growth is the returned stress's S:E/2 (`stored_energy`)
-        released = before - 0.5 * (S11 * E11 + S22 * E22 + S12 * G12)
+        if params[P_CLOSURE] > 1.5:
+            released = before - strain_energy(voigt, e, E11, E22, G12)
+        else:
+            released = before - 0.5 * (S11 * E11 + S22 * E22 + S12 * G12)
     return S11, S22, S12, released, surface
 
 
@@ -413,7 +494,7 @@ class GranularLaw:
     """
 
     def __init__(self, fabric: BondFabric, n_elements, beta_init, n_theta=36, griffith=None, crack_closure=False,
-                 relaxed: NonAffineTensors = None):
+                 relaxed: NonAffineTensors = None, contact: ContactParams = None):
         n_theta = int(n_theta)
         if n_theta < 4:
             raise ValueError(f"n_theta must be >= 4, got {n_theta}")
@@ -439,9 +520,13 @@ class GranularLaw:
         p[P_EB], p[P_NUB], p[P_NB], p[P_DELTA] = fabric.E_b, fabric.nu_b, fabric.bond_density, fabric.delta
         p[P_SHEAR] = 1.0 if fabric.shear else 0.0
         p[P_STIFFNESS] = stiffness_code(fabric.stiffness)
-        p[P_CLOSURE] = 1.0 if crack_closure else 0.0
+        p[P_CLOSURE] = CLOSURE_OFF if not crack_closure else CLOSURE_INTACT if contact is None else CLOSURE_CONTACT
         p[P_KN0], p[P_KS0], p[P_KB0] = model_stiffnesses(p[P_STIFFNESS], fabric.alpha, 0.0, fabric.R, fabric.R,
                                                          fabric.centre_distance, fabric.E_b, fabric.nu_b)
+        if contact is not None:
+            check_contact(contact, crack_closure, p[P_KN0], p[P_KS0] * p[P_SHEAR])
+            phi = contact.touching_fraction
+            p[P_KC], p[P_KT], p[P_MU] = phi * contact.kn, phi * contact.kt, contact.friction
         if griffith is not None:
             p[P_GRIFFITH], p[P_T], p[P_VMAX], p[P_DBETA] = 1.0, griffith.T, griffith.v_max, griffith.dbeta_max
             p[P_BAND_TAIL], p[P_CONC] = griffith.band_tail, griffith.concentration
@@ -499,6 +584,19 @@ class GranularLaw:
         self.kbins = np.ascontiguousarray(np.concatenate([self.kbins[:, :2 * n], self.beta, self.kbins[:, :n]], axis=1))
         self.bound = self.kbins
         return int(np.count_nonzero(ratio < 1.0))
+
+
+def check_contact(contact: ContactParams, crack_closure, kn0, ks0):
+    """The contact closure needs crack closure on, and a contact no stiffer than the intact bond
+    (phi k_c <= k_n(0), phi k_t <= k_s(0), 0 without bond shear): the critical time step takes a
+    closed bin at the intact stiffness (continuum.kernels.wave_modulus_ratio)."""
+    if not crack_closure:
+        raise ValueError("a contact closure needs crack_closure on")
+    phi = contact.touching_fraction
+    if phi * contact.kn > kn0 or phi * contact.kt > ks0:
+        raise ValueError(f"contact: touching_fraction x (kn, kt) = ({phi * contact.kn:.4g}, {phi * contact.kt:.4g}) "
+                         f"N/m must not exceed the intact bond's (k_n, k_s) = ({kn0:.4g}, {ks0:.4g}) N/m (the "
+                         "time step assumes it; k_s is 0 without bond shear)")
 
 
 def check_relaxed(relaxed: NonAffineTensors, fabric: BondFabric, n_theta, crack_closure):

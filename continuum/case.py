@@ -115,6 +115,15 @@ GRIFFITH = {
                        range=(1.0, 100.0)),
 }
 
+CONTACT = {
+    "kn": R(NUM, "normal spring stiffness of a grain contact, per bond (N/m per unit thickness)", range=(0.0, 1e15)),
+    "kt": R(NUM, "tangential spring stiffness of a grain contact, per bond (N/m per unit thickness)",
+            range=(0.0, 1e15)),
+    "friction": R(NUM, "Coulomb friction coefficient of a grain contact", range=(0.0, 10.0)),
+    "touching_fraction": K(NUM, 1.0, "fraction of the bonded pairs whose grains touch (the others carry nothing once "
+                           "severed)", range=(0.0, 1.0)),
+}
+
 SCHEMA = {
     "case": {
         "name": K(str, "", "a name for the run, used in file names: letters, digits, _ . - (at most 64, starting "
@@ -168,7 +177,10 @@ SCHEMA = {
                            "fabric weights"),
         "damage": K(dict, None, "granular: initial damage pattern (table, see [material.damage])"),
         "griffith": K((str, dict), "off", "granular: \"off\" or {T, v_max, dbeta_max}"),
-        "crack_closure": K(bool, False, "granular: compressed cracked bonds carry intact stiffness"),
+        "crack_closure": K(bool, False, "granular: compressed cracked bonds carry intact stiffness (or, with "
+                           "[material.contact], a severed compressed bin carries a frictional grain contact)"),
+        "contact": K(dict, None, "granular with crack_closure = true: {kn, kt, friction, touching_fraction}: the "
+                     "contact closure (see [material.contact]; docs/model.md section 6)"),
         "stiffness_model": K(str, "affine", "granular: the moduli: affine (Eq. 8's bin sum, every bond follows the "
                              "mean strain) | relaxed (a DEM sample's relaxed strain-concentration tensors, "
                              "relaxed_tensors; not with crack_closure)", choices=("affine", "relaxed")),
@@ -576,6 +588,10 @@ def _check_material(mat, given, file, base_dir):
         if g.get("band_length") is not None and g.get("nonlocal_radius") is not None:
             raise CaseError(f"{file}: [material.griffith] keys 'band_length' and 'nonlocal_radius': two "
                             "regularisations of one band; expected one of them")
+    if mat.get("contact") is not None:
+        if not mat["crack_closure"]:
+            raise CaseError(f"{file}: [material.contact]: a contact closure needs crack_closure = true, which is false")
+        mat["contact"] = check_table(mat["contact"], CONTACT, "material.contact", file)
     if mat.get("fabric_sample"):
         if mat.get("fabric_weights") is not None:
             raise CaseError(f"{file}: [material] give fabric_weights or fabric_sample, not both")
@@ -884,4 +900,5 @@ def schema_markdown():
     parts.append("### time functions (`function = {...}`)\n\n" + rows(FUNCTION))
     parts.append("### damage patterns (`damage = {...}`, constitutive.damage.from_spec)\n\n" + rows(DAMAGE))
     parts.append("### [material.griffith]\n\n" + rows(GRIFFITH))
+    parts.append("### [material.contact]\n\n" + rows(CONTACT))
     return "\n\n".join(parts)

@@ -234,7 +234,8 @@ def point_stress(k, E11, E22, G12, D11, D22, DG12, dt, kind, voigt, beta, gvoigt
     """The constitutive update at law point k (a P1 element, or an integration point of a T6):
     S(E) elastic or the granular law (law.granular_stress, unrolled: most points take the
     one-product fast path, one Griffith bound evaluation; a point that may crack keeps its
-    stress before growth Sb for the released energy and refreshes stab[k]).  Returns
+    stress before growth Sb for the released energy and refreshes stab[k]; with the contact
+    closure Sb - S is the bond springs' drop alone, law.stored_energy).  Returns
     (S11, S22, S12, released, Sb11, Sb22, Sb12, w_rel, w_surf): released whether its cracks grew,
     w_rel and w_surf the law's released and surface energies per reference area
     (law.grow_element_cracks).  (D11, D22, DG12) drives the growth (law.granular_stress_bins: the
@@ -246,8 +247,9 @@ def point_stress(k, E11, E22, G12, D11, D22, DG12, dt, kind, voigt, beta, gvoigt
         S11, S22, S12 = law.voigt_stress(voigt, 0, E11, E22, G12)
     elif law.needs_bins(k, D11, D22, DG12, gvoigt, params):
         may_grow = params[law.P_GRIFFITH] > 0.5 and law.griffith_bound(gvoigt, k, D11, D22, DG12) > 1.0
+        contact = params[law.P_CLOSURE] > 1.5
         if may_grow:
-            if closure:
+            if closure and not contact:
                 Sb11, Sb22, Sb12 = law.closure_stress(k, E11, E22, G12, beta, bound, params, cs, sn, w)
             else:
                 Sb11, Sb22, Sb12 = law.voigt_stress(gvoigt, k, E11, E22, G12)
@@ -256,6 +258,13 @@ def point_stress(k, E11, E22, G12, D11, D22, DG12, dt, kind, voigt, beta, gvoigt
         released = may_grow and wf != 0.0
         if may_grow:
             stab[k] = wave_modulus_ratio(gvoigt, k, closure, m0inv)
+            if contact:
+                # the contact closure's release is the bonds' own drop (law.stored_energy): Sb is
+                # returned as S plus the bond springs' stress drop, so that Sb - S is that drop
+                Sa11, Sa22, Sa12 = law.voigt_stress(gvoigt, k, E11, E22, G12)
+                Sb11 += S11 - Sa11
+                Sb22 += S22 - Sa22
+                Sb12 += S12 - Sa12
     else:
         S11, S22, S12 = law.voigt_stress(gvoigt, k, E11, E22, G12)
     return S11, S22, S12, released, Sb11, Sb22, Sb12, wf, ws

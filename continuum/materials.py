@@ -110,8 +110,11 @@ def granular_from_spec(spec, n_el, beta_init, relaxed=None):
                                nu_b=spec["nu_b"], bond_density=bond_density(spec),
                                weights=tuple(spec["fabric_weights"]) if spec.get("fabric_weights") else None,
                                stiffness=spec.get("stiffness", "linear"), shear=spec.get("shear", False))
+    ct = spec.get("contact")
+    contact = None if ct is None else law.ContactParams(ct["kn"], ct["kt"], ct["friction"],
+                                                          ct.get("touching_fraction", 1.0))
     return law.GranularLaw(fabric, n_el, beta_init, n_theta=spec.get("n_theta", 36), griffith=griffith,
-                           crack_closure=spec.get("crack_closure", False), relaxed=relaxed)
+                           crack_closure=spec.get("crack_closure", False), relaxed=relaxed, contact=contact)
 
 
 def bond_density(spec):

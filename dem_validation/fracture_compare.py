@@ -3,7 +3,8 @@
 
     python -m dem_validation fracture --test tension|compression|brazilian|spall [--rate R] [--seed N]
         [--preset 1042|270] [--beta0 B] [--v-max-fraction F] [--solvers dem,continuum]
-        [--element-diameters H] [--band-diameters L | --nonlocal-diameters R] [--concentration measured|none]
+        [--element-diameters H] [--band-diameters L | --nonlocal-diameters R] [--concentration measured|none|profile]
+        [--closure contact|intact]
         [--stiffness-model affine|relaxed] [--out DIR]
 
 runs the DEM test (`fracture.run_test`) and its continuum counterpart
@@ -30,7 +31,7 @@ from .__main__ import _atomic, _jsonable
 from .errors import DEMInputError, UnstableRunError
 from .fracture import run_test as dem_run_test
 from .fracture_cli import bounded_float, build_parser, prepare_run
-from .fracture_continuum import ContinuumSettings, measure_relaxed_tensors
+from .fracture_continuum import CLOSURES, ContinuumSettings, measure_relaxed_tensors
 from .fracture_continuum import run_test as continuum_run_test
 from .fracture_run import bin_centres_deg
 
@@ -167,6 +168,11 @@ def build_compare_parser():
                          "default), on the mean-field bond force (none), or, tension and compression only, on each "
                          "element row's own: the concentration of the sample's slab one grain diameter thick at its "
                          "height, with no seeded weak row (profile)")
+    ap.add_argument("--closure", choices=CLOSURES, default=ContinuumSettings.closure,
+                    help="compression, Brazilian and spall: what the continuum's compressed cracks carry: contact (the "
+                         "default: a severed bin carries the DEM's frictional grain contact on its touching pairs, a "
+                         "cracked one its bond, as in the DEM) or intact (every compressed bin the intact bond's "
+                         "normal stiffness)")
     return ap
 
 
@@ -179,7 +185,7 @@ def main(argv=None):
             band = 0.0 if args.nonlocal_diameters > 0 else ContinuumSettings.band_diameters
         cs = ContinuumSettings(element_diameters=args.element_diameters, band_diameters=band,
                                nonlocal_diameters=args.nonlocal_diameters, concentration=args.concentration != "none",
-                               concentration_profile=args.concentration == "profile")
+                               concentration_profile=args.concentration == "profile", closure=args.closure)
         cs.check()                    # before prepare_run makes the output folder
         if cs.concentration_profile and args.test not in ("tension", "compression"):
             raise DEMInputError(f"fracture: --concentration profile: slab by slab along the load of a uniaxial test; "
@@ -200,7 +206,7 @@ def main(argv=None):
         doc.update(preset=args.preset, seed=args.seed, beta0=settings.beta0, element_diameters=cs.element_diameters,
                    band_diameters=cs.band_diameters, nonlocal_diameters=cs.nonlocal_diameters,
                    stiffness_model=args.stiffness_model,
-                   concentration=args.concentration,
+                   concentration=args.concentration, closure=args.closure if args.test != "tension" else None,
                    v_max_m_per_s=material.v_max)
         _atomic(out / "comparison.json", lambda p: p.write_text(json.dumps(doc, indent=1, default=_jsonable)))
         _atomic(out / "curves.csv", lambda p: write_curves(results, p))

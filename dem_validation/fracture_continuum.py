@@ -13,8 +13,9 @@ the DEM has no damping):
                            sides, bottom nodes held, top nodes moved at v = rate x H (x held),
                            the DEM's (1 - cos) ramp over the same time; stress = -(sign) x the
                            top nodes' internal force y / width, strain = top displacement / H;
-                           crack closure on in compression (a compressed cracked bond carries
-                           its intact stiffness, as the DEM's grain contacts carry compression)
+                           crack closure on in compression (`ContinuumSettings.closure`: by
+                           default the contact closure, a severed compressed bin carrying the
+                           DEM's frictional grain contact, `contact_closure`)
     brazilian              the disk mesh of the DEM's diameter D, caps = the nodes within
                            (brazilian_cap + 1) mean radii of each pole (the extent of the DEM's
                            cap disks), held in x, closing at rate x D / 2 each; stress =
@@ -44,10 +45,16 @@ from .fracture_analysis import band_width
 from .fracture_run import N_BINS, smooth_ramp
 from .fracture_spall import end_rose, slab_curve
 from .materials import Material
-from .sample import Sample, continuum_material, sample_window
+from .sample import Sample, bond_geometry, continuum_material, sample_window
 
 RAMP_POINTS = 33          # the (1 - cos) ramp as a piecewise-linear table of this many points
 BOOKS_EVERY = 16          # a continuum run keeps its energy books every this many steps (kept after an instability)
+
+
+# the crack closure of the tests that compress bonds: "contact", a severed compressed bin carries the
+# DEM's frictional grain contact (`contact_closure`) and a cracked one its bond, as in the DEM;
+# "intact", every compressed bin carries the intact bond's normal stiffness
+CLOSURES = ("contact", "intact")
 
 
 @dataclass(frozen=True)
@@ -59,6 +66,7 @@ class ContinuumSettings:
     imperfection: float = 0.02          # tension / compression: the mid-height element row's beta0 is this much larger
     concentration: bool = True          # Eq. 2 on the sample's measured force concentration (force_concentration.py)
     concentration_profile: bool = False  # tension / compression: c row by row from the sample's slabs, no weak row
+    closure: str = "contact"            # compression, Brazilian, spall: what a compressed crack carries (CLOSURES)
     b1: float = 0.0                     # bulk viscosity (the DEM has no damping)
     b2: float = 0.0
     safety: float = 0.8
@@ -74,6 +82,9 @@ class ContinuumSettings:
         if not (np.isfinite(self.nonlocal_diameters) and 0.0 <= self.nonlocal_diameters <= 20.0):
             raise DEMInputError(f"continuum settings: 'nonlocal_diameters' must be in [0, 20], "
                                 f"got {self.nonlocal_diameters!r}")
+        if self.closure not in CLOSURES:
+            raise DEMInputError(f"continuum settings: 'closure' must be one of {', '.join(CLOSURES)}, "
+                                f"got {self.closure!r}")
         if self.concentration_profile and not self.concentration:
             raise DEMInputError("continuum settings: 'concentration_profile' is the measured concentration slab by "
                                 "slab; it needs 'concentration' on")
@@ -111,8 +122,21 @@ def granular_material(smp: Sample, material: Material, rho, beta0, cs: Continuum
             raise DEMInputError("continuum settings: relaxed moduli (--stiffness-model relaxed) cannot take crack "
                                 "closure, which the compression, Brazilian and spall tests use: tension only")
         moduli = {"stiffness_model": "relaxed", "relaxed_tensors": Path(cs.relaxed_tensors).name}
+    if closure and cs.closure == "contact":
+        moduli["contact"] = contact_closure(smp, material)
     return {**continuum_material(smp, material, rho, N_BINS), "damage": {"kind": "isotropic", "beta0": float(beta0)},
             "griffith": griffith, "crack_closure": bool(closure), **moduli}
+
+
+def contact_closure(smp: Sample, material: Material):
+    """The case's [material.contact] from the DEM (nothing fitted): the grain contact's normal and
+    tangential stiffness and friction of `Material`, and the fraction of the sample's bonded pairs
+    whose disks touch or overlap (gap <= 0) in the reference state: the pairs that the DEM hands
+    to a contact when their bond is severed (the others keep a gap that the tests' strains of
+    about 1 % do not close)."""
+    _, _, delta = bond_geometry(smp)
+    return {"kn": float(material.contact_kn), "kt": float(material.contact_kn * material.contact_kt_ratio),
+            "friction": float(material.friction), "touching_fraction": float(np.mean(delta <= 0.0))}
 
 
 def measure_relaxed_tensors(smp: Sample, material: Material, beta0, path, refs=6, ref_seed=11):
@@ -237,6 +261,16 @@ class ContinuumRun:
                 "balance_error": e["balance"] - self.e0["balance"]}
 
 
+def dissipated_key(gl):
+    """The continuum's dissipation compared with the DEM's: its accumulated fracture release, or,
+    with the contact closure, its work balance W - (E + K - E_0 - K_0), the DEM's own measure:
+    the release is then the bond springs' drop alone (as in the DEM's books), and the contacts
+    that form on severed compressed bins store energy of their own and do friction work
+    (docs/fracture.md section 6)."""
+    from constitutive.law import P_CLOSURE
+    return "dissipated_balance" if gl.params[P_CLOSURE] > 1.5 else "fracture"
+
+
 def _element_damage_profile(run, axis, lo, hi, slab):
     """Area-weighted mean damage grown (law.damage_scalar now minus at the start) of the elements
     per slab along `axis`, the slab centres, and the band width (slabs with at least half the
@@ -265,7 +299,7 @@ def _record(run, settings, dt, strain_of, stress_of, test, extra, axis, lo, hi, 
     from constitutive.law import V_CONC
     res = rec.finish(test, settings.rate, dict(extra, dt=dt, elements=int(run.sim.n_el), stop=stop,
                                                concentration=float(run.law.voigt[:, V_CONC].max())))
-    res.dissipated_key = "fracture"
+    res.dissipated_key = dissipated_key(run.law)
     prof, centres, w, k = _element_damage_profile(run, axis, lo, hi, 2.0 * r0)
     res.extra.update(damage_profile=prof.tolist(), profile_centres_m=centres.tolist(),
                      band_width_diameters=w / (2.0 * r0), band_position_m=None if k is None else float(centres[k]))
@@ -426,7 +460,7 @@ def spall(smp: Sample, material: Material, settings: FractureSettings = Fracture
              "peak_slab_stress_pa": S.max(axis=0).tolist()}
     res = FractureResult("spall", settings.rate, np.array(times), strain, curve, float(curve[p]), float(strain[p]),
                          run.energy_books(), [rose], extra)
-    res.dissipated_key = "fracture"
+    res.dissipated_key = dissipated_key(run.law)
     return res
 
 

@@ -206,3 +206,26 @@ def test_rows_of_their_own_strength_raise_the_rate_effect(smp, continuum_tension
                                      ContinuumSettings(concentration_profile=True)).strength_pa for rate in (1.0, 100.0)}
     one = continuum_tension[100.0].strength_pa / continuum_tension[1.0].strength_pa
     assert rows[100.0] / rows[1.0] > one + 0.02
+
+
+def test_contact_closure_softens_compression_where_the_intact_closure_does_not(smp):
+    """Uniaxial compression: with the intact closure every compressed bin keeps k_n(0) and the
+    load rises to the strain limit; with the contact closure (the DEM's: a severed pair touches
+    through a frictional contact, a cracked one carries its bond) the shear cracks sever the
+    oblique bins, the stress peaks and falls, and the severed bins' contacts carry what is left."""
+    from dataclasses import replace as _replace
+    from dem_validation.fracture_continuum import ContinuumSettings
+    st = FractureSettings(rate=100.0)
+    runs = {c: continuum_uniaxial(smp, MAT, "compression", st, ContinuumSettings(closure=c))
+            for c in ("intact", "contact")}
+    intact, contact = runs["intact"], runs["contact"]
+    assert intact.stress[-1] >= 0.98 * intact.strength_pa          # still rising at the end
+    assert contact.strength_pa < 0.8 * intact.strength_pa
+    after = contact.stress[np.argmax(contact.stress):]
+    assert after.min() < 0.8 * contact.strength_pa                 # it softens
+    assert contact.stress[-1] > 0.1 * contact.strength_pa          # the contacts carry the rest
+    # the DEM's dissipation measure, the work balance; the bonds' release is part of it
+    assert contact.dissipated_key == "dissipated_balance" and intact.dissipated_key == "fracture"
+    assert contact.energies["fracture"] > 0.0 and contact.energies["dissipated_balance"] > 0.0
+    with pytest.raises(Exception, match="'closure' must be one of contact, intact"):
+        _replace(ContinuumSettings(), closure="glued").check()

@@ -1,0 +1,119 @@
+"""The contact closure (constitutive.law.ContactParams): what a severed compressed bin carries, the
+refusals, and the continuum's compression test softening with it."""
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from constitutive import damage, law, theory
+from continuum import case
+from continuum.case import CaseError
+
+FAB = theory.BondFabric(alpha=0.5, delta=0.2, R=1e-3, E_b=10e9, nu_b=0.2, bond_density=2.0e5,
+                        stiffness="exact", shear=True)
+STRAIN = 1e-4
+
+
+def _law(beta, contact, n_theta=36):
+    return law.GranularLaw(FAB, 1, np.full((1, n_theta), beta), n_theta=n_theta, crack_closure=True,
+                           contact=contact)
+
+
+def _stress(gl, E):
+    return np.array(law.closure_stress(0, E[0], E[1], E[2], gl.beta, gl.kbins, gl.params, gl.cos, gl.sin,
+                                       gl.weights))
+
+
+@pytest.mark.parametrize("n_theta", [18, 36])
+def test_severed_bins_under_uniaxial_compression_are_the_contact_network(n_theta):
+    """Every bin severed, isotropic fabric, uniaxial strain E22 = -e: a network of contact springs,
+    S22 = -n_b d^2 phi (k_c <sin^4> + k_t <sin^2 cos^2>) e with <sin^4> = 3/8, <sin^2 cos^2> = 1/8
+    over equally spaced bins, S11 = -n_b d^2 phi (k_c - k_t) e / 8; without friction the tangential
+    term is gone, with a friction that never caps it is the full spring."""
+    kc, kt, phi = 2.0e9, 1.0e9, 0.7
+    scale = FAB.bond_density * FAB.centre_distance ** 2 * phi * STRAIN
+    E = (0.0, -STRAIN, 0.0)
+    for mu, kt_on in ((0.0, 0.0), (1e6, 1.0)):
+        S = _stress(_law(FAB.alpha, law.ContactParams(kc, kt, mu, phi), n_theta), E)
+        np.testing.assert_allclose(S[1], -scale * (3 / 8 * kc + kt_on * kt / 8), rtol=1e-12)
+        np.testing.assert_allclose(S[0], -scale * (kc - kt_on * kt) / 8, rtol=1e-12)
+        assert abs(S[2]) < 1e-12 * abs(S[1])
+
+
+def test_coulomb_cap_limits_each_bins_shear_force():
+    """With a small friction every severed bin's shear force is mu times its normal force: under
+    uniaxial strain the bin at theta has F_n = -k_c sin^2 e, |F_s| = mu k_c sin^2 e, so
+    S22 = -n_b d^2 phi k_c e (<sin^4> + mu <sin^3 |cos|>) (the shear acts against the shortening)."""
+    kc, kt, phi, mu = 2.0e9, 1.0e9, 0.8, 0.01     # mu kc sin^2 < kt |sin cos| in every bin
+    gl = _law(FAB.alpha, law.ContactParams(kc, kt, mu, phi))
+    S = _stress(gl, (0.0, -STRAIN, 0.0))
+    s, c, w = gl.sin, gl.cos, gl.weights
+    expected = -FAB.bond_density * FAB.centre_distance ** 2 * phi * kc * STRAIN * np.sum(
+        w * (s ** 4 + mu * np.abs(s) ** 3 * np.abs(c)))
+    np.testing.assert_allclose(S[1], expected, rtol=1e-12)
+
+
+def test_severed_bins_in_tension_carry_nothing_and_cemented_bins_carry_their_bond():
+    """A severed bin in tension carries nothing (the grains part); a cracked bin whose cement still
+    holds carries its bond's k_n(beta) in compression too (the DEM's bond: no closure), so the
+    contact law equals the open law's Eq. 8 moduli there, unlike the intact closure."""
+    ct = law.ContactParams(2.0e9, 1.0e9, 0.5, 0.7)
+    assert np.all(_stress(_law(FAB.alpha, ct), (STRAIN, STRAIN, 0.0)) == 0.0)
+    pat = damage.isotropic(0.3)
+    Ec = np.array([-STRAIN, -0.5 * STRAIN, 0.2 * STRAIN])
+    contact = law.GranularLaw(FAB, 1, pat, crack_closure=True, contact=ct)
+    C_open = theory.voigt(theory.moduli_tensor(FAB, pat.bins(36)[1]))
+    np.testing.assert_allclose(_stress(contact, Ec), C_open @ Ec, rtol=1e-10)
+    intact = law.GranularLaw(FAB, 1, pat, crack_closure=True)
+    assert abs(_stress(intact, Ec)[1]) > 1.5 * abs(_stress(contact, Ec)[1])
+
+
+def test_released_energy_is_the_bond_springs_drop():
+    """A compressed, sheared element whose bins sever: the law's released energy is the drop of
+    the bonds' own energy (the open law's moduli), not the net of the contacts that then form."""
+    g = law.GriffithParams(T=0.05, v_max=1e4, dbeta_max=0.05)
+    ct = law.ContactParams(2.0e9, 1.0e9, 0.5, 0.7)
+    gl = law.GranularLaw(FAB, 1, damage.isotropic(0.05), griffith=g, crack_closure=True, contact=ct)
+    E = (-2e-3, -2e-3, 4e-3)
+    bond_before = law.strain_energy(gl.voigt, 0, *E)
+    S11, S22, S12, released, surface = law.granular_stress_bins(0, *E, *E, 1e-3, gl.beta, gl.voigt, gl.kbins,
+                                                                gl.params, gl.cos, gl.sin, gl.weights)
+    assert np.any(gl.beta[0] >= FAB.alpha)                   # some bins severed
+    assert released == pytest.approx(bond_before - law.strain_energy(gl.voigt, 0, *E), rel=1e-12)
+    assert released > surface > 0.0
+    np.testing.assert_allclose((S11, S22, S12), _stress(gl, E), rtol=1e-12)
+
+
+def test_refused_contacts():
+    with pytest.raises(ValueError, match="needs crack_closure on"):
+        law.GranularLaw(FAB, 1, damage.isotropic(0.05), contact=law.ContactParams(1e9, 1e8, 0.5))
+    with pytest.raises(ValueError, match="must not exceed the intact bond"):
+        _law(0.05, law.ContactParams(1e12, 1e8, 0.5))
+    for bad in (dict(kn=-1.0), dict(friction=float("nan")), dict(touching_fraction=1.5)):
+        with pytest.raises(ValueError, match="contact."):
+            law.ContactParams(**{**dict(kn=1e9, kt=1e8, friction=0.5), **bad})
+
+
+CASE = Path(__file__).resolve().parents[1] / "cases" / "brazilian_disk"
+
+
+@pytest.mark.parametrize("overrides,match", [
+    (["material.crack_closure=false", "material.contact={kn=1e9, kt=1e8, friction=0.5}"],
+     r"\[material.contact\]: a contact closure needs crack_closure = true"),
+    (["material.contact={kn=1e9, friction=0.5}"], r"\[material.contact\].*'kt'"),
+    (["material.contact={kn=1e9, kt=1e8, friction=0.5, touching_fraction=2.0}"], r"touching_fraction"),
+])
+def test_case_contact_table_is_checked(overrides, match):
+    with pytest.raises(CaseError, match=match) as exc:
+        case.load(CASE, overrides)
+    assert "case.toml" in str(exc.value)
+
+
+def test_a_contact_stiffer_than_the_bond_is_refused_by_the_cli(tmp_path):
+    p = subprocess.run([sys.executable, "-m", "continuum", "run", str(CASE), "--out", str(tmp_path), "--set",
+                        "material.contact={kn=1e13, kt=1e8, friction=0.5}"],
+                       capture_output=True, text=True, timeout=300)
+    assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
+    assert "case.toml: [material] contact:" in p.stderr and "must not exceed the intact bond" in p.stderr
