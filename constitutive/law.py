@@ -253,13 +253,22 @@ def griffith_bound(voigt, e, E11, E22, G12):
     return t1 if t1 > t2 else t2
 
 
+@njit(cache=True, inline="always")
+def bin_strain(c, s, E11, E22, G12):
+    """A bin's direction products and strains: (c^2, s^2, c s, (c^2 - s^2) / 2, eps_n = tau.E.tau,
+    gamma = n.E.tau), tau = (c, s), for the strain (E11, E22, G12 = 2 E12)."""
+    cc = c * c
+    ss = s * s
+    cs_ = c * s
+    h = 0.5 * (cc - ss)
+    return cc, ss, cs_, h, cc * E11 + ss * E22 + cs_ * G12, cs_ * (E22 - E11) + h * G12
+
+
 @njit(cache=True, fastmath=True)  # reassociating the bin sums lets them vectorise
 def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
-    """Bin-sum stress with crack closure: with CLOSURE_INTACT a compressed bond carries its intact
-    (beta = 0) normal stiffness; with CLOSURE_CONTACT a severed compressed bin carries the grains'
-    frictional contact (`ContactParams`) and every other bin its bond."""
-    if params[P_CLOSURE] > 1.5:
-        return contact_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
+    """Bin-sum stress with the intact crack closure (CLOSURE_INTACT): a compressed bond carries its
+    intact (beta = 0) normal stiffness.  (CLOSURE_CONTACT: `contact_stress`; a dispatch here
+    cost ~4 % of a closure element's update, measured.)"""
     n = cs.shape[0]
     scale = params[P_NB] * params[P_D] * params[P_D]
     kn0 = params[P_KN0]
@@ -268,14 +277,7 @@ def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
     S12 = 0.0
     row = kbins[e]
     for k in range(n):
-        c = cs[k]
-        s = sn[k]
-        cc = c * c
-        ss = s * s
-        cs_ = c * s
-        h = 0.5 * (cc - ss)
-        en = cc * E11 + ss * E22 + cs_ * G12
-        gam = cs_ * (E22 - E11) + h * G12
+        cc, ss, cs_, h, en, gam = bin_strain(cs[k], sn[k], E11, E22, G12)
         kn = row[k]
         kn = kn if en >= 0.0 else kn0
         fn = w[k] * kn * en
@@ -300,14 +302,7 @@ def contact_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
     S12 = 0.0
     row = kbins[e]
     for k in range(n):
-        c = cs[k]
-        s = sn[k]
-        cc = c * c
-        ss = s * s
-        cs_ = c * s
-        h = 0.5 * (cc - ss)
-        en = cc * E11 + ss * E22 + cs_ * G12
-        gam = cs_ * (E22 - E11) + h * G12
+        cc, ss, cs_, h, en, gam = bin_strain(cs[k], sn[k], E11, E22, G12)
         if beta[e, k] < alpha:
             fn = w[k] * row[k] * en
             fs = w[k] * row[n + k] * gam
@@ -394,10 +389,10 @@ def stored_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     growth, per bin n_b d^2 p_k (dk_n eps_n^2 + dk_s gamma^2) / 2 for the bin's stiffness drop,
     summed here through the moduli (two 3x3 products: a sum in the growth loop was measured to
     cost 115 ns of a ~900 ns growing update).  With relaxed moduli it is the drop of the relaxed
-    energy, the one the stress stores.  With CLOSURE_CONTACT it is the bonds' energy alone (the
-    cached moduli: a severed bin's contact is not the bond's, and the DEM's books also take a
-    severed bond's release as its own springs' drop, the contact that then forms being apart)."""
-    if params[P_CLOSURE] > 0.5 and params[P_CLOSURE] < 1.5:
+    energy, the one the stress stores.  With CLOSURE_CONTACT the released energy is the bonds'
+    energy alone, the cached moduli's (`contact_stress_bins`: a severed bin's contact is not the
+    bond's, and the DEM's books also take a severed bond's release as its own springs' drop)."""
+    if params[P_CLOSURE] > 0.5:
         return closure_energy(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
     return strain_energy(voigt, e, E11, E22, G12)
 
@@ -425,6 +420,8 @@ def granular_stress_bins(e, E11, E22, G12, D11, D22, DG12, dt, beta, voigt, kbin
     law), or with a nonlocal driving strain its weighted average over a neighbourhood
     (`GriffithParams.nonlocal_radius`, continuum.nonlocal_strain).  The stress and the stored energy
     whose drop is the released energy are always those of the element's own strain."""
+    if params[P_CLOSURE] > 1.5:
+        return contact_stress_bins(e, E11, E22, G12, D11, D22, DG12, dt, beta, voigt, kbins, params, cs, sn, w)
     released = surface = before = 0.0
     changed = False
     if params[P_GRIFFITH] > 0.5 and griffith_bound(voigt, e, D11, D22, DG12) > 1.0:
@@ -438,10 +435,27 @@ def granular_stress_bins(e, E11, E22, G12, D11, D22, DG12, dt, beta, voigt, kbin
     else:
         S11, S22, S12 = voigt_stress(voigt, e, E11, E22, G12)
     if changed:     # the stored energy after the growth is the returned stress's S:E/2 (`stored_energy`)
-        if params[P_CLOSURE] > 1.5:
+        released = before - 0.5 * (S11 * E11 + S22 * E22 + S12 * G12)
+    return S11, S22, S12, released, surface
+
+
+@njit(cache=True)
+def contact_stress_bins(e, E11, E22, G12, D11, D22, DG12, dt, beta, voigt, kbins, params, cs, sn, w):
+    """`granular_stress_bins` with the contact closure (CLOSURE_CONTACT): the stress is
+    `contact_stress`, and the released energy the drop of the bonds' own energy (the cached
+    moduli, `stored_energy`), the contacts that form on severed bins being apart.  A function of
+    its own, dispatched at the top of `granular_stress_bins`: branches inside that function's
+    body, or its growth block moved into a shared inlined helper, cost the growing update ~4 %
+    (measured, bench_fe granular-growing)."""
+    released = surface = 0.0
+    if params[P_GRIFFITH] > 0.5 and griffith_bound(voigt, e, D11, D22, DG12) > 1.0:
+        before = strain_energy(voigt, e, E11, E22, G12)
+        changed, surface = grow_element_cracks(e, D11, D22, DG12, dt, beta, kbins, params, cs, sn, w,
+                                               voigt[e, V_TFAC], voigt[e, V_CONC])
+        if changed:
+            refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w)
             released = before - strain_energy(voigt, e, E11, E22, G12)
-        else:
-            released = before - 0.5 * (S11 * E11 + S22 * E22 + S12 * G12)
+    S11, S22, S12 = contact_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
     return S11, S22, S12, released, surface
 
 

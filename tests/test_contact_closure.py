@@ -22,7 +22,7 @@ def _law(beta, contact, n_theta=36):
 
 
 def _stress(gl, E):
-    return np.array(law.closure_stress(0, E[0], E[1], E[2], gl.beta, gl.kbins, gl.params, gl.cos, gl.sin,
+    return np.array(law.contact_stress(0, E[0], E[1], E[2], gl.beta, gl.kbins, gl.params, gl.cos, gl.sin,
                                        gl.weights))
 
 
@@ -67,13 +67,15 @@ def test_severed_bins_in_tension_carry_nothing_and_cemented_bins_carry_their_bon
     C_open = theory.voigt(theory.moduli_tensor(FAB, pat.bins(36)[1]))
     np.testing.assert_allclose(_stress(contact, Ec), C_open @ Ec, rtol=1e-10)
     intact = law.GranularLaw(FAB, 1, pat, crack_closure=True)
-    assert abs(_stress(intact, Ec)[1]) > 1.5 * abs(_stress(contact, Ec)[1])
+    S_intact = law.closure_stress(0, *Ec, intact.beta, intact.kbins, intact.params, intact.cos, intact.sin,
+                                  intact.weights)
+    assert abs(S_intact[1]) > 1.5 * abs(_stress(contact, Ec)[1])
 
 
 def test_released_energy_is_the_bond_springs_drop():
     """A compressed, sheared element whose bins sever: the law's released energy is the drop of
     the bonds' own energy (the open law's moduli), not the net of the contacts that then form."""
-    g = law.GriffithParams(T=0.05, v_max=1e4, dbeta_max=0.05)
+    g = law.GriffithParams(T=0.05, v_max=1e4, dbeta_max=0.07)     # sub-steps that pass alpha: severed exactly
     ct = law.ContactParams(2.0e9, 1.0e9, 0.5, 0.7)
     gl = law.GranularLaw(FAB, 1, damage.isotropic(0.05), griffith=g, crack_closure=True, contact=ct)
     E = (-2e-3, -2e-3, 4e-3)

@@ -7,18 +7,23 @@ from .registry import producer
 
 RUNS = (("tension", 1.0), ("tension", 100.0), ("compression", 1.0), ("compression", 100.0),
         ("brazilian", 1.0), ("brazilian", 100.0), ("spall", 200.0), ("spall", 600.0))
-# the seed ensemble: the tests that meet aims on seed 1, on seven more seeded samples
-ENSEMBLE_TESTS = (("tension", 1.0), ("tension", 100.0), ("spall", 200.0))
+# the seed ensemble: every (test, rate) but the 600/s spall (a crushing, not a spall), on seven
+# more seeded samples
+ENSEMBLE_TESTS = tuple(x for x in RUNS if x != ("spall", 600.0))
 ENSEMBLE_SEEDS = tuple(range(2, 9))
 SEED_RUNS = tuple((t, r, n) for n in ENSEMBLE_SEEDS for t, r in ENSEMBLE_TESTS)
 # the tension ensemble again with the sample's relaxed (non-affine) moduli, seeds 1 to 8
 RELAXED_TESTS = (("tension", 1.0), ("tension", 100.0))
 RELAXED_RUNS = tuple((t, r, n) for n in (1,) + ENSEMBLE_SEEDS for t, r in RELAXED_TESTS)
+# the tests that compress bonds again with the intact closure, continuum only (what the contact closure changed)
+CLOSURE_RUNS = tuple(x for x in RUNS if x[0] != "tension" and x != ("spall", 600.0))
+INTACT = ["--closure", "intact", "--solvers", "continuum"]
 COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --preset 270 [--stiffness-model relaxed] "
            "--out DIR (TEST, R: " + ", ".join(f"{t} {r:g}" for t, r in RUNS) + ", seed 1; "
            + ", ".join(f"{t} {r:g}" for t, r in ENSEMBLE_TESTS)
            + f", seeds {ENSEMBLE_SEEDS[0]} to {ENSEMBLE_SEEDS[-1]}; --stiffness-model relaxed: "
-           + ", ".join(f"{t} {r:g}" for t, r in RELAXED_TESTS) + f", seeds 1 to {ENSEMBLE_SEEDS[-1]})")
+           + ", ".join(f"{t} {r:g}" for t, r in RELAXED_TESTS) + f", seeds 1 to {ENSEMBLE_SEEDS[-1]}; "
+           + " ".join(INTACT) + ": " + ", ".join(f"{t} {r:g}" for t, r in CLOSURE_RUNS) + ", seed 1)")
 FIG = "docs/figures"
 BLOCK_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "dissipated_from", "first_growth_bins",
               "first_growth_stress_pa", "first_growth_strain", "first_peak_pa", "concentration",
@@ -47,8 +52,27 @@ def fracture_compare(ctx):
     for test, rate, seed in RELAXED_RUNS:
         _, doc = _compare(ctx, test, rate, seed, ctx.dem_sample(270, seed), timing, ["--stiffness-model", "relaxed"])
         relaxed.append(dict(_row(test, rate, doc), seed=seed))
-    return {"runs": runs, "seed_runs": seeds, "relaxed_runs": relaxed, "timing": timing,
-            "concentration": _concentration(smp)}
+    closure = []
+    for test, rate in CLOSURE_RUNS:
+        d, doc = _compare(ctx, test, rate, 1, smp, timing, INTACT)
+        closure.append({"test": test, "rate_per_s": rate, "closure": "intact",
+                        "continuum": {k: doc["continuum"][k] for k in BLOCK_KEYS}, "end_over_peak": end_over_peak(d)})
+    for r, (test, rate) in zip(runs, RUNS):
+        r["end_over_peak"] = end_over_peak(ctx.out(f"fracture_{test}_{rate:g}"))
+    from dem_validation.fracture_continuum import contact_closure
+    from dem_validation.materials import Material
+    return {"runs": runs, "seed_runs": seeds, "relaxed_runs": relaxed, "closure_runs": closure, "timing": timing,
+            "concentration": _concentration(smp), "contact": contact_closure(smp, Material())}
+
+
+def end_over_peak(d):
+    """Per solver of a comparison folder's curves.csv: the stress at the run's end over its peak."""
+    import csv
+    curves = {}
+    with open(d / "curves.csv") as f:
+        for row in csv.DictReader(f):
+            curves.setdefault(row["solver"], []).append(float(row["stress_pa"]))
+    return {k: v[-1] / max(v) for k, v in curves.items()}
 
 
 # the continuum's tension test at 1/s on seed 1 under refinement: (label, CLI options, element sizes)
@@ -94,9 +118,10 @@ def _compare(ctx, test, rate, seed, smp, timing, options=()):
              *options, "--out", d])
     timing[key] = time.perf_counter() - t0
     doc = ctx.read_json(d / "comparison.json")
-    q = doc["ratios_continuum_over_dem"]
-    print(f"  {test} {rate:g}/s seed {seed}: strength ratio {q['strength_pa']:.3f}, energy ratio "
-          f"{q['dissipated_j_per_m']:.3f}, rose r {doc['rose_r']}")
+    q = doc.get("ratios_continuum_over_dem")
+    print(f"  {test} {rate:g}/s seed {seed}: " + (f"strength ratio {q['strength_pa']:.3f}, energy ratio "
+          f"{q['dissipated_j_per_m']:.3f}, rose r {doc['rose_r']}" if q else
+          f"continuum strength {doc['continuum']['strength_pa'] / 1e6:.3f} MPa"))
     return d, doc
 
 
@@ -131,12 +156,12 @@ PROFILE_RATES = (1.0, 100.0)
 MODULI = ("affine", "relaxed")
 SWEEP_RATES = (0.1, 1.0, 10.0, 100.0, 1000.0)
 SWEEP_VARIANTS = tuple((c, m) for c in ("measured", "profile") for m in MODULI)
-COMPRESSION_RATES = (1.0, 100.0)      # seed 1, the affine moduli (crack closure)
+COMPRESSION_RATES = (1.0, 100.0)      # seeds 1 to 8, the affine moduli (the contact closure)
 PROFILE_COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --preset 270 --concentration "
                    "C --stiffness-model M --out DIR (tension, C profile, M affine and relaxed: R " + ", ".join(
                        f"{r:g}" for r in PROFILE_RATES) + f", seeds 1 to {PROFILE_SEEDS[-1]}; tension, seed 1: R "
-                   + ", ".join(f"{r:g}" for r in SWEEP_RATES) + ", C measured and profile; compression, seed 1, "
-                   "C profile, M affine: R " + ", ".join(f"{r:g}" for r in COMPRESSION_RATES) + ")")
+                   + ", ".join(f"{r:g}" for r in SWEEP_RATES) + ", C measured and profile; compression, C profile, "
+                   f"M affine: seeds 1 to {PROFILE_SEEDS[-1]}, R " + ", ".join(f"{r:g}" for r in COMPRESSION_RATES) + ")")
 
 
 def _profile_options(conc, moduli):
@@ -157,7 +182,7 @@ def fracture_profile(ctx):
                     profile=docs[key]["continuum"]["concentration_profile"])
     ensemble = [run(r, n, "profile", m) for n in PROFILE_SEEDS for r in PROFILE_RATES for m in MODULI]
     sweep = [run(r, 1, c, m) for r in SWEEP_RATES for c, m in SWEEP_VARIANTS]
-    compression = [run(r, 1, "profile", "affine", "compression") for r in COMPRESSION_RATES]
+    compression = [run(r, n, "profile", "affine", "compression") for n in PROFILE_SEEDS for r in COMPRESSION_RATES]
     _sweep_figure(sweep, f"{FIG}/fracture_rate_sweep.png")
     return {"ensemble": ensemble, "sweep": sweep, "compression": compression, "timing": timing}
 

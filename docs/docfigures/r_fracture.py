@@ -53,10 +53,41 @@ def fracture_compare_table(e):
                    "first peak DEM / continuum (MPa)", "ratio",
                    "first bins DEM / continuum", "rose r", "aims met"), rows)
             + f"\n\n(270 preset, seed 1; the continuum's force concentration c = {_concentration(e)}; the DEM's "
-              f"dissipation is its work balance, the continuum's its accumulated fracture energy; first peak: the "
+              f"dissipation is its work balance, the continuum's its accumulated fracture energy in tension and, "
+              f"with the contact closure, its work balance in the other tests; first peak: the "
               f"running maximum where the stress first falls 10 % below it after the first growth; spall: peak slab "
               f"stress; {len(t)} runs, {sum(t.values()):.0f} s on one "
               f"core; {provenance(e)}.)\n")
+
+
+@block("fracture_closure", "fracture_compare")
+def fracture_closure(e):
+    """Seed 1's tests that compress bonds under the two crack closures: the continuum's strength,
+    dissipation and end stress beside the DEM's."""
+    contact = {(r["test"], r["rate_per_s"]): r for r in e["values"]["runs"]}
+    rows = []
+    for r in e["values"]["closure_runs"]:
+        k = contact[(r["test"], r["rate_per_s"])]
+        d, ci, cc = k["dem"], r["continuum"], k["continuum"]
+        rows.append((r["test"], f"{r['rate_per_s']:g}",
+                     f"{_mpa(d['strength_pa'])} / {_mpa(ci['strength_pa'])} / {_mpa(cc['strength_pa'])}",
+                     f"{_ratio(ci['strength_pa'] / d['strength_pa'])} / {_ratio(cc['strength_pa'] / d['strength_pa'])}",
+                     f"{d['dissipated_j_per_m']:.3g} / {ci['dissipated_j_per_m']:.3g} / {cc['dissipated_j_per_m']:.3g}",
+                     f"{k['end_over_peak']['dem']:.2f} / {r['end_over_peak']['continuum']:.2f} / "
+                     f"{k['end_over_peak']['continuum']:.2f}"))
+    return ("\n" + table(("test", "rate (1/s)", "strength DEM / intact / contact (MPa)", "ratio intact / contact",
+                          "dissipated DEM / intact / contact (J/m)", "end stress over peak, DEM / intact / contact"),
+                         rows)
+            + "\n\n(270 preset, seed 1, one c; intact: every compressed bin at the intact bond's normal stiffness, "
+              "its dissipation the fracture release; contact: the default, its dissipation the work balance, as the "
+              f"DEM's; a run ends at 1 % strain or when the stress falls below 0.2 of the peak; {provenance(e)}.)\n")
+
+
+@block("fracture_contact", "fracture_compare")
+def fracture_contact(e):
+    c = e["values"]["contact"]
+    return (f"on the 270 sample of seed 1 phi = {c['touching_fraction']:.2f}, with k_c = {c['kn']:.3g} N/m, "
+            f"k_t = {c['kt']:.3g} N/m and mu = {c['friction']:g}")
 
 
 @block("fracture_concentration", "fracture_compare")
@@ -430,8 +461,8 @@ def fracture_sample(e):
     return f"{r['bonds']} bonds, platen to platen H = {_mm(r['height_m'])}"
 
 
-@block("readme_fracture", "fracture_compare")
-def readme_fracture(e):
+@block("readme_fracture", "fracture_compare", "fracture_profile")
+def readme_fracture(e, e_prof):
     v = e["values"]
     runs = {(r["test"], r["rate_per_s"]): r for r in v["runs"]}
     t1, t100, sp = runs[("tension", 1.0)], runs[("tension", 100.0)], runs[("spall", 200.0)]
@@ -454,8 +485,32 @@ def readme_fracture(e):
                                                   if r["rate_per_s"] == rate]) for rate in (1.0, 100.0)))
             + f"; spall at 200/s {_ratio(sp['ratios']['strength_pa'])}x and "
               f"{_ratio(sp['ratios']['dissipated_j_per_m'])}x. Strength and energy within 15 % / 25 % in "
-              f"{len(met)} of {len(runs)} (test, rate) cells; compression and the Brazilian disk are not: what carries the load "
-              f"after the bonds crack (the DEM's contacts and friction) the continuum's law does not have.")
+              f"{len(met)} of {len(runs)} (test, rate) cells on seed 1 ("
+            + ", ".join(f"{t} {r:g}/s" for t, r in met) + "). Where bonds are compressed, a severed bin carries "
+              "the DEM's frictional grain contact (the contact closure): compression at 1/s with each element row's "
+              "c, over " + _compression_seeds(e_prof, 1.0) + "; the Brazilian disk's strength "
+            + " and ".join(f"{_ratio(runs[('brazilian', r)]['ratios']['strength_pa'])}x at {r:g}/s" for r in (1.0, 100.0))
+            + " on seed 1 (the excess of its first crack's stress); over the " + _cell_seeds(e, "brazilian", 1.0)
+            + " at 1/s.")
+
+
+def _cell_seeds(e, test, rate):
+    """'N seeds, strength r +- s (within 15 % on k), energy ...' of one ensemble cell."""
+    return _ratio_summary([r for r in _ensemble_rows(e) if (r["test"], r["rate_per_s"]) == (test, rate)])
+
+
+def _compression_seeds(e_prof, rate):
+    rs = [r for r in e_prof["values"]["compression"] if r["rate_per_s"] == rate]
+    return _ratio_summary(rs)
+
+
+def _ratio_summary(rs):
+    """'N seeds strength r +- s x (within 15 % on k), energy ...' over the runs rs of one cell."""
+    q = [r["ratios"]["strength_pa"] for r in rs]
+    w = [r["ratios"]["dissipated_j_per_m"] for r in rs]
+    return (f"{len(rs)} seeds strength " + "{} +- {}".format(*map(_ratio, _mean_sd(q)))
+            + f"x (within 15 % on {sum(abs(x - 1) <= AIMS['strength'] for x in q)}), energy "
+            + "{} +- {}".format(*map(_ratio, _mean_sd(w))) + f"x (within 25 % on {sum(abs(x - 1) <= AIMS['energy'] for x in w)})")
 
 
 # --- the force concentration row by row (--concentration profile) ------------------------------
@@ -594,7 +649,7 @@ def fracture_profile_compression(e_prof, e_cmp):
     sample's one (tensile) c and under each row's c measured under the compression's own strain."""
     one = {r["rate_per_s"]: r for r in e_cmp["values"]["runs"] if r["test"] == "compression"}
     rows = []
-    for r in e_prof["values"]["compression"]:
+    for r in (x for x in e_prof["values"]["compression"] if x["seed"] == 1):
         u = one[r["rate_per_s"]]
 
         def growth(b):
@@ -605,7 +660,18 @@ def fracture_profile_compression(e_prof, e_cmp):
                      f"{max(r['profile']['c']):.2f}"))
     return ("\n" + table(("rate (1/s)", "first growth, DEM (MPa at strain)", "continuum, one c",
                           "continuum, c per row", "peak DEM / one c / c per row (MPa)", "largest row c"), rows)
-            + f"\n\n(270 preset, seed 1, the affine moduli with crack closure; {provenance(e_prof, e_cmp)}.)\n")
+            + f"\n\n(270 preset, seed 1, the affine moduli with the contact closure; {provenance(e_prof, e_cmp)}.)\n")
+
+
+@block("fracture_profile_compression_seeds", "fracture_profile")
+def fracture_profile_compression_seeds(e):
+    """The compression test with each row's c over the seeds: the ensemble's means."""
+    runs = e["values"]["compression"]
+    rows = [ensemble_summary("compression, c per row", rate, [r for r in runs if r["rate_per_s"] == rate])
+            for rate in sorted({r["rate_per_s"] for r in runs})]
+    return ("\n" + table(ENSEMBLE_HEAD, rows)
+            + f"\n\n(270 preset, seeds {min(r['seed'] for r in runs)} to {max(r['seed'] for r in runs)}, each its "
+              f"own sample and profile, the affine moduli and the contact closure; {provenance(e)}.)\n")
 
 
 @block("fracture_brazilian_first_crack", "fracture_compare", "fracture_dem")
