@@ -157,11 +157,16 @@ MODULI = ("affine", "relaxed")
 SWEEP_RATES = (0.1, 1.0, 10.0, 100.0, 1000.0)
 SWEEP_VARIANTS = tuple((c, m) for c in ("measured", "profile") for m in MODULI)
 COMPRESSION_RATES = (1.0, 100.0)      # seeds 1 to 8, the affine moduli (the contact closure)
+# the compression's rise from 1 to 100/s under seed 1's variants: no crack band, a crack speed ten times higher
+COMPRESSION_VARIANTS = (("crack band L = 2 diameters (the default)", ()), ("no crack band", ("--band-diameters", 0)),
+                        ("v_max x 10 (both solvers)", ("--v-max-fraction", 3)))
 PROFILE_COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --preset 270 --concentration "
                    "C --stiffness-model M --out DIR (tension, C profile, M affine and relaxed: R " + ", ".join(
                        f"{r:g}" for r in PROFILE_RATES) + f", seeds 1 to {PROFILE_SEEDS[-1]}; tension, seed 1: R "
                    + ", ".join(f"{r:g}" for r in SWEEP_RATES) + ", C measured and profile; compression, C profile, "
-                   f"M affine: seeds 1 to {PROFILE_SEEDS[-1]}, R " + ", ".join(f"{r:g}" for r in COMPRESSION_RATES) + ")")
+                   f"M affine: seeds 1 to {PROFILE_SEEDS[-1]}, R " + ", ".join(f"{r:g}" for r in COMPRESSION_RATES)
+                   + "; the same, seed 1, with " + " and ".join(" ".join(map(str, o)) for _, o in COMPRESSION_VARIANTS if o)
+                   + ")")
 
 
 def _profile_options(conc, moduli):
@@ -173,18 +178,21 @@ def fracture_profile(ctx):
     """Every run of PROFILE_COMMAND; the rate sweep's strength against rate as a figure."""
     timing, docs = {}, {}
 
-    def run(rate, seed, conc, moduli, test="tension"):
-        key = (test, rate, seed, conc, moduli)
+    def run(rate, seed, conc, moduli, test="tension", extra=()):
+        key = (test, rate, seed, conc, moduli, extra)
         if key not in docs:
             docs[key] = _compare(ctx, test, rate, seed, ctx.dem_sample(270, seed), timing,
-                                 _profile_options(conc, moduli))[1]
+                                 _profile_options(conc, moduli) + list(extra))[1]
         return dict(_row(test, rate, docs[key]), seed=seed, concentration_mode=conc, moduli=moduli,
                     profile=docs[key]["continuum"]["concentration_profile"])
     ensemble = [run(r, n, "profile", m) for n in PROFILE_SEEDS for r in PROFILE_RATES for m in MODULI]
     sweep = [run(r, 1, c, m) for r in SWEEP_RATES for c, m in SWEEP_VARIANTS]
     compression = [run(r, n, "profile", "affine", "compression") for n in PROFILE_SEEDS for r in COMPRESSION_RATES]
+    variants = [dict(run(r, 1, "profile", "affine", "compression", o), variant=label)
+                for label, o in COMPRESSION_VARIANTS for r in COMPRESSION_RATES]
     _sweep_figure(sweep, f"{FIG}/fracture_rate_sweep.png")
-    return {"ensemble": ensemble, "sweep": sweep, "compression": compression, "timing": timing}
+    return {"ensemble": ensemble, "sweep": sweep, "compression": compression, "compression_variants": variants,
+            "timing": timing}
 
 
 def _sweep_figure(sweep, path):

@@ -669,9 +669,40 @@ def fracture_profile_compression_seeds(e):
     runs = e["values"]["compression"]
     rows = [ensemble_summary("compression, c per row", rate, [r for r in runs if r["rate_per_s"] == rate])
             for rate in sorted({r["rate_per_s"] for r in runs})]
+    def first_peak(rate):
+        rs = [r for r in runs if r["rate_per_s"] == rate]
+        q = [r["ratios"]["first_peak_pa"] for r in rs]
+        at = [r["continuum"]["strain_at_peak"] / r["dem"]["strain_at_peak"] for r in rs]
+        return (f"{rate:g}/s " + "{} +- {}".format(*map(_ratio, _mean_sd(q)))
+                + f" (within 15 % on {sum(abs(x - 1) <= AIMS['strength'] for x in q)}; the maximum's strain over the "
+                  f"DEM's " + "{} +- {}".format(*map(_ratio, _mean_sd(at))) + ")")
     return ("\n" + table(ENSEMBLE_HEAD, rows)
-            + f"\n\n(270 preset, seeds {min(r['seed'] for r in runs)} to {max(r['seed'] for r in runs)}, each its "
+            + "\n\nThe first peak (the load where it first falls 10 % below its running maximum after the first "
+              "growth) over the DEM's: " + "; ".join(first_peak(rate) for rate in sorted({r["rate_per_s"] for r in runs}))
+            + f".\n\n(270 preset, seeds {min(r['seed'] for r in runs)} to {max(r['seed'] for r in runs)}, each its "
               f"own sample and profile, the affine moduli and the contact closure; {provenance(e)}.)\n")
+
+
+@block("fracture_compression_rate_variants", "fracture_profile")
+def fracture_compression_rate_variants(e):
+    """Seed 1's compression with each row's c at 1 and 100/s under the crack band, without it and
+    with a ten times faster crack: each solver's strength and its rise from 1 to 100/s."""
+    by = {}
+    for r in e["values"]["compression_variants"]:
+        by.setdefault(r["variant"], {})[r["rate_per_s"]] = r
+    rows = []
+    for label, runs in by.items():
+        lo, hi = runs[1.0], runs[100.0]
+        rows.append((label, f"{_mpa(lo['dem']['strength_pa'])} / {_mpa(hi['dem']['strength_pa'])}",
+                     f"{_mpa(lo['continuum']['strength_pa'])} / {_mpa(hi['continuum']['strength_pa'])}",
+                     f"{hi['dem']['strength_pa'] / lo['dem']['strength_pa']:.2f} / "
+                     f"{hi['continuum']['strength_pa'] / lo['continuum']['strength_pa']:.2f}",
+                     f"{_mpa(hi['continuum']['first_peak_pa'])}",
+                     f"{hi['dem']['strain_at_peak']:.3g} / {hi['continuum']['strain_at_peak']:.3g}"))
+    return ("\n" + table(("variant", "DEM 1 / 100/s (MPa)", "continuum 1 / 100/s (MPa)",
+                          "rise 100/s over 1/s, DEM / continuum", "continuum's first peak at 100/s (MPa)",
+                          "strain at the maximum at 100/s, DEM / continuum"), rows)
+            + f"\n\n(270 preset, seed 1, each row's c, the affine moduli and the contact closure; {provenance(e)}.)\n")
 
 
 @block("fracture_brazilian_first_crack", "fracture_compare", "fracture_dem")
