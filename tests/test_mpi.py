@@ -431,3 +431,19 @@ def test_two_ranks_keep_each_elements_force_concentration(tmp_path):
     # a rank that dropped it could not have matched the serial run above
     assert sp["damaged_elements"] == ss["damaged_elements"] > 0
     assert abs(ss["released_over_surface"] / without["released_over_surface"] - 1.0) > 0.01
+
+
+@needs_mpi
+def test_two_ranks_equal_the_serial_run_with_the_contact_closure(tmp_path):
+    """[material.contact] travels in the case's spec that every rank builds its law from: the
+    Brazilian disk under the contact closure on two ranks equals the serial run, and differs from
+    the intact closure's (a cracked compressed bond then carries k_n(beta), not k_n(0))."""
+    contact = CASES["brazilian_disk"] + ["material.contact={kn=2e8, kt=1e8, friction=0.5, touching_fraction=0.7}"]
+    serial, par, intact = tmp_path / "serial", tmp_path / "mpi", tmp_path / "intact"
+    for d, sets, ranks in ((serial, contact, None), (par, contact, 2), (intact, CASES["brazilian_disk"], None)):
+        r = _run("brazilian_disk", d, sets, ranks=ranks)
+        assert r.returncode == 0, r.stderr
+    _compare(serial, par)
+    cs, s = _history(serial)
+    _, i = _history(intact)
+    assert not np.allclose(s, i, rtol=1e-6, atol=0.0)
