@@ -19,7 +19,8 @@ the DEM has no damping):
     brazilian              the disk mesh of the DEM's diameter D, caps = the nodes within
                            (brazilian_cap + 1) mean radii of each pole (the extent of the DEM's
                            cap disks), held in x, closing at rate x D / 2 each; stress =
-                           2 P / (pi D), P the mean of the caps' forces; crack closure on
+                           2 P / (pi D), P the mean of the caps' forces; the closure of
+                           `ContinuumSettings.closure`, as in compression (and in spall)
     spall                  the block of the DEM's spall height, free top; the bottom face
                            loaded by the traction Z v(t), Z = sqrt(rho C22) of the intact law,
                            v(t) the DEM's pulse (a plane wave of particle velocity v(t); the face
@@ -29,8 +30,9 @@ the DEM has no damping):
 Readings: the same keys as the DEM's FractureResult (curve, strength, strain at peak, the
 damage rose = the law's beta per bin averaged over elements, the roses at first growth, peak,
 snapshots and end).  Dissipated energy: the continuum's accumulated `fracture` energy (the
-stiffness-drop release of the cracking elements, docs/continuum.md "Energy accounting"); the
-work balance W - (E + K - E_0 - K_0) is kept beside it.
+stiffness-drop release of the cracking elements, docs/continuum.md "Energy accounting"), the
+work balance W - (E + K - E_0 - K_0) kept beside it; with the contact closure the work balance
+(`dissipated_key`).
 """
 from dataclasses import dataclass
 from pathlib import Path
