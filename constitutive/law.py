@@ -37,7 +37,9 @@ State per element (structure of arrays, float64, C-contiguous):
     kbins  (n_el, 2 n_theta)    k_n then k_s per bin (a cache for the bin loops); `GranularLaw.bound`
                                 is the same array (the name the continuum's kernels pass it by); with
                                 a crack band (n_el, 4 n_theta): then each bin's initial crack beta_c
-                                and its normal stiffness there (`griffith.crack_band_factor`)
+                                and its normal stiffness there (`griffith.crack_band_factor`); with
+                                the contact closure a last block of n_theta: each bin's contact slip
+                                gamma_p (`contact_stress`; kept in a restart with the rest of kbins)
 """
 import math
 from dataclasses import dataclass
@@ -128,12 +130,12 @@ class ContactParams:
     `Material.contact_kn` and its ratio), friction: its Coulomb coefficient, touching_fraction:
     the fraction of the bonded pairs whose grains touch in the reference state (the others have
     a gap and carry nothing after severance).  A severed bin in compression (eps_n < 0) then
-    carries F_n = phi kn d eps_n and F_s = phi sign(gamma) min(kt d |gamma|, mu kn d |eps_n|),
-    phi the touching fraction; a severed bin in tension, nothing; a bin whose cement still holds
-    carries its bond whatever the sign, as in the DEM (a compressed crack is not closed).  The
-    tangential spring is measured from the reference state, not from the severance, and has no
-    slip memory: a monotonic-loading closure (a frictional contact's stick-slip history would
-    need a state per bin)."""
+    carries F_n = phi kn d eps_n (phi the touching fraction) and the Coulomb friction of a tangential spring,
+    F_s = phi kt d (gamma - gamma_p) capped at mu phi kn d |eps_n|, gamma_p the slip (a state per bin,
+    `contact_stress`); a severed bin in tension, nothing; a bin whose cement still holds carries
+    its bond whatever the sign, as in the DEM (a compressed crack is not closed).  The tangential
+    spring starts when the contact forms (at severance, or when an opened contact closes again),
+    as the DEM's does."""
     kn: float
     kt: float
     friction: float
@@ -290,10 +292,16 @@ def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
 
 @njit(cache=True)
 def contact_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
-    """The bin sum of CLOSURE_CONTACT (`ContactParams`): a bin whose cement holds (beta < alpha)
-    carries its bond, k_n eps_n and k_s gamma per unit d, in tension and compression alike; a
-    severed bin in compression the contact, phi k_c eps_n and the Coulomb-capped
-    sign(gamma) min(phi k_t |gamma|, mu phi k_c |eps_n|) (P_KC, P_KT hold phi k_c, phi k_t)."""
+    """The bin sum of CLOSURE_CONTACT (`ContactParams`), and the step's update of each bin's
+    contact slip gamma_p (kbins' last block): a bin whose cement holds (beta < alpha) carries its
+    bond, k_n eps_n and k_s gamma per unit d, in tension and compression alike; a severed bin in
+    compression the contact, phi k_c eps_n and the Coulomb friction of a tangential spring
+    phi k_t (gamma - gamma_p) capped at mu phi k_c |eps_n|, the cap moving gamma_p (a return
+    mapping: the slip that keeps the force on the cap); a severed bin in tension nothing.
+    gamma_p follows gamma while the cement holds or the contact is open, so that a contact that
+    forms at severance or on closing starts with no tangential force, as the DEM's does (its
+    tangential spring is created with the contact).  P_KC, P_KT hold phi k_c, phi k_t.  The
+    update is idempotent at a given strain (a second call at it changes nothing)."""
     n = cs.shape[0]
     scale = params[P_NB] * params[P_D] * params[P_D]
     alpha, kc, kt, mu = params[P_ALPHA], params[P_KC], params[P_KT], params[P_MU]
@@ -301,19 +309,25 @@ def contact_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
     S22 = 0.0
     S12 = 0.0
     row = kbins[e]
+    at = row.shape[0] - n           # the slip block
     for k in range(n):
         cc, ss, cs_, h, en, gam = bin_strain(cs[k], sn[k], E11, E22, G12)
         if beta[e, k] < alpha:
             fn = w[k] * row[k] * en
             fs = w[k] * row[n + k] * gam
+            row[at + k] = gam
         elif en < 0.0:
             fn = w[k] * kc * en
             cap = -mu * kc * en
-            ft = kt * abs(gam)
-            fs = w[k] * math.copysign(ft if ft < cap else cap, gam)
+            ft = kt * (gam - row[at + k])
+            if abs(ft) > cap:
+                ft = math.copysign(cap, ft)
+                row[at + k] = gam - ft / kt
+            fs = w[k] * ft
         else:
             fn = 0.0
             fs = 0.0
+            row[at + k] = gam
         S11 += fn * cc - fs * cs_
         S22 += fn * ss + fs * cs_
         S12 += fn * cs_ + fs * h
@@ -554,7 +568,9 @@ class GranularLaw:
         self.params = p
         self.voigt = np.zeros((beta.shape[0], N_VOIGT))
         self.voigt[:, V_CONC] = p[P_CONC]
-        self.kbins = np.zeros((beta.shape[0], 2 * n_theta))
+        # with the contact closure a last block of n_theta columns: each bin's contact slip (`contact_stress`)
+        self.contact = contact
+        self.kbins = np.zeros((beta.shape[0], (2 if contact is None else 3) * n_theta))
         self.bound = self.kbins
         _refresh_all(self.beta, self.voigt, self.kbins, self.params, self.cos, self.sin, self.weights)
         intact = np.zeros((1, n_theta))
@@ -595,7 +611,9 @@ class GranularLaw:
             raise ValueError(f"the crack-band ratios L / h_e must be {self.n_elements} positive numbers")
         n = self.n_theta
         self.voigt[:, V_TFAC] = np.maximum(ratio, 1.0)
-        self.kbins = np.ascontiguousarray(np.concatenate([self.kbins[:, :2 * n], self.beta, self.kbins[:, :n]], axis=1))
+        slip = self.kbins[:, 2 * n:] if self.contact is not None else self.kbins[:, :0]   # the contact's last block
+        self.kbins = np.ascontiguousarray(np.concatenate([self.kbins[:, :2 * n], self.beta, self.kbins[:, :n], slip],
+                                                         axis=1))
         self.bound = self.kbins
         return int(np.count_nonzero(ratio < 1.0))
 

@@ -119,3 +119,41 @@ def test_a_contact_stiffer_than_the_bond_is_refused_by_the_cli(tmp_path):
                        capture_output=True, text=True, timeout=300)
     assert p.returncode == 2 and "Traceback" not in p.stderr, p.stderr
     assert "case.toml: [material] contact:" in p.stderr and "must not exceed the intact bond" in p.stderr
+
+
+def _bin_strain_voigt(theta, en, gam):
+    """The Voigt strain (E11, E22, G12) whose normal strain along tau = (cos, sin) theta is en and
+    whose shear n.E.tau (n = (-sin, cos)) is gam: E = en tau tau + gam (n tau + tau n)."""
+    t = np.array([np.cos(theta), np.sin(theta)])
+    n = np.array([-t[1], t[0]])
+    E = en * np.outer(t, t) + gam * (np.outer(n, t) + np.outer(t, n))
+    return E[0, 0], E[1, 1], 2.0 * E[0, 1]
+
+
+def test_the_contact_remembers_its_slip_and_forgets_it_when_it_opens():
+    """One severed bin (all the fabric's weight in it): sheared past the Coulomb cap it slips, so a
+    smaller shear at the same compression unloads the tangential spring from the cap (F_s = cap -
+    k_t d delta, where a memoryless cap would stay at the cap); opened in tension it carries
+    nothing and forgets its slip, and closed again its tangential force starts from zero."""
+    from dataclasses import replace as _replace
+    k0, kc, kt, mu, phi = 9, 2.0e9, 1.0e9, 0.5, 1.0
+    fab = _replace(FAB, weights=tuple(1.0 if k == k0 else 0.0 for k in range(36)))
+    gl = law.GranularLaw(fab, 1, np.full((1, 36), FAB.alpha), crack_closure=True,
+                         contact=law.ContactParams(kc, kt, mu, phi))
+    theta = gl.theta[k0]
+    t, nrm = np.array([np.cos(theta), np.sin(theta)]), np.array([-np.sin(theta), np.cos(theta)])
+    scale = FAB.bond_density * FAB.centre_distance ** 2
+
+    def forces(en, gam):
+        S = _stress(gl, _bin_strain_voigt(theta, en, gam)) / scale
+        M = np.array([[S[0], S[2]], [S[2], S[1]]])
+        return t @ M @ t, 2.0 * nrm @ M @ t          # F_n and F_s per unit d (n.S.tau = F_s / 2)
+    en = -1e-4
+    cap = mu * kc * abs(en)
+    fn, fs = forces(en, 4e-4)                         # kt gam = 4 cap: slips
+    assert fn == pytest.approx(kc * en, rel=1e-12) and fs == pytest.approx(cap, rel=1e-12)
+    delta = 0.5 * cap / kt
+    assert forces(en, 4e-4 - delta)[1] == pytest.approx(cap - kt * delta, rel=1e-12)
+    assert forces(en, 4e-4 - delta)[1] == pytest.approx(cap - kt * delta, rel=1e-12)   # idempotent
+    assert forces(-en, 1e-4) == pytest.approx((0.0, 0.0), abs=1e-9 * cap)         # open: nothing
+    assert forces(en, 1e-4 + 0.1 * cap / kt)[1] == pytest.approx(0.1 * cap, rel=1e-10)
