@@ -621,6 +621,28 @@ def fracture_rate_sweep(e):
             + f"(270 preset, seed 1; {provenance(e)}.)\n")
 
 
+@block("fracture_rate_sweep_growth", "fracture_profile")
+def fracture_rate_sweep_growth(e):
+    """Seed 1's rate sweep, each row's c and the relaxed moduli: where and when each solver first
+    grows a crack and peaks, and where its band forms."""
+    rows = []
+    for r in sorted((r for r in e["values"]["sweep"] if (r["concentration_mode"], r["moduli"]) == ("profile", "relaxed")),
+                    key=lambda r: r["rate_per_s"]):
+        d, c = r["dem"], r["continuum"]
+        rows.append((f"{r['rate_per_s']:g}",
+                     f"{_mpa(d['first_growth_stress_pa'])} at {d['first_growth_strain']:.3g} / "
+                     f"{_mpa(c['first_growth_stress_pa'])} at {c['first_growth_strain']:.3g}",
+                     f"{d['strain_at_peak'] / d['first_growth_strain']:.2f} / "
+                     f"{c['strain_at_peak'] / c['first_growth_strain']:.2f}",
+                     f"{_mpa(d['strength_pa'])} / {_mpa(c['strength_pa'])}",
+                     f"{d['band_height_m'] * 1e3:.1f} / {c['band_height_m'] * 1e3:.1f}"))
+    return ("\n" + table(("rate (1/s)", "first growth DEM / continuum (MPa at strain)",
+                          "strain at peak over first growth's, DEM / continuum", "peak DEM / continuum (MPa)",
+                          "band height DEM / continuum (mm)"), rows)
+            + f"\n\n(270 preset, seed 1, each row's c and the relaxed moduli; band height above the sample's "
+              f"lowest disk centre, the pulled top at the platen-to-platen H of section 2; {provenance(e)}.)\n")
+
+
 @block("readme_fracture_profile", "fracture_profile", "fracture_compare")
 def readme_fracture_profile(e_prof, e_cmp):
     cells = _profile_cells(e_prof, e_cmp)
