@@ -611,7 +611,7 @@ class GranularLaw:
             raise ValueError(f"the crack-band ratios L / h_e must be {self.n_elements} positive numbers")
         n = self.n_theta
         self.voigt[:, V_TFAC] = np.maximum(ratio, 1.0)
-        slip = self.kbins[:, 2 * n:] if self.contact is not None else self.kbins[:, :0]   # the contact's last block
+        slip = self.kbins[:, -n:] if self.contact is not None else self.kbins[:, :0]   # the contact's last block
         self.kbins = np.ascontiguousarray(np.concatenate([self.kbins[:, :2 * n], self.beta, self.kbins[:, :n], slip],
                                                          axis=1))
         self.bound = self.kbins
