@@ -112,6 +112,16 @@ def _ensemble_rows(e):
     return rows + v.get("seed_runs", [])
 
 
+def _pm(xs):
+    """'mean +- sd' of ratios xs, two decimals."""
+    return "{} +- {}".format(*map(_ratio, _mean_sd(xs)))
+
+
+def _within(xs, aim):
+    """How many ratios xs lie within the aim's tolerance of 1 (AIMS['strength'] or AIMS['energy'])."""
+    return sum(abs(x - 1) <= AIMS[aim] for x in xs)
+
+
 def _mean_sd(xs):
     import statistics
     xs = [x for x in xs if x is not None]
@@ -477,10 +487,10 @@ def readme_fracture(e, e_prof):
             f"against {t1['dem']['dissipated_j_per_m']:.3g} J/m ({_ratio(t1['ratios']['dissipated_j_per_m'])}x); "
             f"at 100/s {_ratio(t100['ratios']['strength_pa'])}x and {_ratio(t100['ratios']['dissipated_j_per_m'])}x; "
             f"the 1/s strength ratio over {len(seeds)} seeded samples "
-            + "{} +- {}".format(*map(_ratio, _mean_sd(seeds))) + f" ({_ratio(min(seeds))} to {_ratio(max(seeds))})"
+            + _pm(seeds) + f" ({_ratio(min(seeds))} to {_ratio(max(seeds))})"
             + "; with the sample's relaxed moduli instead "
-            + "; ".join(f"{rate:g}/s " + "{} +- {}".format(*map(_ratio, _mean_sd(rel))) + f" (within 15 % on "
-                        f"{sum(abs(x - 1) <= AIMS['strength'] for x in rel)} of {len(rel)})"
+            + "; ".join(f"{rate:g}/s " + _pm(rel) + f" (within 15 % on "
+                        f"{_within(rel, 'strength')} of {len(rel)})"
                         for rate, rel in ((rate, [r["ratios"]["strength_pa"] for r in v["relaxed_runs"]
                                                   if r["rate_per_s"] == rate]) for rate in (1.0, 100.0)))
             + f"; spall at 200/s {_ratio(sp['ratios']['strength_pa'])}x and "
@@ -508,9 +518,9 @@ def _ratio_summary(rs):
     """'N seeds strength r +- s x (within 15 % on k), energy ...' over the runs rs of one cell."""
     q = [r["ratios"]["strength_pa"] for r in rs]
     w = [r["ratios"]["dissipated_j_per_m"] for r in rs]
-    return (f"{len(rs)} seeds strength " + "{} +- {}".format(*map(_ratio, _mean_sd(q)))
-            + f"x (within 15 % on {sum(abs(x - 1) <= AIMS['strength'] for x in q)}), energy "
-            + "{} +- {}".format(*map(_ratio, _mean_sd(w))) + f"x (within 25 % on {sum(abs(x - 1) <= AIMS['energy'] for x in w)})")
+    return (f"{len(rs)} seeds strength " + _pm(q)
+            + f"x (within 15 % on {_within(q, 'strength')}), energy "
+            + _pm(w) + f"x (within 25 % on {_within(w, 'energy')})")
 
 
 # --- the force concentration row by row (--concentration profile) ------------------------------
@@ -651,8 +661,8 @@ def readme_fracture_profile(e_prof, e_cmp):
     parts = []
     for rate in rates:
         q = [r["ratios"]["strength_pa"] for r in cells[(rate, label)]]
-        parts.append(f"{rate:g}/s " + "{} +- {}".format(*map(_ratio, _mean_sd(q)))
-                     + f" (within 15 % on {sum(abs(x - 1) <= AIMS['strength'] for x in q)} of {len(q)})")
+        parts.append(f"{rate:g}/s " + _pm(q)
+                     + f" (within 15 % on {_within(q, 'strength')} of {len(q)})")
 
     def rise(lab, side):
         s = {(rate, r["seed"]): r[side]["strength_pa"] for rate in rates for r in cells[(rate, lab)]}
@@ -695,9 +705,9 @@ def fracture_profile_compression_seeds(e):
         rs = [r for r in runs if r["rate_per_s"] == rate]
         q = [r["ratios"]["first_peak_pa"] for r in rs]
         at = [r["continuum"]["strain_at_peak"] / r["dem"]["strain_at_peak"] for r in rs]
-        return (f"{rate:g}/s " + "{} +- {}".format(*map(_ratio, _mean_sd(q)))
-                + f" (within 15 % on {sum(abs(x - 1) <= AIMS['strength'] for x in q)}; the maximum's strain over the "
-                  f"DEM's " + "{} +- {}".format(*map(_ratio, _mean_sd(at))) + ")")
+        return (f"{rate:g}/s " + _pm(q)
+                + f" (within 15 % on {_within(q, 'strength')}; the maximum's strain over the "
+                  f"DEM's " + _pm(at) + ")")
     return ("\n" + table(ENSEMBLE_HEAD, rows)
             + "\n\nThe first peak (the load where it first falls 10 % below its running maximum after the first "
               "growth) over the DEM's: " + "; ".join(first_peak(rate) for rate in sorted({r["rate_per_s"] for r in runs}))
