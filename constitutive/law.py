@@ -291,7 +291,7 @@ def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
 
 
 @njit(cache=True)
-def contact_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
+def contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     """The bin sum of CLOSURE_CONTACT (`ContactParams`), and the step's update of each bin's
     contact slip gamma_p (kbins' last block): a bin whose cement holds (beta < alpha) carries its
     bond, k_n eps_n and k_s gamma per unit d, in tension and compression alike; a severed bin in
@@ -301,10 +301,16 @@ def contact_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
     gamma_p follows gamma while the cement holds or the contact is open, so that a contact that
     forms at severance or on closing starts with no tangential force, as the DEM's does (its
     tangential spring is created with the contact).  P_KC, P_KT hold phi k_c, phi k_t.  The
-    update is idempotent at a given strain (a second call at it changes nothing)."""
+    update is idempotent at a given strain (a second call at it changes nothing).
+
+    With relaxed moduli (P_MODULI) the cemented bins' bonds carry the element's cached relaxed
+    moduli instead, voigt_stress (a severed bin's bond stiffness is zero in them as in the bin
+    sum), and the contacts of the severed bins are added as their affine bin sum: a stated
+    choice, the tensors having no contact stiffness (an upper bound, as Eq. 8 is of the bonds)."""
     n = cs.shape[0]
     scale = params[P_NB] * params[P_D] * params[P_D]
     alpha, kc, kt, mu = params[P_ALPHA], params[P_KC], params[P_KT], params[P_MU]
+    bonds = 0.0 if params[P_MODULI] > 0.5 else 1.0     # relaxed: the bonds' stress is the moduli's, below
     S11 = 0.0
     S22 = 0.0
     S12 = 0.0
@@ -313,8 +319,8 @@ def contact_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
     for k in range(n):
         cc, ss, cs_, h, en, gam = bin_strain(cs[k], sn[k], E11, E22, G12)
         if beta[e, k] < alpha:
-            fn = w[k] * row[k] * en
-            fs = w[k] * row[n + k] * gam
+            fn = bonds * w[k] * row[k] * en
+            fs = bonds * w[k] * row[n + k] * gam
             row[at + k] = gam
         elif en < 0.0:
             fn = w[k] * kc * en
@@ -331,7 +337,10 @@ def contact_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
         S11 += fn * cc - fs * cs_
         S22 += fn * ss + fs * cs_
         S12 += fn * cs_ + fs * h
-    return scale * S11, scale * S22, scale * S12
+    if bonds > 0.5:
+        return scale * S11, scale * S22, scale * S12
+    B11, B22, B12 = voigt_stress(voigt, e, E11, E22, G12)
+    return B11 + scale * S11, B22 + scale * S22, B12 + scale * S12
 
 
 @njit(cache=True, error_model="numpy")
@@ -469,7 +478,7 @@ def contact_stress_bins(e, E11, E22, G12, D11, D22, DG12, dt, beta, voigt, kbins
         if changed:
             refresh_moduli(e, beta, voigt, kbins, params, cs, sn, w)
             released = before - strain_energy(voigt, e, E11, E22, G12)
-    S11, S22, S12 = contact_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w)
+    S11, S22, S12 = contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w)
     return S11, S22, S12, released, surface
 
 
@@ -527,7 +536,7 @@ class GranularLaw:
         if n_theta < 4:
             raise ValueError(f"n_theta must be >= 4, got {n_theta}")
         if relaxed is not None:
-            check_relaxed(relaxed, fabric, n_theta, crack_closure)
+            check_relaxed(relaxed, fabric, n_theta, crack_closure and contact is None)
         self.relaxed = relaxed
         self.fabric, self.n_theta, self.griffith = fabric, n_theta, griffith
         centres = bin_centres(n_theta)
@@ -578,10 +587,18 @@ class GranularLaw:
         v1[0, V_CONC] = p[P_CONC]
         refresh_element(0, intact, v1, b1, self.params, self.cos, self.sin, self.weights)
         self.voigt_max = _voigt_matrix(v1[0])
-        # every moduli the law can reach lie below one of these (damage only softens each tangent)
-        self.intact_tangents = (self.voigt_max[None] if relaxed is None else
-                                np.array([nonaffine_moduli(T, relaxed.relative_stiffness(intact[0]))
-                                          for T in relaxed.tensors]))
+        # every moduli the law can reach lie below one of these (damage only softens each tangent);
+        # with relaxed moduli and the contact closure the affine intact moduli too, which bound
+        # the relaxed bonds of cemented bins plus the affine contacts of severed ones
+        # (`contact_stress`: a contact is no stiffer than its bin's intact bond, `check_contact`)
+        tangents = [self.voigt_max] if relaxed is None else [nonaffine_moduli(T, relaxed.relative_stiffness(intact[0]))
+                                                             for T in relaxed.tensors]
+        if relaxed is not None and contact is not None:
+            affine = self.params.copy()
+            affine[P_MODULI] = MODULI_AFFINE
+            refresh_element(0, intact, v1, b1, affine, self.cos, self.sin, self.weights)
+            tangents.append(_voigt_matrix(v1[0]))
+        self.intact_tangents = np.array(tangents)
 
     @property
     def n_elements(self):
@@ -631,9 +648,11 @@ def check_contact(contact: ContactParams, crack_closure, kn0, ks0):
                          "time step assumes it; k_s is 0 without bond shear)")
 
 
-def check_relaxed(relaxed: NonAffineTensors, fabric: BondFabric, n_theta, crack_closure):
+def check_relaxed(relaxed: NonAffineTensors, fabric: BondFabric, n_theta, intact_closure):
     """ValueError unless the relaxed tensors fit the law: the law's bins, alpha and stiffness
-    model, and no crack closure (its stress is the affine bin sum, which the tensors do not have)."""
+    model, and not the intact closure (a compressed bin at k_n(0) is a bin-by-bin stiffness, which
+    the tensors do not split into; the contact closure leaves the bonds' moduli alone and adds
+    the contacts of severed bins, `contact_stress`)."""
     if relaxed.n_bins != n_theta:
         raise ValueError(f"the relaxed tensors have {relaxed.n_bins} bins, n_theta is {n_theta}")
     if not math.isclose(relaxed.alpha, fabric.alpha, rel_tol=1e-12):
@@ -641,9 +660,10 @@ def check_relaxed(relaxed: NonAffineTensors, fabric: BondFabric, n_theta, crack_
     if relaxed.stiffness != fabric.stiffness:
         raise ValueError(f"the relaxed tensors have stiffness = {relaxed.stiffness!r}, the material "
                          f"stiffness = {fabric.stiffness!r}")
-    if crack_closure:
-        raise ValueError("crack_closure cannot be combined with relaxed moduli: the closure stress is the affine "
-                         "bin sum (Eq. 8 per bin), which relaxed tensors do not split into bins")
+    if intact_closure:
+        raise ValueError("the intact crack closure cannot be combined with relaxed moduli: its stress is the affine "
+                         "bin sum (Eq. 8 per bin), which relaxed tensors do not split into bins; the contact "
+                         "closure (a ContactParams) can")
 
 
 def _voigt_matrix(v):

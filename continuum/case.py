@@ -183,7 +183,7 @@ SCHEMA = {
                      "contact closure (see [material.contact]; docs/model.md section 6)"),
         "stiffness_model": K(str, "affine", "granular: the moduli: affine (Eq. 8's bin sum, every bond follows the "
                              "mean strain) | relaxed (a DEM sample's relaxed strain-concentration tensors, "
-                             "relaxed_tensors; not with crack_closure)", choices=("affine", "relaxed")),
+                             "relaxed_tensors; with crack_closure only under the contact closure)", choices=("affine", "relaxed")),
         "relaxed_tensors": K(str, None, "granular, stiffness_model = \"relaxed\" only (and then required): the "
                              "tensor file (nonaffine_tensors_*.npz of python -m dem_validation.longwave or "
                              "python -m dem_validation.case_tensors; path relative to the case directory and inside "
@@ -663,9 +663,10 @@ def _check_relaxed(mat, file, base_dir):
     if not name:
         raise CaseError(f"{file}: [material] key 'relaxed_tensors': required with stiffness_model = \"relaxed\" "
                         "(a tensor file inside the case folder)")
-    if mat["crack_closure"]:
-        raise CaseError(f"{file}: [material] key 'crack_closure': expected false with stiffness_model = \"relaxed\" "
-                        "(the closure stress is Eq. 8's affine bin sum, which relaxed tensors do not split into bins)")
+    if mat["crack_closure"] and mat.get("contact") is None:
+        raise CaseError(f"{file}: [material] key 'crack_closure': with stiffness_model = \"relaxed\" expected false "
+                        "or the contact closure ([material.contact]): the intact closure's stress is Eq. 8's affine "
+                        "bin sum, which relaxed tensors do not split into bins")
     t = relaxed_tensors(mat, file, base_dir)
     where = f"{file}: [material] key 'relaxed_tensors': {name!r}"
     if t.n_bins != mat["n_theta"]:

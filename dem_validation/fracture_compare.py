@@ -162,7 +162,7 @@ def build_compare_parser():
                          "grain diameters ([material.griffith] nonlocal_radius; 1: half the DEM's tensile band)")
     ap.add_argument("--stiffness-model", choices=("affine", "relaxed"), default="affine",
                     help="the continuum's moduli: affine (the kinematic constraint, the default) or relaxed (the "
-                         "sample's own non-affine tangents by statics, written to DIR/relaxed_tensors.npz; tension only)")
+                         "sample's own non-affine tangents by statics, written to DIR/relaxed_tensors.npz; not with --closure intact)")
     ap.add_argument("--concentration", choices=("measured", "none", "profile"), default="measured",
                     help="the continuum's Eq. 2 on the sample's force concentration from its statics (measured, the "
                          "default), on the mean-field bond force (none), or, tension and compression only, on each "
@@ -190,9 +190,10 @@ def main(argv=None):
         if cs.concentration_profile and args.test not in ("tension", "compression"):
             raise DEMInputError(f"fracture: --concentration profile: slab by slab along the load of a uniaxial test; "
                                 f"tension or compression, not {args.test}")
-        if args.stiffness_model == "relaxed" and args.test != "tension":
-            raise DEMInputError(f"fracture: --stiffness-model relaxed: the {args.test} test uses crack closure, which "
-                                "the relaxed moduli cannot take; tension only")
+        if args.stiffness_model == "relaxed" and args.test != "tension" and args.closure == "intact":
+            raise DEMInputError(f"fracture: --stiffness-model relaxed: the {args.test} test's intact crack closure "
+                                "(--closure intact) is the affine bin sum, which the relaxed moduli cannot take; the "
+                                "contact closure (the default) can")
         out, smp, material, settings = prepare_run(args, argv, f"out/fracture_{args.test}")
         if args.stiffness_model == "relaxed" and "continuum" in args.solvers:
             path = measure_relaxed_tensors(smp, material, settings.beta0, out / "relaxed_tensors.npz")

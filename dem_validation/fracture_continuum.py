@@ -120,9 +120,9 @@ def granular_material(smp: Sample, material: Material, rho, beta0, cs: Continuum
         griffith["nonlocal_radius"] = cs.nonlocal_radius(smp)
     moduli = {}
     if cs.relaxed_tensors is not None:
-        if closure:
-            raise DEMInputError("continuum settings: relaxed moduli (--stiffness-model relaxed) cannot take crack "
-                                "closure, which the compression, Brazilian and spall tests use: tension only")
+        if closure and cs.closure != "contact":
+            raise DEMInputError("continuum settings: relaxed moduli (--stiffness-model relaxed) cannot take the intact "
+                                "crack closure (--closure intact); the contact closure, the default, they can")
         moduli = {"stiffness_model": "relaxed", "relaxed_tensors": Path(cs.relaxed_tensors).name}
     if closure and cs.closure == "contact":
         moduli["contact"] = contact_closure(smp, material)

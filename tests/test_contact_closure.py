@@ -22,7 +22,7 @@ def _law(beta, contact, n_theta=36):
 
 
 def _stress(gl, E):
-    return np.array(law.contact_stress(0, E[0], E[1], E[2], gl.beta, gl.kbins, gl.params, gl.cos, gl.sin,
+    return np.array(law.contact_stress(0, E[0], E[1], E[2], gl.beta, gl.voigt, gl.kbins, gl.params, gl.cos, gl.sin,
                                        gl.weights))
 
 

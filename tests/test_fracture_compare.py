@@ -135,9 +135,11 @@ def test_first_peak_is_the_load_at_the_first_drop_after_growth():
 
 
 def _initial_slope(res):
-    """The stress-strain slope over the first half of the rise to the peak (a least-squares line)."""
-    m = (res.strain > 0.1 * res.strain_at_peak) & (res.strain < 0.5 * res.strain_at_peak)
-    return float(np.polyfit(res.strain[m], res.stress[m], 1)[0])
+    """The stress-strain slope over the first half of the rise to the peak (a least-squares line;
+    compression's strains are negative, its stresses positive: the slope of |strain|)."""
+    e, ep = np.abs(res.strain), abs(res.strain_at_peak)
+    m = (e > 0.1 * ep) & (e < 0.5 * ep)
+    return float(np.polyfit(e[m], res.stress[m], 1)[0])
 
 
 def test_relaxed_moduli_soften_the_continuum_at_the_same_first_crack_strain(smp, continuum_tension, tmp_path):
@@ -158,9 +160,10 @@ def test_relaxed_moduli_soften_the_continuum_at_the_same_first_crack_strain(smp,
     assert relaxed.strength_pa / affine.strength_pa == pytest.approx(s_rel / s_aff, rel=0.05)
 
 
-def test_relaxed_moduli_are_refused_where_crack_closure_is_on(tmp_path, capsys):
-    assert main(["--test", "compression", "--stiffness-model", "relaxed", "--out", str(tmp_path / "o")]) == 2
-    assert "cannot take; tension only" in capsys.readouterr().err
+def test_relaxed_moduli_are_refused_with_the_intact_closure(tmp_path, capsys):
+    assert main(["--test", "compression", "--stiffness-model", "relaxed", "--closure", "intact",
+                 "--out", str(tmp_path / "o")]) == 2
+    assert "relaxed moduli cannot take" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
 
@@ -229,3 +232,30 @@ def test_contact_closure_softens_compression_where_the_intact_closure_does_not(s
     assert contact.energies["fracture"] > 0.0 and contact.energies["dissipated_balance"] > 0.0
     with pytest.raises(Exception, match="'closure' must be one of contact, intact"):
         _replace(ContinuumSettings(), closure="glued").check()
+
+
+def test_relaxed_moduli_with_the_contact_closure_soften_compression_by_the_tensors_ratio(smp, tmp_path):
+    """Compression under the contact closure with the sample's relaxed tangents: before the first
+    crack the block is under uniaxial strain, so its slope is C22; relaxed over affine it is the
+    tensor file's C22 over Eq. 8's at beta0 (within 1 %; 0.2 % measured); the stress still peaks
+    and softens, and the released energy is the relaxed bonds' (below the affine run's)."""
+    from constitutive import law
+    from constitutive.nonaffine import load_tensors
+    from continuum.materials import granular_from_spec
+    from dem_validation.fracture_continuum import ContinuumSettings, measure_relaxed_tensors
+    from dem_validation.sample import continuum_material
+    st = FractureSettings(rate=100.0)
+    path = measure_relaxed_tensors(smp, MAT, st.beta0, tmp_path / "relaxed_tensors.npz")
+    affine = continuum_uniaxial(smp, MAT, "compression", st, ContinuumSettings())
+    relaxed = continuum_uniaxial(smp, MAT, "compression", st, ContinuumSettings(relaxed_tensors=str(path)))
+    t = load_tensors(path)
+    beta0 = np.full(t.n_bins, st.beta0)
+    c22_rel = t.moduli(beta0)[1, 1]
+    spec = continuum_material(smp, MAT, 2000.0, t.n_bins)
+    c22_aff = law.voigt_array(granular_from_spec(spec, 1, beta0[None]))[0, 1, 1]       # Eq. 8's bin sum
+    assert c22_rel < 0.97 * c22_aff
+    assert _initial_slope(relaxed) / _initial_slope(affine) == pytest.approx(c22_rel / c22_aff, rel=0.01)
+    after = relaxed.stress[np.argmax(relaxed.stress):]
+    assert after.min() < 0.8 * relaxed.strength_pa
+    assert relaxed.strength_pa < affine.strength_pa
+    assert 0.0 < relaxed.energies["fracture"] < affine.energies["fracture"]

@@ -206,7 +206,8 @@ def case_dir(tmp_path):
     (['material.relaxed_tensors="other.npz"'], r"key 'relaxed_tensors': .*other\.npz: key\(s\) .* missing"),
     (['material.stiffness_model="affine"'], r"key 'relaxed_tensors': given with stiffness_model = 'affine'; "
                                             r"expected it only with stiffness_model = \"relaxed\""),
-    (["material.crack_closure=true"], r"key 'crack_closure': expected false with stiffness_model = \"relaxed\""),
+    (["material.crack_closure=true"], r"key 'crack_closure': with stiffness_model = \"relaxed\" expected false or the "
+                                       r"contact closure"),
     (['material.stiffness_model="relaxd"'], r"key 'stiffness_model': expected one of \['affine', 'relaxed'\]"),
 ])
 def test_bad_relaxed_input_is_refused_naming_the_key(case_dir, overrides, match):
