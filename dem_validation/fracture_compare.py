@@ -78,6 +78,30 @@ def rose_correlation(a, b):
     return float(x @ y) / den if den > 0 else None
 
 
+def ensemble_rose_agreement(dem, continuum):
+    """The damage roses of one (test, rate) cell over seeded samples, dem and continuum
+    (n_seeds, n_bins) each, compared as ensembles: {mean_r: `rose_correlation` of the two
+    seed-mean roses; dem_pairwise_r: the mean r between two DEM samples' roses, over all pairs (a
+    second DEM sample, compared with the first, gets about this: the reach of a one-sample
+    comparison); dem_reliability: the split-half reliability of the DEM's seed-mean rose, the r
+    of the first and second halves' means h made whole by Spearman-Brown, 2 h / (1 + h); about
+    S / (S + N / n) for a rose of variance S over the bins read with noise of variance N in each
+    of n samples; a noiseless model rose correlates with the DEM's mean at about its square root,
+    `mean_r_ceiling`}."""
+    dem, continuum = np.asarray(dem, float), np.asarray(continuum, float)
+    n = dem.shape[0]
+    if n < 4 or continuum.shape != dem.shape:
+        raise ValueError(f"ensemble roses: need the same >= 4 seeds in both solvers, got {dem.shape} and "
+                         f"{continuum.shape}")
+    pairs = [rose_correlation(dem[i], dem[j]) for i in range(n) for j in range(i + 1, n)]
+    pairs = [r for r in pairs if r is not None]
+    h = rose_correlation(dem[: n // 2].mean(0), dem[n // 2:].mean(0))
+    rel = None if h is None or h <= -1.0 else 2.0 * h / (1.0 + h)
+    return {"n_seeds": n, "mean_r": rose_correlation(dem.mean(0), continuum.mean(0)),
+            "dem_pairwise_r": float(np.mean(pairs)) if pairs else None, "dem_reliability": rel,
+            "mean_r_ceiling": math.sqrt(rel) if rel is not None and rel > 0 else None}
+
+
 def first_growth_bins(res):
     """The bins grown at the first growth (indices), or [] if nothing grew."""
     first = next((r for r in res.roses if r["label"] == "first growth"), None)

@@ -37,6 +37,31 @@ def test_rose_correlation_of_analytic_pairs():
     assert rose_correlation(a, np.ones(N_BINS)) is None
 
 
+def test_ensemble_rose_agreement_of_a_noisy_rose_is_its_reliability():
+    """Roses read with noise: n samples of a rose of variance S over the bins plus independent
+    noise of variance N (seeded).  Two samples correlate at S / (S + N); the seed-mean rose's
+    split-half reliability is S / (S + N / n); a noiseless model correlates with the mean at its
+    square root; a flat-noise model at about 0.  (Many bins, so that each estimate is tight.)"""
+    from dem_validation.fracture_compare import ensemble_rose_agreement
+    rng = np.random.default_rng(7)
+    n, bins = 16, 4000
+    th = np.linspace(-np.pi / 2, np.pi / 2, bins, endpoint=False)
+    signal = np.cos(2 * th)                               # variance S = 1/2
+    S, N = 0.5, 1.0
+    dem = signal + rng.normal(0.0, np.sqrt(N), (n, bins))
+    perfect = ensemble_rose_agreement(dem, np.tile(signal, (n, 1)))
+    assert perfect["dem_pairwise_r"] == pytest.approx(S / (S + N), abs=0.02)
+    assert perfect["dem_reliability"] == pytest.approx(S / (S + N / n), abs=0.02)
+    assert perfect["mean_r"] == pytest.approx(np.sqrt(S / (S + N / n)), abs=0.02)
+    assert perfect["mean_r_ceiling"] == pytest.approx(perfect["mean_r"], abs=0.02)
+    unrelated = ensemble_rose_agreement(dem, rng.normal(0.0, 1.0, (n, bins)))
+    assert abs(unrelated["mean_r"]) < 0.05
+    clean = ensemble_rose_agreement(np.tile(signal, (n, 1)) * np.arange(1, n + 1)[:, None], np.tile(signal, (n, 1)))
+    assert clean["dem_pairwise_r"] == pytest.approx(1.0) and clean["mean_r"] == pytest.approx(1.0)
+    with pytest.raises(ValueError, match="same >= 4 seeds"):
+        ensemble_rose_agreement(dem[:3], dem[:3])
+
+
 def test_continuum_tension_damages_the_bins_along_the_load_first(smp, continuum_tension):
     """Vertical pull: the continuum's first growing bins are the bonds along the load (the normal
     of their crack plane along the pull), none near the horizontal grows by the peak, and the

@@ -12,8 +12,9 @@ RUNS = (("tension", 1.0), ("tension", 100.0), ("compression", 1.0), ("compressio
 ENSEMBLE_TESTS = tuple(x for x in RUNS if x != ("spall", 600.0))
 ENSEMBLE_SEEDS = tuple(range(2, 9))
 SEED_RUNS = tuple((t, r, n) for n in ENSEMBLE_SEEDS for t, r in ENSEMBLE_TESTS)
-# the tension ensemble again with the sample's relaxed (non-affine) moduli, seeds 1 to 8
-RELAXED_TESTS = (("tension", 1.0), ("tension", 100.0))
+# the ensemble again with the sample's relaxed (non-affine) moduli, seeds 1 to 8 (under the
+# contact closure where bonds are compressed)
+RELAXED_TESTS = ENSEMBLE_TESTS
 RELAXED_RUNS = tuple((t, r, n) for n in (1,) + ENSEMBLE_SEEDS for t, r in RELAXED_TESTS)
 # the tests that compress bonds again with the intact closure, continuum only (what the contact closure changed)
 CLOSURE_RUNS = tuple(x for x in RUNS if x[0] != "tension" and x != ("spall", 600.0))
@@ -148,6 +149,20 @@ def _concentration(smp):
             "c_compression": c_comp, "brazilian_statics": brazilian_first_crack(smp, Material())}
 
 
+BRAZILIAN_STATICS_COMMAND = ("from Python: force_concentration.brazilian_first_crack of the 270 preset's Brazilian "
+                             "disk, seeds 1 to " + str(ENSEMBLE_SEEDS[-1]) + " (linear statics, the default caps)")
+
+
+@producer("fracture_brazilian_statics", BRAZILIAN_STATICS_COMMAND, expensive=True)
+def fracture_brazilian_statics(ctx):
+    """Where linear statics puts each seeded disk's first crack (its strain and place), to read
+    beside the ensemble's Brazilian runs."""
+    from dem_validation.force_concentration import brazilian_first_crack
+    from dem_validation.materials import Material
+    return {"seeds": [dict(brazilian_first_crack(ctx.dem_sample(270, n), Material()), seed=n)
+                      for n in (1,) + ENSEMBLE_SEEDS]}
+
+
 # the tension test with each element row's own force concentration (--concentration profile): the
 # ensemble of seeds 1 to 8 at two rates under both moduli, and seed 1 over four decades of rate
 # beside the sample's one c
@@ -156,7 +171,7 @@ PROFILE_RATES = (1.0, 100.0)
 MODULI = ("affine", "relaxed")
 SWEEP_RATES = (0.1, 1.0, 10.0, 100.0, 1000.0)
 SWEEP_VARIANTS = tuple((c, m) for c in ("measured", "profile") for m in MODULI)
-COMPRESSION_RATES = (1.0, 100.0)      # seeds 1 to 8, the affine moduli (the contact closure)
+COMPRESSION_RATES = (1.0, 100.0)      # seeds 1 to 8, both moduli (the contact closure)
 # the compression's rise from 1 to 100/s under seed 1's variants: no crack band, a crack speed ten times higher
 COMPRESSION_VARIANTS = (("crack band L = 2 diameters (the default)", ()), ("no crack band", ("--band-diameters", 0)),
                         ("v_max x 10 (both solvers)", ("--v-max-fraction", 3)))
@@ -164,8 +179,8 @@ PROFILE_COMMAND = ("python -m dem_validation fracture --test TEST --rate R --see
                    "C --stiffness-model M --out DIR (tension, C profile, M affine and relaxed: R " + ", ".join(
                        f"{r:g}" for r in PROFILE_RATES) + f", seeds 1 to {PROFILE_SEEDS[-1]}; tension, seed 1: R "
                    + ", ".join(f"{r:g}" for r in SWEEP_RATES) + ", C measured and profile; compression, C profile, "
-                   f"M affine: seeds 1 to {PROFILE_SEEDS[-1]}, R " + ", ".join(f"{r:g}" for r in COMPRESSION_RATES)
-                   + "; the same, seed 1, with " + " and ".join(" ".join(map(str, o)) for _, o in COMPRESSION_VARIANTS if o)
+                   f"M affine and relaxed: seeds 1 to {PROFILE_SEEDS[-1]}, R " + ", ".join(f"{r:g}" for r in COMPRESSION_RATES)
+                   + "; the same with M affine, seed 1, with " + " and ".join(" ".join(map(str, o)) for _, o in COMPRESSION_VARIANTS if o)
                    + ")")
 
 
@@ -187,7 +202,8 @@ def fracture_profile(ctx):
                     profile=docs[key]["continuum"]["concentration_profile"])
     ensemble = [run(r, n, "profile", m) for n in PROFILE_SEEDS for r in PROFILE_RATES for m in MODULI]
     sweep = [run(r, 1, c, m) for r in SWEEP_RATES for c, m in SWEEP_VARIANTS]
-    compression = [run(r, n, "profile", "affine", "compression") for n in PROFILE_SEEDS for r in COMPRESSION_RATES]
+    compression = [run(r, n, "profile", m, "compression") for n in PROFILE_SEEDS for r in COMPRESSION_RATES
+                   for m in MODULI]
     variants = [dict(run(r, 1, "profile", "affine", "compression", o), variant=label)
                 for label, o in COMPRESSION_VARIANTS for r in COMPRESSION_RATES]
     _sweep_figure(sweep, f"{FIG}/fracture_rate_sweep.png")

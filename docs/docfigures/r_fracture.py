@@ -171,16 +171,57 @@ def ensemble_summary(label, rate, rs):
 
 @block("fracture_compare_relaxed", "fracture_compare")
 def fracture_compare_relaxed(e):
-    """The tension ensemble with the affine moduli (the default) and with the sample's relaxed ones."""
+    """The ensemble of every relaxed cell with the affine moduli (the default) and with the sample's relaxed ones."""
     v = e["values"]
-    affine = [r for r in _ensemble_rows(e) if r["test"] == "tension"]
+    affine, relaxed = _ensemble_rows(e), v["relaxed_runs"]
     rows = []
-    for rate in sorted({r["rate_per_s"] for r in affine}):
-        rows.append(ensemble_summary("tension, affine", rate, [r for r in affine if r["rate_per_s"] == rate]))
-        rows.append(ensemble_summary("tension, relaxed", rate, [r for r in v["relaxed_runs"] if r["rate_per_s"] == rate]))
+    for test, rate in sorted({(r["test"], r["rate_per_s"]) for r in relaxed}):
+        for label, rs in (("affine", affine), ("relaxed", relaxed)):
+            rows.append(ensemble_summary(f"{test}, {label}", rate,
+                                         [r for r in rs if (r["test"], r["rate_per_s"]) == (test, rate)]))
     return ("\n" + table(ENSEMBLE_HEAD, rows)
             + f"\n\n(270 preset, seeds 1 to {max(r['seed'] for r in v['relaxed_runs'])}, the same DEM runs "
               f"under both; relaxed: `--stiffness-model relaxed`; {provenance(e)}.)\n")
+
+
+def _rose_cells(e):
+    """Per ensemble cell (test, rate, its runs, ensemble_rose_agreement of the default runs, of the relaxed ones)."""
+    from dem_validation.fracture_compare import ensemble_rose_agreement
+
+    def agreement(runs, test, rate):
+        rs = sorted((r for r in runs if (r["test"], r["rate_per_s"]) == (test, rate)), key=lambda r: r["seed"])
+        return rs, ensemble_rose_agreement([r["dem"]["damage_rose"] for r in rs],
+                                           [r["continuum"]["damage_rose"] for r in rs])
+    out = []
+    for test, rate in sorted({(r["test"], r["rate_per_s"]) for r in _ensemble_rows(e)}):
+        rs, a = agreement(_ensemble_rows(e), test, rate)
+        out.append((test, rate, rs, a, agreement(e["values"]["relaxed_runs"], test, rate)[1]))
+    return out
+
+
+def _rose_cells_met(cells, which=3):
+    """'test R/s' of the cells whose seed-mean roses meet the rose aim (which: 3 affine, 4 relaxed)."""
+    return [f"{c[0]} {c[1]:g}/s" for c in cells if c[which]["mean_r"] >= AIMS["rose_r"]]
+
+
+@block("fracture_rose_ensemble", "fracture_compare")
+def fracture_rose_ensemble(e):
+    """The damage roses judged over the seeds (dem_validation.fracture_compare.ensemble_rose_agreement):
+    one sample's r, two DEM samples' r, and the r of the seed-mean roses against its ceiling."""
+    rows = []
+    cells = _rose_cells(e)
+    for test, rate, rs, a, rel in cells:
+        rows.append((test, f"{rate:g}", len(rs), _pm([r["rose_r"] for r in rs]), _ratio(a["dem_pairwise_r"]),
+                     _ratio(a["mean_r"]), _ratio(rel["mean_r"]), _ratio(a["dem_reliability"]),
+                     _ratio(a["mean_r_ceiling"])))
+    met = _rose_cells_met(cells)
+    return ("\n" + table(("test", "rate (1/s)", "seeds", "r, one sample (mean +- sd)", "r, two DEM samples",
+                          "r of the seed-mean roses, affine", "relaxed", "DEM mean rose's reliability",
+                          "ceiling of the mean roses' r"), rows)
+            + f"\n\nThe seed-mean roses meet the aim r >= {AIMS['rose_r']:g} in " + (", ".join(met) or "no cell")
+            + f" ({len(met)} of {len(cells)} cells).\n\n(270 preset, the ensemble's runs; r, two DEM samples: the "
+              "mean over every pair of seeds; reliability: split-half, Spearman-Brown; ceiling: its square root, "
+              f"what a noiseless model rose would reach; {provenance(e)}.)\n")
 
 
 @block("fracture_refinement_table", "fracture_refinement")
@@ -475,6 +516,7 @@ def fracture_sample(e):
 def readme_fracture(e, e_prof):
     v = e["values"]
     runs = {(r["test"], r["rate_per_s"]): r for r in v["runs"]}
+    cells = _rose_cells(e)
     t1, t100, sp = runs[("tension", 1.0)], runs[("tension", 100.0)], runs[("spall", 200.0)]
     seeds = [r["ratios"]["strength_pa"] for r in _ensemble_rows(e) if (r["test"], r["rate_per_s"]) == ("tension", 1.0)]
     met = [k for k, r in runs.items() if all(aims_met(r)[a] for a in ("strength", "energy"))]
@@ -492,7 +534,8 @@ def readme_fracture(e, e_prof):
             + "; ".join(f"{rate:g}/s " + _pm(rel) + f" (within 15 % on "
                         f"{_within(rel, 'strength')} of {len(rel)})"
                         for rate, rel in ((rate, [r["ratios"]["strength_pa"] for r in v["relaxed_runs"]
-                                                  if r["rate_per_s"] == rate]) for rate in (1.0, 100.0)))
+                                                  if (r["test"], r["rate_per_s"]) == ("tension", rate)])
+                                          for rate in (1.0, 100.0)))
             + f"; spall at 200/s {_ratio(sp['ratios']['strength_pa'])}x and "
               f"{_ratio(sp['ratios']['dissipated_j_per_m'])}x. Strength and energy within 15 % / 25 % in "
               f"{len(met)} of {len(runs)} (test, rate) cells on seed 1 ("
@@ -501,17 +544,30 @@ def readme_fracture(e, e_prof):
               "c, over " + _compression_seeds(e_prof, 1.0) + "; the Brazilian disk's strength "
             + " and ".join(f"{_ratio(runs[('brazilian', r)]['ratios']['strength_pa'])}x at {r:g}/s" for r in (1.0, 100.0))
             + " on seed 1 (the excess of its first crack's stress); over the " + _cell_seeds(e, "brazilian", 1.0)
-            + " at 1/s.")
+            + " at 1/s. With the sample's relaxed moduli under the contact closure, over the seeds at 1/s: the "
+              "Brazilian disk's " + _cell_seeds(e, "brazilian", 1.0, "relaxed_runs") + "; compression with the "
+              "sample's one c " + _cell_seeds(e, "compression", 1.0, "relaxed_runs") + ", with each row's c "
+            + _compression_seeds(e_prof, 1.0, "relaxed") + ". The damage roses: two DEM samples' roses correlate at "
+            + _pm([c[3]["dem_pairwise_r"] for c in cells]) + " over the cells (one sample's rose is noisy); the "
+              f"seed-mean roses meet r >= {AIMS['rose_r']:g} in {len(_rose_cells_met(cells))} of {len(cells)} cells "
+              f"with the affine moduli, {len(_rose_cells_met(cells, 4))} with the relaxed.")
 
 
-def _cell_seeds(e, test, rate):
-    """'N seeds, strength r +- s (within 15 % on k), energy ...' of one ensemble cell."""
-    return _ratio_summary([r for r in _ensemble_rows(e) if (r["test"], r["rate_per_s"]) == (test, rate)])
+def _cell_seeds(e, test, rate, runs=None):
+    """'N seeds, strength r +- s (within 15 % on k), energy ...' of one ensemble cell (of the
+    default runs, or of e's values[runs], e.g. "relaxed_runs")."""
+    rs = _ensemble_rows(e) if runs is None else e["values"][runs]
+    return _ratio_summary([r for r in rs if (r["test"], r["rate_per_s"]) == (test, rate)])
 
 
-def _compression_seeds(e_prof, rate):
-    rs = [r for r in e_prof["values"]["compression"] if r["rate_per_s"] == rate]
-    return _ratio_summary(rs)
+def _compression_seeds(e_prof, rate, moduli="affine"):
+    return _ratio_summary(_compression_runs(e_prof, moduli, rate))
+
+
+def _compression_runs(e_prof, moduli, rate=None):
+    """fracture_profile's compression runs (each row's c) under one moduli model, at one rate or all."""
+    return [r for r in e_prof["values"]["compression"]
+            if r["moduli"] == moduli and rate in (None, r["rate_per_s"])]
 
 
 def _ratio_summary(rs):
@@ -534,7 +590,8 @@ def _profile_cells(e_prof, e_cmp):
         if r["test"] == "tension":
             cells.setdefault((r["rate_per_s"], "c uniform, affine"), []).append(r)
     for r in cmp_v["relaxed_runs"]:
-        cells.setdefault((r["rate_per_s"], "c uniform, relaxed"), []).append(r)
+        if r["test"] == "tension":
+            cells.setdefault((r["rate_per_s"], "c uniform, relaxed"), []).append(r)
     for r in e_prof["values"]["ensemble"]:
         cells.setdefault((r["rate_per_s"], f"c per row, {r['moduli']}"), []).append(r)
     return cells
@@ -681,7 +738,7 @@ def fracture_profile_compression(e_prof, e_cmp):
     sample's one (tensile) c and under each row's c measured under the compression's own strain."""
     one = {r["rate_per_s"]: r for r in e_cmp["values"]["runs"] if r["test"] == "compression"}
     rows = []
-    for r in (x for x in e_prof["values"]["compression"] if x["seed"] == 1):
+    for r in (x for x in _compression_runs(e_prof, "affine") if x["seed"] == 1):
         u = one[r["rate_per_s"]]
 
         def growth(b):
@@ -697,22 +754,25 @@ def fracture_profile_compression(e_prof, e_cmp):
 
 @block("fracture_profile_compression_seeds", "fracture_profile")
 def fracture_profile_compression_seeds(e):
-    """The compression test with each row's c over the seeds: the ensemble's means."""
+    """The compression test with each row's c over the seeds, under each moduli: the ensemble's means."""
     runs = e["values"]["compression"]
-    rows = [ensemble_summary("compression, c per row", rate, [r for r in runs if r["rate_per_s"] == rate])
-            for rate in sorted({r["rate_per_s"] for r in runs})]
-    def first_peak(rate):
-        rs = [r for r in runs if r["rate_per_s"] == rate]
+    rates = sorted({r["rate_per_s"] for r in runs})
+    models = [m for m in ("affine", "relaxed") if _compression_runs(e, m)]
+    rows = [ensemble_summary(f"compression, c per row, {m}", rate, _compression_runs(e, m, rate))
+            for m in models for rate in rates]
+
+    def first_peak(m, rate):
+        rs = _compression_runs(e, m, rate)
         q = [r["ratios"]["first_peak_pa"] for r in rs]
         at = [r["continuum"]["strain_at_peak"] / r["dem"]["strain_at_peak"] for r in rs]
-        return (f"{rate:g}/s " + _pm(q)
+        return (f"{m} {rate:g}/s " + _pm(q)
                 + f" (within 15 % on {_within(q, 'strength')}; the maximum's strain over the "
                   f"DEM's " + _pm(at) + ")")
     return ("\n" + table(ENSEMBLE_HEAD, rows)
             + "\n\nThe first peak (the load where it first falls 10 % below its running maximum after the first "
-              "growth) over the DEM's: " + "; ".join(first_peak(rate) for rate in sorted({r["rate_per_s"] for r in runs}))
+              "growth) over the DEM's: " + "; ".join(first_peak(m, rate) for m in models for rate in rates)
             + f".\n\n(270 preset, seeds {min(r['seed'] for r in runs)} to {max(r['seed'] for r in runs)}, each its "
-              f"own sample and profile, the affine moduli and the contact closure; {provenance(e)}.)\n")
+              f"own sample and profile, the contact closure; {provenance(e)}.)\n")
 
 
 @block("fracture_compression_rate_variants", "fracture_profile")
@@ -754,6 +814,30 @@ def fracture_brazilian_first_crack(e_cmp, e_dem):
             f"{c['first_growth_stress_pa'] / d['first_growth_stress_pa']:.2f} times its stress: the continuum's disk is "
             f"stiffer between its caps (2P/(pi D) over closure / D at the first growth: {k(c):.2f} against "
             f"{k(d):.2f} GPa)")
+
+
+@block("fracture_brazilian_seeds", "fracture_compare", "fracture_brazilian_statics")
+def fracture_brazilian_seeds(e_cmp, e_st):
+    """The Brazilian disk at 1/s seed by seed: the statics' first-crack strain, the DEM's and the
+    continuum's first growth (affine and relaxed), the two disks' secant there, and the peaks."""
+    statics = {r["seed"]: r for r in e_st["values"]["seeds"]}
+
+    def cell(runs):
+        return {r["seed"]: r for r in runs if (r["test"], r["rate_per_s"]) == ("brazilian", 1.0)}
+    aff, rel = cell(_ensemble_rows(e_cmp)), cell(e_cmp["values"]["relaxed_runs"])
+    k = lambda b: f"{b['first_growth_stress_pa'] / b['first_growth_strain'] / 1e9:.2f}"   # noqa: E731
+    rows = []
+    for n in sorted(aff):
+        d, ca, cr = aff[n]["dem"], aff[n]["continuum"], rel[n]["continuum"]
+        rows.append((n, f"{statics[n]['strain']:.3g}", f"{d['first_growth_strain']:.3g}",
+                     f"{ca['first_growth_strain']:.3g} / {cr['first_growth_strain']:.3g}",
+                     f"{k(d)} / {k(ca)} / {k(cr)}",
+                     f"{_mpa(d['strength_pa'])} / {_mpa(ca['strength_pa'])} / {_mpa(cr['strength_pa'])}"))
+    return ("\n" + table(("seed", "statics: first-crack strain", "DEM's first growth strain",
+                          "continuum's, affine / relaxed", "secant at first growth, DEM / affine / relaxed (GPa)",
+                          "peak DEM / affine / relaxed (MPa)"), rows)
+            + f"\n\n(270 preset, 1/s, each seed its own disk; secant: 2P/(pi D) over closure / D; "
+              f"{provenance(e_st)}; {provenance(e_cmp)}.)\n")
 
 
 @block("fracture_brazilian_cap_stiffness", "fracture_dem")
