@@ -107,7 +107,7 @@ GRIFFITH = {
                    "and the tail starts", range=(1e-3, 0.749)),
     "nonlocal_radius": K(NUM, None, "nonlocal regularisation radius R (m): Eq. 2 in an element is driven by the "
                          "bell-weighted average of the strain over the elements within R, so a band's width is set by "
-                         "R, not by the element size (serial runs; exclusive with band_length; "
+                         "R, not by the element size (under MPI each rank averages over its ghost points; exclusive with band_length; "
                          "docs/model.md section 6); default none (each element's own strain)",
                          positive=True, range=(1e-9, 1e6)),
     "concentration": K(NUM, 1.0, "force concentration c: Eq. 2 sees c times a bin's mean-field bond force (the "

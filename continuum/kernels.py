@@ -738,14 +738,20 @@ def element_strains(tri, G, u, out):
 
 
 @njit(cache=True)
+def own_strains(tri, G, u, out):
+    """The law points' own strains at displacement u into out's first rows: `element_strains` for
+    3-node triangles, kernels_t6.point_strains for 6-node ones."""
+    if tri.shape[1] == 6:
+        kernels_t6.point_strains(tri, G, u, out)
+    else:
+        element_strains(tri, G, u, out)
+
+
+@njit(cache=True)
 def driving_strains(tri, G, u, nl, gvoigt, Ed):
     """The nonlocal driving strain Ed of the law points at displacement u
-    (continuum.nonlocal_strain.driving_strains of the points' own strains: `element_strains` for
-    3-node triangles, kernels_t6.point_strains for 6-node ones)."""
-    if tri.shape[1] == 6:
-        kernels_t6.point_strains(tri, G, u, nl[6])
-    else:
-        element_strains(tri, G, u, nl[6])
+    (continuum.nonlocal_strain.driving_strains of the points' `own_strains`)."""
+    own_strains(tri, G, u, nl[6])
     nonlocal_strain.driving_strains(nl[6], nl, gvoigt, Ed)
 
 

@@ -101,6 +101,32 @@ def build(centroids, area, radius, period_x=None):
     return (ptr, idx, wts, cell_of, grid, np.zeros((int(grid[0] * grid[1]), 2)), np.zeros((n, 3)), np.zeros((n, 2)))
 
 
+def local_tuple(nl, rows, n_global):
+    """A distributed piece's nonlocal tuple from the global one `nl` (`build`): its own points
+    `rows` (global numbers, in the piece's order) first, then its ghost points, the other points
+    their neighbourhoods reach, ascending; each own point's neighbour list is the global one, in
+    the same order and with the same weights (so a piece's averages are the serial run's, bit for
+    bit), renumbered into that extended order.  Returns (tuple, ghosts (global numbers))."""
+    ptr, idx, wts, cell_of, grid = nl[:5]
+    rows = np.asarray(rows, dtype=np.int64)
+    lens = ptr[rows + 1] - ptr[rows]
+    start = np.repeat(ptr[rows], lens)
+    offset = np.arange(int(lens.sum())) - np.repeat(np.cumsum(lens) - lens, lens)
+    take = start + offset
+    nbr = idx[take].astype(np.int64)
+    mine = np.zeros(n_global, dtype=bool)
+    mine[rows] = True
+    ghosts = np.unique(nbr[~mine[nbr]])
+    ext = np.concatenate([rows, ghosts])
+    g2x = np.full(n_global, -1, dtype=np.int64)
+    g2x[ext] = np.arange(ext.size)
+    lptr = np.zeros(rows.size + 1, dtype=np.int64)
+    lptr[1:] = np.cumsum(lens)
+    m = ext.size
+    return ((lptr, g2x[nbr].astype(np.int32), np.ascontiguousarray(wts[take]), np.ascontiguousarray(cell_of[ext]),
+             grid.copy(), np.zeros_like(nl[5]), np.zeros((m, 3)), np.zeros((m, 2))), ghosts)
+
+
 def off():
     """The nonlocal tuple of a local law (every array empty; one compiled signature for both)."""
     z = np.zeros((0, 2))
@@ -141,9 +167,14 @@ def neighbourhood_maxima(c, grid, cmax):
 
 @njit(cache=True, parallel=True)
 def driving_strains(own, nl, gvoigt, Ed):
-    """E_bar into Ed (n_el, 3) from the elements' own strains `own` (n_el, 3) (module docstring):
-    the cells' maxima first (serial, one pass), then per element either its own strain (its
-    bound over the neighbourhood maxima is below 1) or the bell average over its neighbours."""
+    """E_bar into Ed (n_el, 3) from the elements' own strains `own` (module docstring): the cells'
+    maxima first (serial, one pass), then per element either its own strain (its bound over the
+    neighbourhood maxima is below 1) or the bell average over its neighbours.
+
+    `own` may hold more points than Ed, its first Ed.shape[0] rows being Ed's: a distributed run's
+    piece keeps its ghost points (other ranks' points within the radius of its own, received each
+    step, `local_tuple`) after its own; they enter the averages and the cells' maxima, and get no
+    driving strain of their own."""
     ptr, idx, wts, cell_of, grid, cmax, _, er = nl
     n = own.shape[0]
     for e in prange(n):
@@ -153,7 +184,7 @@ def driving_strains(own, nl, gvoigt, Ed):
         c = cell_of[e]
         cmax[c, 0] = max(cmax[c, 0], er[e, 0])
         cmax[c, 1] = max(cmax[c, 1], er[e, 1])
-    for e in prange(n):
+    for e in prange(Ed.shape[0]):
         m1, m2 = neighbourhood_maxima(cell_of[e], grid, cmax)
         A, B = gvoigt[e, 6], gvoigt[e, 7]
         if A * m1 * m1 < 1.0 and B * m2 * m2 < 1.0:

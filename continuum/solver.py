@@ -223,6 +223,7 @@ class Solver:
             if material.kind == kernels.GRANULAR else 0
         # the nonlocal driving strain of the Griffith growth (continuum.nonlocal_strain), if any
         self.nl, self.Ed = nonlocal_setup(material, mesh, area, self.order, self.slaves, G)
+        self._no_driving = np.zeros((0, 3))
         self.M_max = _max_p_modulus(material.voigt_max())
         self.c_max = math.sqrt(self.M_max / rho)
         # per element: the bound s_e of its largest wave modulus over the intact M_max (the step
@@ -455,8 +456,9 @@ class Solver:
         stage = kernels_t6.element_stage_scatter if self.order == 2 else kernels.element_stage_scatter
         return stage(*geo[:2], self.u, self.v, self.fT, *mat[:10], dt, *mat[10:], self.S, True, lo, hi)
 
-    def _run(self, n, hi=None):
-        """n compiled steps whose element stages run on the elements 0:hi (all by default)."""
+    def _run(self, n, hi=None, driving=True):
+        """n compiled steps whose element stages run on the elements 0:hi (all by default);
+        driving=False leaves the nonlocal driving strain to the caller (advance_split)."""
         if n == 0 and self.order == 2:
             # one constitutive evaluation at the current state (no time advance) into fT
             self.fT[:] = 0.0
@@ -471,6 +473,8 @@ class Solver:
             self.fT[:] = 0.0
             kernels.nodal_forces(self.ptr, self.idx, self.fe, self.fT[0])
             return 0, st
+        if not driving:
+            mat = mat[:-1] + (self._no_driving,)          # run_steps averages only when Ed has rows
         return kernels.run_steps(n, self.t, self.dt, geo, state, mat, self.bc, self.energy, 0,
                                  self.n_el if hi is None else hi)
 
@@ -484,26 +488,40 @@ class Solver:
         return self._account(done, status)
 
     @_on_solver_threads
-    def advance_split(self, split, between):
+    def advance_split(self, split, between, strains=None):
         """One step, as advance(1), whose element stage runs in two compiled calls: the node
         stage, the fix-ups and the elements 0:split (run_steps on that range), then between()
         (a distributed run posts its halo exchange there: those elements hold every force of
         the shared nodes), then the elements split:n_el.  With one thread the forces, stresses
         and the law's state are bitwise advance(1)'s (the same elements added in the same
-        order); the viscous, fracture, released and surface energies add the two parts' sums."""
+        order); the viscous, fracture, released and surface energies add the two parts' sums.
+
+        strains (a nonlocal driving strain in a distributed run): the node stage and the fix-ups
+        run alone first, then strains() (the rank's own points' strains, the ghosts' received,
+        the averages into self.Ed: Rank.nonlocal_strains), then the elements 0:split."""
         split = int(split)
         if not 0 <= split <= self.n_el:
             raise ValueError(f"advance_split: split {split} is not an element count 0..{self.n_el}")
         if not self._prepared:
             self._prepare()
-        done, status = self._run(1, split)
+        if strains is None:
+            done, status = self._run(1, split)
+        else:
+            done, _ = self._run(1, 0, driving=False)
+            strains()
+            status = self._element_stage_energies(0, split)
         between()
-        rest, pv, wf, wr, ws = self._element_stage(self.dt, split, self.n_el)
+        rest = self._element_stage_energies(split, self.n_el)
+        return self._account(done, status if status == kernels.NOT_FINITE or rest == kernels.OK else rest)
+
+    def _element_stage_energies(self, lo, hi):
+        """The element stage of lo:hi at the step's dt, its energies added; returns its status."""
+        status, pv, wf, wr, ws = self._element_stage(self.dt, lo, hi)
         self.energy[1] += pv * self.dt
         self.energy[2] += wf
         self.energy[5] += wr
         self.energy[6] += ws
-        return self._account(done, status if status == kernels.NOT_FINITE or rest == kernels.OK else rest)
+        return status
 
     def _account(self, done, status):
         """After a compiled call of `done` steps: time, step, periodic slaves, the instability

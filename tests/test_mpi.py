@@ -108,6 +108,41 @@ class _OneRank:
         return 1
 
 
+@pytest.mark.parametrize("n_points", [1, 3])
+def test_nonlocal_pieces_average_as_the_serial_run_bit_for_bit(n_points):
+    """The nonlocal driving strain split over three pieces (each its own points in a shuffled
+    order, as a rank's boundary-first order is, plus its ghosts filled through the send / recv
+    lists, as exchange.PointHalo does) equals the serial average exactly, with the screening on
+    (some points keep their own strain) and off."""
+    from continuum import nonlocal_strain
+    rng = np.random.default_rng(5)
+    n_el = 300
+    pts = rng.uniform(0.0, 1.0, (n_el * n_points, 2))
+    area = rng.uniform(0.5, 1.5, n_el * n_points) * 1e-3
+    nl = nonlocal_strain.build(pts, area, 0.12)
+    strain = rng.normal(0.0, 1e-3, (n_el * n_points, 3)) * np.where(pts[:, :1] > 0.6, 10.0, 1.0)   # a loaded strip
+    parts = np.minimum((pts[::n_points, 0] * 3).astype(np.int64), 2)      # three vertical strips
+    pcs = [{"elements": rng.permutation(np.flatnonzero(parts == r))} for r in range(3)]
+    pieces = partition.nonlocal_pieces(nl, parts, pcs, n_points)
+    rows = [(n_points * p["elements"][:, None] + np.arange(n_points)).ravel() for p in pcs]
+    for scale in (1e9, 3e4):        # A, B of every point: all averaged, or the less loaded ones screened out
+        gv = np.zeros((n_el * n_points, 10))
+        gv[:, 6] = gv[:, 7] = scale
+        serial = np.zeros((n_el * n_points, 3))
+        nonlocal_strain.driving_strains(strain, nl, gv, serial)
+        assert 0 < np.count_nonzero(np.all(serial == strain, axis=1)) < n_el * n_points or scale > 3e4
+        for r, (pc, rw) in enumerate(zip(pieces, rows)):
+            own = pc["nl"][6]
+            own[:rw.size] = strain[rw]
+            for q, where in pc["recv"].items():
+                own[where] = strain[rows[q][pieces[q]["send"][r]]]       # what rank q sends to r
+            assert sorted(pc["recv"]) == sorted(q for q in range(3) if r in pieces[q]["send"])
+            Ed = np.zeros((rw.size, 3))
+            nonlocal_strain.driving_strains(own, pc["nl"], gv[rw], Ed)
+            assert np.array_equal(Ed, serial[rw])
+        assert all(pc["recv"] for pc in pieces)                           # every strip has ghosts
+
+
 def test_rank_looks_elements_up_in_its_local_order():
     """Probes and per-element answers: a global element number -> its position in the rank's
     (boundary-first, not ascending) order."""
@@ -279,15 +314,16 @@ def _compare(serial, par, ranks=2):
                 scale[key] = max(scale.get(key, 0.0), m)
     for a, b, ids in pairs:
         # the damage direction is the principal axis of the damage tensor: any angle (round-off)
-        # where that tensor is isotropic, so it is compared where the moduli are anisotropic
+        # where that tensor is isotropic, so it is compared where the moduli are anisotropic,
+        # modulo 180 degrees (a near-vertical axis comes out at +-90 with a round-off difference)
         aniso = np.ones(len(ids), dtype=bool)
         if "moduli" in a.keys():
             C = a["moduli"][ids]
             aniso = np.abs(C[:, 0] - C[:, 1]) > 1e-6 * np.abs(C[:, 0])
         for k in a.keys():
             diff = np.abs(a[k][ids] - b[k])
-            if k == "damage_direction_deg":
-                diff = diff[aniso]
+            if k == "damage_direction_deg":     # an axis: -90 and 90 degrees are one direction
+                diff = np.abs((a[k][ids] - b[k] + 90.0) % 180.0 - 90.0)[aniso]
             assert diff.max(initial=0.0) <= RTOL * scale[k], k
     return ss, sp
 
@@ -378,14 +414,22 @@ def test_a_bad_case_exits_2_on_every_rank_with_one_message(tmp_path):
 
 
 @needs_mpi
-def test_a_nonlocal_radius_is_refused_on_two_ranks_and_runs_serially(tmp_path):
-    """The bell average reaches other ranks' elements, which a piece does not hold: refused with the
-    key named, once; the same case runs on one process."""
-    sets = CASES["plate_impact"] + ["material.griffith.nonlocal_radius=1e-3", "solver.t_end=2e-6"]
-    r = _run("plate_impact", tmp_path / "p", sets, ranks=2)
-    assert r.returncode == 2
-    assert r.stderr.count("[material.griffith] key 'nonlocal_radius': a distributed run cannot") == 1
-    assert _run("plate_impact", tmp_path / "s", sets).returncode == 0
+def test_four_ranks_equal_the_serial_run_with_a_nonlocal_driving_strain(tmp_path):
+    """A bell average over 2.5 element heights ([material.griffith] nonlocal_radius) in the plate
+    impact, whose spall plane (10 mm above the target's back) four ranks cut: each rank averages
+    over its ghost points, received every step, and the run equals the serial one, with the spall's
+    damaged elements on both ranks of that cut."""
+    sets = CASES["plate_impact"] + ["material.griffith.nonlocal_radius=1e-3"]
+    serial, par = tmp_path / "serial", tmp_path / "mpi"
+    assert _run("plate_impact", serial, sets).returncode == 0
+    r = _run("plate_impact", par, sets, ranks=4)
+    assert r.returncode == 0, r.stderr
+    ss, sp = _compare(serial, par, ranks=4)
+    assert ss["damaged_elements"] > 0 and sp["damaged_elements"] == ss["damaged_elements"]
+    import pyvista as pv
+    last = sorted((par / "vtu").glob("plate_impact_*_r*.vtu"))[-4:]
+    damaged = [int(np.count_nonzero(pv.read(str(f)).cell_data["damage"] > 0.11)) for f in last]   # 0.1: beta0 / alpha
+    assert sum(d > 0 for d in damaged) >= 2, damaged
 
 
 @needs_mpi

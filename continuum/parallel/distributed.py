@@ -16,6 +16,12 @@ in the rank's element order), then the halo messages of the shared nodes' forces
 allreduce of the step's status and the wait (Halo.finish: the shared nodes' forces summed), so
 an unstable rank stops every rank at the same step.  Per-element answers (stress, damage,
 fields, pieces, checkpoints) map the local order back to global numbers through `elements`.
+With a nonlocal driving strain ([material.griffith] nonlocal_radius) each piece also holds its
+ghost law points, the other ranks' points within the radius of its own (partition.nonlocal_pieces:
+the global neighbour lists, restricted and renumbered, so each average is the serial one bit for
+bit): its step runs the node stage alone, then its points' strains, their exchange with the
+neighbours (exchange.PointHalo, one more message a neighbour and step), the averages, and the two
+element stages as above.
 The critical step is re-evaluated as the serial Solver does (every dt_check_every steps once
 anything moved), with the global minimum.
 
@@ -32,12 +38,12 @@ import traceback
 import numpy as np
 from constitutive import law
 
-from .. import materials, restart, runner
+from .. import kernels, materials, nonlocal_strain, restart, runner
 from ..case import CaseError, relaxed_tensors_of
 from ..mesh import Mesh
 from ..solver import InstabilityError, Solver, with_balances
 from . import checkpoint, partition
-from .exchange import Halo
+from .exchange import Halo, PointHalo
 
 STATE = ("u", "v", "S", "fT", "vold", "fe", "energy", "ct_force", "ct_open", "stab", "bc",   # on the ranks only
          "state_arrays", "state_scalars", "load_state")
@@ -149,6 +155,11 @@ class Rank:
         self.elements_sorted = self.elements[self.element_order]
         self.owned_mass = np.where(self.owned, self.sim.mass, 0.0)
         self.halo = Halo(self.comm, p["halo"])
+        self.point_halo = None
+        if p.get("nl_piece") is not None:        # the nonlocal driving strain over this piece and its ghosts
+            self.sim.nl = p["nl_piece"]["nl"]
+            self.sim.Ed = np.zeros((self.sim.n_points * self.sim.n_el, 3))
+            self.point_halo = PointHalo(self.comm, p["nl_piece"]["send"], p["nl_piece"]["recv"])
         self.since_dt_check = 0
         self.dt_check_every = self.case["solver"]["chunk"]
         return {"shared_nodes": int(self.halo.nodes.size), "neighbours": len(self.halo.neighbours)}
@@ -174,7 +185,9 @@ class Rank:
             # dt's: a time table is read at that time, and one ulp can change the run)
             sim.t = t0 + s * sim.dt
             try:
-                if self.overlap:
+                if self.point_halo is not None:
+                    sim.advance_split(self.n_boundary, lambda: self.halo.post(sim.fT), strains=self.nonlocal_strains)
+                elif self.overlap:
                     sim.advance_split(self.n_boundary, lambda: self.halo.post(sim.fT))
                 else:
                     sim.advance(1)
@@ -191,6 +204,14 @@ class Rank:
             if sim.dt > sim.safety * crit:
                 sim.dt = sim.safety * crit
         return None
+
+    def nonlocal_strains(self):
+        """The step's nonlocal driving strain of this rank's points (Solver.advance_split's
+        strains): its own points' strains, the ghosts' from their ranks, then the averages."""
+        sim = self.sim
+        kernels.own_strains(sim.tri, sim.G, sim.u, sim.nl[6])
+        self.point_halo.exchange(sim.nl[6])
+        nonlocal_strain.driving_strains(sim.nl[6], sim.nl, sim.mat_arrays[2], sim.Ed)
 
     def energies(self, _=None):
         """Solver.energies of the nodes this rank owns (the others' mass counts zero there) and its
@@ -291,7 +312,8 @@ class Rank:
         return ([e for e in errors if e], loop) if self.rank == 0 else None
 
     def exchange_seconds(self, _=None):
-        return self.comm.gather((self.halo.seconds, self.halo.calls, self.halo.wait_seconds), root=0)
+        ghosts = self.point_halo.seconds if self.point_halo is not None else 0.0
+        return self.comm.gather((self.halo.seconds + ghosts, self.halo.calls, self.halo.wait_seconds), root=0)
 
 
 def follow(comm):
@@ -414,19 +436,18 @@ class Distributed:
 def build(c, comm, method="auto"):
     """runner.build on rank 0, the partition, and every rank's Solver: (Distributed, recorders)."""
     g, rec = runner.build(c)
-    if g.Ed.shape[0] and comm.Get_size() > 1:
-        raise CaseError(f"{c['_file']}: [material.griffith] key 'nonlocal_radius': a distributed run cannot average the "
-                        "strain over other ranks' elements (not built); run this case serially, without mpiexec")
     bc_nodes, pairs = boundary_nodes(g)
     try:
         parts, used = partition.element_parts(g.tri, g.mesh.centroids(), comm.Get_size(), bc_nodes, pairs, method)
     except partition.PartitionError as exc:
         raise CaseError(f"{c['_file']}: [mesh] {exc}") from None
     pcs = partition.pieces(g.mesh.tri, g.tri, g.slaves, parts)
+    # a nonlocal driving strain: each piece's neighbour lists with its ghost points, from the global ones
+    nls = partition.nonlocal_pieces(g.nl, parts, pcs, g.n_points) if g.Ed.shape[0] else [None] * len(pcs)
     me = Rank(comm, c, g.n_nodes)
     comm.bcast(("case", (c, g.n_nodes)), root=0)
     comm.bcast(("setup", None), root=0)
-    info = me.setup([payload(c, g, p) for p in pcs])
+    info = me.setup([dict(payload(c, g, p), nl_piece=n) for p, n in zip(pcs, nls)])
     info.update(partition=used, elements_per_rank=[int(len(p["elements"])) for p in pcs],
                 boundary_elements_per_rank=[int(p["n_boundary"]) for p in pcs],
                 shared_nodes_per_rank=[int(sum(len(v) for v in p["halo"].values())) for p in pcs])

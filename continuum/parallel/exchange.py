@@ -86,3 +86,28 @@ class Halo:
         benchmark's exchange alone)."""
         self.post(fT)
         return self.finish(fT, status)
+
+
+class PointHalo:
+    """The ghost law points of a nonlocal driving strain (partition.nonlocal_pieces): each step,
+    this rank's own points' strains that other ranks' averages reach are sent (send {q: own
+    positions}) and the ghosts' strains received into the extended array (recv {q: positions})."""
+
+    def __init__(self, comm, send, recv):
+        self.comm = comm
+        self.send_idx, self.recv_idx = send, recv
+        self.sbuf = {q: np.zeros((len(i), 3)) for q, i in send.items()}
+        self.rbuf = {q: np.zeros((len(i), 3)) for q, i in recv.items()}
+        self.seconds = 0.0
+
+    def exchange(self, strains):
+        """Fill the ghost rows of strains (n_points_extended, 3) from their owners, sending ours."""
+        t0 = time.perf_counter()
+        reqs = [self.comm.Irecv(self.rbuf[q], source=q, tag=12) for q in sorted(self.rbuf)]
+        for q in sorted(self.sbuf):
+            self.sbuf[q][:] = strains[self.send_idx[q]]
+            reqs.append(self.comm.Isend(self.sbuf[q], dest=q, tag=12))
+        MPI.Request.Waitall(reqs)
+        for q, i in self.recv_idx.items():
+            strains[i] = self.rbuf[q]
+        self.seconds += time.perf_counter() - t0

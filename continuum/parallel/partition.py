@@ -201,3 +201,27 @@ def pieces(tri, tri_solver, slaves, parts):
         out.append({"elements": els, "n_boundary": n_boundary, "nodes": nodes, "tri": g2l[tri[els]].astype(np.int32),
                     "slaves": g2l[sl].reshape(-1, 2), "owned": owner[nodes] == r, "halo": halo})
     return out
+
+
+def nonlocal_pieces(nl, parts, pcs, n_points):
+    """Each piece's share of the nonlocal driving strain (continuum.nonlocal_strain): its own law
+    points' neighbour lists over its points and its ghost points (`nonlocal_strain.local_tuple`),
+    and the exchange that fills the ghosts' strains each step: recv {rank q: positions in the
+    piece's extended point order of the ghosts q owns}, send {rank q: positions in the piece's own
+    point order of the points q's ghosts are}, both in ascending global number.  n_points: law
+    points per element (1, or 3 for 6-node triangles; point k of element e is n_points e + k)."""
+    from ..nonlocal_strain import local_tuple
+    parts = np.asarray(parts, dtype=np.int64)
+    n_global = parts.size * n_points
+    rows = [(n_points * np.asarray(p["elements"], dtype=np.int64)[:, None] + np.arange(n_points)).ravel() for p in pcs]
+    owner = np.repeat(parts, n_points)                   # the rank of every law point
+    out = [{"send": {}, "recv": {}} for _ in pcs]
+    for r, rw in enumerate(rows):
+        out[r]["nl"], ghosts = local_tuple(nl, rw, n_global)
+        for q in np.unique(owner[ghosts]):
+            q = int(q)
+            gids = ghosts[owner[ghosts] == q]            # ascending
+            out[r]["recv"][q] = rw.size + np.searchsorted(ghosts, gids)
+            order = np.argsort(rows[q], kind="stable")
+            out[q]["send"][r] = order[np.searchsorted(rows[q], gids, sorter=order)]
+    return out
