@@ -1,12 +1,13 @@
 """Distributed-run benchmark: strong and weak scaling from 1 to 2 ranks, the halo exchange's share
 of a step, and a cost model for 100 and 1000 ranks.
 
-    python bench/bench_mpi.py [--sizes 100000 1000000] [--laws elastic granular] [--repeats 3] [--steps 20]
+    python bench/bench_mpi.py [--sizes 100000 1000000] [--laws elastic granular granular-nonlocal] [--repeats 3] [--steps 20]
 
 Mesh: a rectangle of 1 mm squares, two triangles each, nx = 2 ny (about `size` triangles);
 free boundaries; the left edge starts at 1 m/s (the same pulse as bench_fe.py).  Laws: elastic
 (E = 20 GPa, nu = 0.25) and the cemented-granular law (36 bins, isotropic beta = 0.05, Griffith
-on: the law's fast path).  1 rank is the ordinary serial run (Solver.advance of `steps` steps);
+on: the law's fast path); granular-nonlocal, the same with the nonlocal driving strain over 2.5 mm
+(each step: every point's own strain, the screening, and on 2 ranks the ghost points' exchange).  1 rank is the ordinary serial run (Solver.advance of `steps` steps);
 2 ranks are `mpiexec -n 2` (the venv's) of this script's --worker, built and stepped by
 continuum.parallel exactly as `python -m continuum run` does.  Each figure is the median of
 `repeats` timed calls after a warm-up call: ns per element-cycle = wall / (steps x elements).
@@ -55,6 +56,8 @@ def case_dict(size, law):
                            "E_b": 5e9, "nu_b": 0.2, "coordination": 5.58, "solid_fraction": 0.78, "n_theta": 36,
                            "damage": {"kind": "isotropic", "beta0": 0.05},
                            "griffith": {"T": 0.5, "v_max": 300.0}}
+        if law == "granular-nonlocal":      # the driving strain averaged over 2.5 elements (ghost points under MPI)
+            raw["material"]["griffith"]["nonlocal_radius"] = 2.5 * h
     from continuum import case
     return case.from_dict(raw, base_dir=str(ROOT), name=f"bench_mpi[{law}, {2 * nx * ny} elements]")
 

@@ -203,7 +203,7 @@ accuracy, accuracy_run = raw_benchmark(
 
 
 MPI_COMMAND = "python bench/bench_mpi.py --sizes 100000 1000000 --steps 20"
-MPI_ROW_RE = re.compile(r"^(\w+)\s+([\d,]+) el: 1 rank ([\d.]+) ns/el-cycle, 2 ranks ([\d.]+) \((\w+), \[([\d, ]+)\] el, "
+MPI_ROW_RE = re.compile(r"^([\w-]+)\s+([\d,]+) el: 1 rank ([\d.]+) ns/el-cycle, 2 ranks ([\d.]+) \((\w+), \[([\d, ]+)\] el, "
                         r"(\d+) shared nodes\): strong ([\d.]+)x; weak \(1 rank at [\d,]+\) efficiency ([\d.]+); "
                         r"exchange ([\d.]+) % of a step\n\s+cost model: c_e ([\d.]+) ns/element, exchange alone "
                         r"(\d+) us = c_h (\d+) ns/shared node, c_0 (-?\d+) us/step -> speedup at 100 ranks "
@@ -225,4 +225,10 @@ def parse_mpi(text):
 
 mpi, mpi_run = raw_benchmark(
     "mpi", MPI_COMMAND, parse_mpi, "Strong and weak scaling 1 -> 2 ranks, the exchange share and the cost model.",
+    lambda v: f"{len(v['rows'])} rows")
+
+MPI_NONLOCAL_COMMAND = "python bench/bench_mpi.py --sizes 100000 --laws granular granular-nonlocal --steps 20"
+mpi_nonlocal, mpi_nonlocal_run = raw_benchmark(
+    "mpi_nonlocal", MPI_NONLOCAL_COMMAND, parse_mpi,
+    "The granular law with and without the nonlocal driving strain on 1 and 2 ranks (its ghost points' exchange).",
     lambda v: f"{len(v['rows'])} rows")

@@ -171,6 +171,7 @@ PROFILE_RATES = (1.0, 100.0)
 MODULI = ("affine", "relaxed")
 SWEEP_RATES = (0.1, 1.0, 10.0, 100.0, 1000.0)
 SWEEP_VARIANTS = tuple((c, m) for c in ("measured", "profile") for m in MODULI)
+SWEEP_VMAX_RATE = 1000.0             # the sweep's last rate again with a crack ten times faster (both solvers)
 COMPRESSION_RATES = (1.0, 100.0)      # seeds 1 to 8, both moduli (the contact closure)
 # the compression's rise from 1 to 100/s under seed 1's variants: no crack band, a crack speed ten times higher
 COMPRESSION_VARIANTS = (("crack band L = 2 diameters (the default)", ()), ("no crack band", ("--band-diameters", 0)),
@@ -178,7 +179,8 @@ COMPRESSION_VARIANTS = (("crack band L = 2 diameters (the default)", ()), ("no c
 PROFILE_COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --preset 270 --concentration "
                    "C --stiffness-model M --out DIR (tension, C profile, M affine and relaxed: R " + ", ".join(
                        f"{r:g}" for r in PROFILE_RATES) + f", seeds 1 to {PROFILE_SEEDS[-1]}; tension, seed 1: R "
-                   + ", ".join(f"{r:g}" for r in SWEEP_RATES) + ", C measured and profile; compression, C profile, "
+                   + ", ".join(f"{r:g}" for r in SWEEP_RATES) + f", C measured and profile; R {SWEEP_VMAX_RATE:g}, C "
+                   "profile, M relaxed, --v-max-fraction 3; compression, C profile, "
                    f"M affine and relaxed: seeds 1 to {PROFILE_SEEDS[-1]}, R " + ", ".join(f"{r:g}" for r in COMPRESSION_RATES)
                    + "; the same with M affine, seed 1, with " + " and ".join(" ".join(map(str, o)) for _, o in COMPRESSION_VARIANTS if o)
                    + ")")
@@ -202,12 +204,14 @@ def fracture_profile(ctx):
                     profile=docs[key]["continuum"]["concentration_profile"])
     ensemble = [run(r, n, "profile", m) for n in PROFILE_SEEDS for r in PROFILE_RATES for m in MODULI]
     sweep = [run(r, 1, c, m) for r in SWEEP_RATES for c, m in SWEEP_VARIANTS]
+    sweep_vmax = [run(SWEEP_VMAX_RATE, 1, "profile", "relaxed", "tension", ("--v-max-fraction", 3))]
     compression = [run(r, n, "profile", m, "compression") for n in PROFILE_SEEDS for r in COMPRESSION_RATES
                    for m in MODULI]
     variants = [dict(run(r, 1, "profile", "affine", "compression", o), variant=label)
                 for label, o in COMPRESSION_VARIANTS for r in COMPRESSION_RATES]
     _sweep_figure(sweep, f"{FIG}/fracture_rate_sweep.png")
-    return {"ensemble": ensemble, "sweep": sweep, "compression": compression, "compression_variants": variants,
+    return {"ensemble": ensemble, "sweep": sweep, "sweep_vmax": sweep_vmax, "compression": compression,
+            "compression_variants": variants,
             "timing": timing}
 
 

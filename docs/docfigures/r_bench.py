@@ -172,6 +172,22 @@ AIM_MPI_STRONG = 1.8    # 2 ranks over 1 at 1e6 elements, at least
 AIM_MPI_EXCHANGE = 10.0  # halo exchange, % of a cycle, at most
 
 
+@block("mpi_nonlocal_table", "mpi_nonlocal")
+def mpi_nonlocal_table(e):
+    """The granular law with and without the nonlocal driving strain, 1 and 2 ranks."""
+    from .p_bench import MPI_NONLOCAL_COMMAND
+    v = e["values"]
+    by = {r["law"]: r for r in v["rows"]}
+    rows = [(r["law"], thousands(r["elements"]), f"{r['ns_1']:.2f}", f"{r['ns_2']:.2f}", f"{r['strong']:.2f}x",
+             f"{r['exchange_pct']:.1f} %") for r in v["rows"]]
+    g, n = by["granular"], by["granular-nonlocal"]
+    return (f"\n(`{MPI_NONLOCAL_COMMAND}`, medians of 3; load average {v['load'].get('before', float('nan')):.2f} "
+            f"before, {v['load'].get('after', float('nan')):.2f} after; {src(e)})\n\n"
+            + table(("law", "elements", "1 rank ns/el-cycle", "2 ranks ns/el-cycle", "strong", "exchange share"), rows)
+            + f"\n\nThe nonlocal driving strain costs {n['ns_1'] / g['ns_1']:.2f}x the local law's step on one rank "
+              f"and {n['ns_2'] / g['ns_2']:.2f}x on two.\n")
+
+
 @block("mpi_table", "mpi")
 def mpi_table(e):
     v = e["values"]

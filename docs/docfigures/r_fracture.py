@@ -693,10 +693,11 @@ def fracture_rate_sweep_growth(e):
     """Seed 1's rate sweep, each row's c and the relaxed moduli: where and when each solver first
     grows a crack and peaks, and where its band forms."""
     rows = []
-    for r in sorted((r for r in e["values"]["sweep"] if (r["concentration_mode"], r["moduli"]) == ("profile", "relaxed")),
-                    key=lambda r: r["rate_per_s"]):
+    runs = sorted((r for r in e["values"]["sweep"] if (r["concentration_mode"], r["moduli"]) == ("profile", "relaxed")),
+                  key=lambda r: r["rate_per_s"])
+    for r, label in [(r, "") for r in runs] + [(r, ", v_max x 10") for r in e["values"].get("sweep_vmax", [])]:
         d, c = r["dem"], r["continuum"]
-        rows.append((f"{r['rate_per_s']:g}",
+        rows.append((f"{r['rate_per_s']:g}{label}",
                      f"{_mpa(d['first_growth_stress_pa'])} at {d['first_growth_strain']:.3g} / "
                      f"{_mpa(c['first_growth_stress_pa'])} at {c['first_growth_strain']:.3g}",
                      f"{d['strain_at_peak'] / d['first_growth_strain']:.2f} / "
