@@ -414,12 +414,13 @@ def test_a_bad_case_exits_2_on_every_rank_with_one_message(tmp_path):
 
 
 @needs_mpi
-def test_four_ranks_equal_the_serial_run_with_a_nonlocal_driving_strain(tmp_path):
+@pytest.mark.parametrize("order", [1, 2])
+def test_four_ranks_equal_the_serial_run_with_a_nonlocal_driving_strain(order, tmp_path):
     """A bell average over 2.5 element heights ([material.griffith] nonlocal_radius) in the plate
     impact, whose spall plane (10 mm above the target's back) four ranks cut: each rank averages
-    over its ghost points, received every step, and the run equals the serial one, with the spall's
-    damaged elements on both ranks of that cut."""
-    sets = CASES["plate_impact"] + ["material.griffith.nonlocal_radius=1e-3"]
+    over its ghost points (6-node triangles: three law points an element), received every step,
+    and the run equals the serial one, with the spall's damaged elements on both ranks of that cut."""
+    sets = CASES["plate_impact"] + ["material.griffith.nonlocal_radius=1e-3", f"mesh.order={order}"]
     serial, par = tmp_path / "serial", tmp_path / "mpi"
     assert _run("plate_impact", serial, sets).returncode == 0
     r = _run("plate_impact", par, sets, ranks=4)
