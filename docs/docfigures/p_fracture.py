@@ -28,7 +28,7 @@ COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --pr
 FIG = "docs/figures"
 BLOCK_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "dissipated_from", "first_growth_bins",
               "first_growth_stress_pa", "first_growth_strain", "first_peak_pa", "concentration",
-              "band_width_diameters", "band_height_m", "damage_rose")
+              "band_width_diameters", "band_height_m", "damage_rose", "energies_j_per_m")
 
 
 def figure_name(test, rate):
@@ -43,16 +43,16 @@ def fracture_compare(ctx):
     runs, timing = [], {}
     for test, rate in RUNS:
         d, doc = _compare(ctx, test, rate, 1, smp, timing)
-        runs.append(_row(test, rate, doc))
+        runs.append(dict(_row(test, rate, doc), end=run_end(d)))
         shutil.copy(d / "comparison.png", f"{FIG}/{figure_name(test, rate)}")
     seeds = []
     for test, rate, seed in SEED_RUNS:
-        _, doc = _compare(ctx, test, rate, seed, ctx.dem_sample(270, seed), timing)
-        seeds.append(dict(_row(test, rate, doc), seed=seed))
+        d, doc = _compare(ctx, test, rate, seed, ctx.dem_sample(270, seed), timing)
+        seeds.append(dict(_row(test, rate, doc), seed=seed, end=run_end(d)))
     relaxed = []
     for test, rate, seed in RELAXED_RUNS:
-        _, doc = _compare(ctx, test, rate, seed, ctx.dem_sample(270, seed), timing, ["--stiffness-model", "relaxed"])
-        relaxed.append(dict(_row(test, rate, doc), seed=seed))
+        d, doc = _compare(ctx, test, rate, seed, ctx.dem_sample(270, seed), timing, ["--stiffness-model", "relaxed"])
+        relaxed.append(dict(_row(test, rate, doc), seed=seed, end=run_end(d)))
     closure = []
     for test, rate in CLOSURE_RUNS:
         d, doc = _compare(ctx, test, rate, 1, smp, timing, INTACT)
@@ -66,14 +66,20 @@ def fracture_compare(ctx):
             "concentration": _concentration(smp), "contact": contact_closure(smp, Material())}
 
 
-def end_over_peak(d):
-    """Per solver of a comparison folder's curves.csv: the stress at the run's end over its peak."""
+def run_end(d):
+    """Per solver of a comparison folder's curves.csv: {over_peak: the stress at the run's end over
+    its peak, strain: the strain there}."""
     import csv
     curves = {}
     with open(d / "curves.csv") as f:
         for row in csv.DictReader(f):
-            curves.setdefault(row["solver"], []).append(float(row["stress_pa"]))
-    return {k: v[-1] / max(v) for k, v in curves.items()}
+            curves.setdefault(row["solver"], []).append((float(row["strain"]), float(row["stress_pa"])))
+    return {k: {"over_peak": v[-1][1] / max(s for _, s in v), "strain": v[-1][0]} for k, v in curves.items()}
+
+
+def end_over_peak(d):
+    """Per solver of a comparison folder's curves.csv: the stress at the run's end over its peak."""
+    return {k: v["over_peak"] for k, v in run_end(d).items()}
 
 
 # the continuum's tension test at 1/s on seed 1 under refinement: (label, CLI options, element sizes)

@@ -841,6 +841,32 @@ def fracture_brazilian_seeds(e_cmp, e_st):
               f"{provenance(e_st)}; {provenance(e_cmp)}.)\n")
 
 
+@block("fracture_brazilian_energy", "fracture_compare")
+def fracture_brazilian_energy(e):
+    """The Brazilian disk's energy books over the seeds: the caps' work, the energy stored at the
+    run's end, the bonds' release, the work balance, and where each run ended."""
+    v = e["values"]
+    ms = lambda xs, f="{:.3g}": "{} +- {}".format(*(f.format(x) for x in _mean_sd(xs)))   # noqa: E731
+    rows = []
+    for rate in (1.0, 100.0):
+        cell = lambda runs: [r for r in runs if (r["test"], r["rate_per_s"]) == ("brazilian", rate)]  # noqa: E731
+        for label, runs, side in (("DEM", cell(_ensemble_rows(e)), "dem"),
+                                  ("continuum, affine", cell(_ensemble_rows(e)), "continuum"),
+                                  ("continuum, relaxed", cell(v["relaxed_runs"]), "continuum")):
+            en = [r[side]["energies_j_per_m"] for r in runs]
+            rows.append((f"{rate:g}", label, len(runs), ms([x["work"] for x in en]), ms([x["stored"] for x in en]),
+                         ms([x["released" if side == "dem" else "fracture"] for x in en]),
+                         ms([x["dissipated_balance"] for x in en]),
+                         ms([r["end"][side]["strain"] for r in runs]),
+                         ms([r["end"][side]["over_peak"] for r in runs], "{:.2f}")))
+    return ("\n" + table(("rate (1/s)", "solver", "seeds", "caps' work (J/m)", "stored at the end (J/m)",
+                          "bonds' release (J/m)", "work balance (J/m)", "strain at the end", "end stress over peak"),
+                          rows)
+            + f"\n\n(270 preset, the ensemble's Brazilian runs, mean +- standard deviation over the seeds; a run ends "
+              f"when its stress falls below 0.2 of the peak past 1.2 times the peak strain, or at 1 % strain; "
+              f"{provenance(e)}.)\n")
+
+
 @block("fracture_brazilian_cap_stiffness", "fracture_dem")
 def fracture_brazilian_cap_stiffness(e):
     """The Brazilian disk's first crack under three cap depths: the statics' strain and place, the
