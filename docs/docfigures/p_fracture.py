@@ -418,3 +418,67 @@ def fracture_dem(ctx):
     return {"runs": runs, "brazilian_caps": caps, "brazilian_first_cracks": first_cracks,
             "threshold_energy_over_charge_median": _threshold_energy(smp),
             "bending": bending, "timing": timing}
+
+
+# --- compile history: the same source compiled in another order ---------------------------------
+
+HISTORIES = ("none", "law", "bins")     # what a fresh process compiles before the runs (HISTORY_SCRIPT)
+HISTORY_TESTS = ("tension", "compression", "brazilian")
+HISTORY_COMMAND = ("from Python, per history in a fresh copy of constitutive/, continuum/ and dem_validation/ "
+                   "(no compiled cache): first " + " | ".join(HISTORIES) + " (nothing; a GranularLaw with the "
+                   "contact closure; also one call of law.granular_stress_bins), then fracture.run_test and "
+                   "fracture_continuum.run_test(TEST) at 1/s on the 270 preset's seed 1, TEST = "
+                   + ", ".join(HISTORY_TESTS))
+HISTORY_SCRIPT = """
+import json, sys
+import numpy as np
+from constitutive import damage, law, theory
+from dem_validation import fracture, fracture_continuum
+from dem_validation.fracture import FractureSettings
+from dem_validation.materials import Material
+from dem_validation.sample import Sample
+history, sample, tests = sys.argv[1], sys.argv[2], sys.argv[3].split(",")
+if history != "none":
+    fab = theory.BondFabric(alpha=0.5, delta=0.2, R=1e-3, E_b=10e9, nu_b=0.2, bond_density=2.0e5,
+                            stiffness="exact", shear=True)
+    gl = law.GranularLaw(fab, 1, damage.isotropic(0.05), griffith=law.GriffithParams(T=0.05, v_max=1e4),
+                         crack_closure=True, contact=law.ContactParams(2.0e9, 1.0e9, 0.5, 0.7))
+    if history == "bins":
+        E = (-2e-3, -2e-3, 4e-3)
+        law.granular_stress_bins(0, *E, *E, 1e-3, gl.beta, gl.voigt, gl.kbins, gl.params, gl.cos, gl.sin, gl.weights)
+smp = Sample.load(sample)
+out = {}
+for test in tests:
+    d = fracture.run_test(test, smp, Material(), FractureSettings(rate=1.0))
+    c = fracture_continuum.run_test(test, smp, Material(), FractureSettings(rate=1.0))
+    out[test] = {"dem": [d.strength_pa, float(d.energies["dissipated_balance"])],
+                 "continuum": [c.strength_pa, float(c.energies[c.dissipated_key])]}
+print("RESULT " + json.dumps(out))
+"""
+
+
+@producer("fracture_compile_history", HISTORY_COMMAND, expensive=True)
+def fracture_compile_history(ctx):
+    """Each solver's strength and dissipation of seed 1's tests at 1/s under several compile
+    histories of the same source (numba's cache links a function compiled earlier in another
+    process as it was compiled there)."""
+    import json
+    import subprocess
+    import sys
+    import tempfile
+    from pathlib import Path
+    sample = ctx.out("compile_history") / "sample.npz"
+    ctx.dem_sample(270, 1).save(sample)
+    out = {}
+    for h in HISTORIES:
+        with tempfile.TemporaryDirectory(prefix="history_") as tmp:
+            for pkg in ("constitutive", "continuum", "dem_validation"):
+                shutil.copytree(ctx.root / pkg, Path(tmp) / pkg, ignore=shutil.ignore_patterns("__pycache__"))
+            env = dict(ctx.env(threads=1), PYTHONPATH=tmp)
+            r = subprocess.run([sys.executable, "-c", HISTORY_SCRIPT, h, str(sample), ",".join(HISTORY_TESTS)],
+                               cwd=tmp, env=env, capture_output=True, text=True)
+            if r.returncode != 0:
+                raise RuntimeError(f"compile history {h!r} exited {r.returncode}: {r.stderr[-2000:]}")
+            out[h] = json.loads(next(x for x in r.stdout.splitlines() if x.startswith("RESULT "))[7:])
+            print(f"  {h}: {out[h]}")
+    return {"histories": out}

@@ -882,3 +882,21 @@ def fracture_brazilian_cap_stiffness(e):
                           "first growth strain DEM / continuum", "its stress DEM / continuum (MPa)",
                           "secant 2P/(pi D) over closure / D, DEM / continuum (GPa)"), rows)
             + f"\n\n(270 preset, seed 1, 1/s; {provenance(e)}.)\n")
+
+
+@block("fracture_compile_history", "fracture_compile_history")
+def fracture_compile_history(e):
+    """Seed 1's tests at 1/s in both solvers under each compile history: strength and dissipation."""
+    from .p_fracture import HISTORIES, HISTORY_TESTS
+    hs = e["values"]["histories"]
+    rows = []
+    for test in HISTORY_TESTS:
+        for side in ("dem", "continuum"):
+            q = [hs[h][test][side][0] for h in HISTORIES]
+            w = [hs[h][test][side][1] for h in HISTORIES]
+            rows.append((test, side, " / ".join(_mpa(x) for x in q), f"{100 * (max(q) / min(q) - 1):.1f} %",
+                         " / ".join(f"{x:.3g}" for x in w), f"{100 * (max(w) / min(w) - 1):.1f} %"))
+    return ("\n" + table(("test (1/s)", "solver", "strength per history (MPa)", "spread",
+                          "dissipated per history (J/m)", "spread"), rows)
+            + f"\n\n(270 preset, seed 1, 1/s; histories {', '.join(HISTORIES)}; spread: largest over smallest, "
+              f"less 1; {provenance(e)}.)\n")
