@@ -35,15 +35,18 @@ def griffith_ratio(sigma_n, sigma_s, c, E, nu, T):
     return (sigma_n * sigma_n + sigma_s * sigma_s / (2.0 * (1.0 + nu))) * 2.0 * (1.0 - nu * nu) * c / (math.pi * T * E)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def griffith_constants(R, E, nu, T):
     """The crack-independent factors of Eq. 2 in the ligament's forces (`griffith_force_coefficients`):
     (c0, s) with f = c0 beta / (alpha - beta)^2 (max(F_n, 0)^2 + s F_s^2),
-        c0 = (1 - nu^2) / (2 pi T E R),   s = 1 / (2 (1 + nu))."""
+        c0 = (1 - nu^2) / (2 pi T E R),   s = 1 / (2 (1 + nu)).
+
+    Inlined (as `griffith_force_coefficients`): the law's fast-math moduli refresh calls them, and a
+    shared compiled callee would take the flags of its first caller (tests/test_compile_flags.py)."""
     return (1.0 - nu * nu) / (2.0 * math.pi * T * E * R), 0.5 / (1.0 + nu)
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def griffith_force_coefficients(alpha, beta, R, E, nu, T):
     """Eq. 2 in the ligament's forces: (GN, GS) with f = GN max(F_n, 0)^2 + GS F_s^2.
 

@@ -26,8 +26,12 @@ row of G (n_el, 4) = (dN0/dX, dN1/dX, dN0/dY, dN1/dY): dN2 = -(dN0 + dN1) (the g
 partition of unity sum to zero), the area A = 1 / (2 det[grad N0, grad N1]) and the inverse
 squared smallest height 1/h^2 = max_a |grad N_a|^2 follow from it (element_geometry): 44 bytes
 per element with the int32 connectivity instead of 76 for tri, gx, gy, area, 1/h^2.  The
-element loops contract a*b + c into fused multiply-adds (fastmath={"contract"}: no other
-reassociation, NaN and inf keep their meaning, so the checks still catch them).
+element loops carry no fast-math flags: numba passes a caller's flags on to the jitted
+functions it calls (the law's), and its cache keeps whichever compilation came first, so a
+flagged element loop made the law's arithmetic, and the post-crack fracture runs, depend on the
+order in which a machine first ran things (tests/test_compile_flags.py; docs/fracture.md).
+Contracting a*b + c into fused multiply-adds had saved 8 % of an elastic element-cycle and about
+2 % of a cracking one (bench_fe, 1e4 elements, one thread, measured when it was removed).
 
 Belytschko, Liu & Moran (2000), "Nonlinear Finite Elements for Continua and Structures",
 Box 6.1 (explicit central difference) and section 4.9 (total Lagrangian); Abaqus/Explicit
@@ -228,7 +232,7 @@ def step_too_long(E11, E22, J, a):
     return 1 if hm < a or J * J + a * a < 2.0 * a * hm else 0
 
 
-@njit(cache=True, inline="always", fastmath={"contract"})
+@njit(cache=True, inline="always")
 def point_stress(k, E11, E22, G12, D11, D22, DG12, dt, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
                  closure, stab, m0inv):
     """The constitutive update at law point k (a P1 element, or an integration point of a T6):
@@ -285,7 +289,7 @@ def stored_stress(k, S11, S22, S12, S0, has_s0, S_out, store):
     return S11, S22, S12
 
 
-@njit(cache=True, inline="always", fastmath={"contract"})
+@njit(cache=True, inline="always")
 def piola_stress(F11, F12, F21, F22, S11, S22, S12, J, visc, Fd, rho, c, L, b1, b2):
     """First Piola-Kirchhoff stress P = F S, with the bulk-viscosity pressure q pulled back
     (P_visc = -q J F^-T = -q adj(F)^T) when visc; returns (P11, P12, P21, P22, viscous power per
@@ -305,7 +309,7 @@ def piola_stress(F11, F12, F21, F22, S11, S22, S12, J, visc, Fd, rho, c, L, b1, 
     return P11, P12, P21, P22, pv
 
 
-@njit(cache=True, inline="always", fastmath={"contract"})
+@njit(cache=True, inline="always")
 def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
                    S0, has_s0, dt, rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, Ed, S_out, store):
     """One element's strain -> constitutive update -> nodal forces f_a = -A P grad_X N_a (P the
@@ -362,7 +366,7 @@ def element_update(e, tri, G, u, v, kind, voigt, beta, gvoigt, bound, params, cs
             bad_finite, bad_dt, pv, wfrac, area * wrel, area * wsurf)
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"})
+@njit(cache=True, parallel=True)
 def element_stage(tri, G, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs, sn, w,
                   S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, Ed, S_out, store):
     """Strain -> constitutive update -> per-incidence element forces fe[3e + a] = -A P grad_X N_a,
@@ -393,7 +397,7 @@ def element_stage(tri, G, u, v, fe, kind, voigt, beta, gvoigt, bound, params, cs
     return stage_status(bad_finite, bad_dt), p_visc, w_frac, w_rel, w_surf
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"})
+@njit(cache=True, parallel=True)
 def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, params, cs, sn,
                           w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, Ed, S_out, store, lo, hi):
     """element_stage of the elements lo:hi (0, n_el: all of them) with the forces added straight
@@ -431,7 +435,7 @@ def element_stage_scatter(tri, G, u, v, fT, kind, voigt, beta, gvoigt, bound, pa
     return stage_status(bad_finite, bad_dt), p_visc, w_frac, w_rel, w_surf
 
 
-@njit(cache=True, inline="always", fastmath={"contract"})
+@njit(cache=True, inline="always")
 def scatter_loop(span, tri, G, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, has_s0, dt,
                  rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, Ed, S_out, store):
     """Elements span = (lo, hi) of element_stage_scatter, serially: element_update, forces added
@@ -728,7 +732,7 @@ def boundary_fixups(t, dt, kind, voigt, gvoigt, rho, minv, mass, X, u, v, vold, 
         out[0] += apply_velocity_bcs(vb_node, vb_dir, vb_tab, tabval, mass, v, u, vb_old, dt)
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"})
+@njit(cache=True, parallel=True)
 def element_strains(tri, G, u, out):
     """Every element's Green-Lagrange strain (E11, E22, 2 E12) into out (n_el, 3)."""
     for e in prange(tri.shape[0]):

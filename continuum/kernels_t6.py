@@ -171,7 +171,7 @@ def edge_weights():
 
 # --- compiled kernels ---------------------------------------------------------------------------
 
-@njit(cache=True, inline="always", fastmath={"contract"})
+@njit(cache=True, inline="always")
 def point_gradient(e, q, tri, G6, w):
     """sum_a w_a (x) grad_X N_a at integration point q of element e (w = u: F - I; w = v: F')."""
     o = 13 * q
@@ -186,14 +186,14 @@ def point_gradient(e, q, tri, G6, w):
     return G11, G12, G21, G22
 
 
-@njit(cache=True, inline="always", fastmath={"contract"})
+@njit(cache=True, inline="always")
 def point_deformation(e, q, tri, G6, u):
     """F = I + sum_a u_a (x) grad_X N_a at integration point q of element e."""
     G11, G12, G21, G22 = point_gradient(e, q, tri, G6, u)
     return 1.0 + G11, G12, G21, 1.0 + G22
 
 
-@njit(cache=True, inline="always", fastmath={"contract"})
+@njit(cache=True, inline="always")
 def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params, cs, sn, w, S0, has_s0, dt,
                    rho, c, b1, b2, visc, closure, c2dt2, stab, m0inv, Ed, S_out, store):
     """One T6 element: at each integration point q strain -> the law at point 3 e + q
@@ -262,7 +262,7 @@ def element_update(e, tri, G6, u, v, f, kind, voigt, beta, gvoigt, bound, params
     return bad_finite, min(bad_dt, 1), p_visc, w_frac, w_rel, w_surf
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"})
+@njit(cache=True, parallel=True)
 def element_stage_scatter(tri, G6, u, v, fT, kind, voigt, beta, gvoigt, bound, params, cs, sn,
                           w, S0, dt, rho, c, b1, b2, c2dt2, stab, m0inv, Ed, S_out, store, lo, hi):
     """The T6 element stage of the elements lo:hi with the P1 stage's arguments
@@ -292,10 +292,10 @@ def element_stage_scatter(tri, G6, u, v, fT, kind, voigt, beta, gvoigt, bound, p
     return kernels.stage_status(bad_finite, bad_dt), p_visc, w_frac, w_rel, w_surf
 
 
-@njit(cache=True, parallel=True, fastmath={"contract"})
+@njit(cache=True, parallel=True)
 def point_strains(tri, G6, u, out):
     """The Green-Lagrange strain (E11, E22, 2 E12) of every integration point into out
-    (3 n_el, 3), point q of element e at row 3 e + q (contracted as in element_update, so that a
+    (3 n_el, 3), point q of element e at row 3 e + q (computed as in element_update, so that a
     point's own strain here is the one its update computes)."""
     for e in prange(tri.shape[0]):
         for q in range(N_POINTS):
