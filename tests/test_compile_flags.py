@@ -1,5 +1,6 @@
-"""numba propagates a caller's fast-math flags to the jitted functions it calls (numba issue
-7168), and its cache keeps the first compilation of each signature: a callee shared between a
+"""numba propagates a caller's fast-math flags to the jitted functions it calls (the flags are
+not part of a compiled function's signature), and its cache keeps the first compilation of each
+signature: a callee shared between a
 fast-math caller and a plain one then runs with the flags of whichever process compiled it first,
 and results that amplify the last bit (the fracture tests past their peak) depend on the order in
 which a machine first ran things (docs/fracture.md, "the compiled code").  The rule that keeps
