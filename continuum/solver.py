@@ -150,7 +150,7 @@ class Solver:
     """
 
     def __init__(self, mesh, material, *, periodic=False, bulk_viscosity=(0.0, 0.0), safety=0.8,
-                 gravity=(0.0, 0.0), initial_stress=None, threads=None):
+                 gravity=(0.0, 0.0), initial_stress=None, threads=None, nonlocal_lists=None):
         self.mesh = mesh
         self.material = material
         self.n_nodes, self.n_el = mesh.n_nodes, mesh.n_elements
@@ -222,7 +222,10 @@ class Solver:
         self.band_coarse = band_regularisation(material.law, area, self.n_points) \
             if material.kind == kernels.GRANULAR else 0
         # the nonlocal driving strain of the Griffith growth (continuum.nonlocal_strain), if any
-        self.nl, self.Ed = nonlocal_setup(material, mesh, area, self.order, self.slaves, G)
+        # (nonlocal_lists: a distributed piece's, built by rank 0 over the whole mesh with its ghost
+        # points, continuum.parallel.partition.nonlocal_pieces; its own points' Ed rows)
+        self.nl, self.Ed = (nonlocal_setup(material, mesh, area, self.order, self.slaves, G) if nonlocal_lists is None
+                            else (nonlocal_lists, np.zeros((self.n_points * self.n_el, 3))))
         self._no_driving = np.zeros((0, 3))
         self.M_max = _max_p_modulus(material.voigt_max())
         self.c_max = math.sqrt(self.M_max / rho)

@@ -119,9 +119,11 @@ def local_solver(c, p):
             gl.set_concentration(p["conc"])
         material = materials.Granular(gl, mat["density"])
     sol = c["solver"]
+    nl = p.get("nl_piece")
     sim = Solver(Mesh(p["X"], p["tri"]), material, periodic=p["slaves"] if len(p["slaves"]) else False,
                  bulk_viscosity=(sol["b1"], sol["b2"]), safety=sol["safety"],
-                 gravity=sol.get("gravity") or (0.0, 0.0), initial_stress=p["S0"])
+                 gravity=sol.get("gravity") or (0.0, 0.0), initial_stress=p["S0"],
+                 nonlocal_lists=None if nl is None else nl["nl"])
     sim.mass, sim.minv, sim.dt = p["mass"], p["minv"], p["dt"]
     sim.v[:] = p["v"]
     for tab in p["tables"]:
@@ -157,8 +159,6 @@ class Rank:
         self.halo = Halo(self.comm, p["halo"])
         self.point_halo = None
         if p.get("nl_piece") is not None:        # the nonlocal driving strain over this piece and its ghosts
-            self.sim.nl = p["nl_piece"]["nl"]
-            self.sim.Ed = np.zeros((self.sim.n_points * self.sim.n_el, 3))
             self.point_halo = PointHalo(self.comm, p["nl_piece"]["send"], p["nl_piece"]["recv"])
         self.since_dt_check = 0
         self.dt_check_every = self.case["solver"]["chunk"]
