@@ -10,6 +10,10 @@ def _mpa(x):
     return "" if x is None else f"{x / 1e6:.3g}"
 
 
+def _g3(x):
+    return f"{x:.3g}"
+
+
 def _ratio(x):
     return "" if x is None else f"{x:.2f}"
 
@@ -114,7 +118,12 @@ def _ensemble_rows(e):
 
 def _pm(xs):
     """'mean +- sd' of ratios xs, two decimals."""
-    return "{} +- {}".format(*map(_ratio, _mean_sd(xs)))
+    return _ms(xs, _ratio)
+
+
+def _ms(xs, f):
+    """'mean +- sd' of xs, each written by f."""
+    return "{} +- {}".format(*map(f, _mean_sd(xs)))
 
 
 def _within(xs, aim):
@@ -158,14 +167,13 @@ ENSEMBLE_HEAD = ("test", "rate (1/s)", "seeds", "strength DEM / continuum (MPa)"
 
 def ensemble_summary(label, rate, rs):
     """One row of ENSEMBLE_HEAD: mean +- standard deviation over the runs rs of one cell."""
-    ms = lambda xs, f: "{} +- {}".format(*(f(x) for x in _mean_sd(xs)))   # noqa: E731
     met = [aims_met(r) for r in rs]
     return (label, f"{rate:g}", len(rs),
-            ms([r["dem"]["strength_pa"] for r in rs], _mpa) + " / " + ms([r["continuum"]["strength_pa"] for r in rs], _mpa),
-            ms([r["ratios"]["strength_pa"] for r in rs], _ratio),
-            ms([r["dem"]["dissipated_j_per_m"] for r in rs], lambda x: f"{x:.3g}") + " / "
-            + ms([r["continuum"]["dissipated_j_per_m"] for r in rs], lambda x: f"{x:.3g}"),
-            ms([r["ratios"]["dissipated_j_per_m"] for r in rs], _ratio), ms([r["rose_r"] for r in rs], _ratio),
+            _ms([r["dem"]["strength_pa"] for r in rs], _mpa) + " / " + _ms([r["continuum"]["strength_pa"] for r in rs], _mpa),
+            _pm([r["ratios"]["strength_pa"] for r in rs]),
+            _ms([r["dem"]["dissipated_j_per_m"] for r in rs], _g3) + " / "
+            + _ms([r["continuum"]["dissipated_j_per_m"] for r in rs], _g3),
+            _pm([r["ratios"]["dissipated_j_per_m"] for r in rs]), _pm([r["rose_r"] for r in rs]),
             ", ".join(f"{k} {sum(m[k] for m in met)}" for k in AIMS))
 
 
@@ -846,7 +854,6 @@ def fracture_brazilian_energy(e):
     """The Brazilian disk's energy books over the seeds: the caps' work, the energy stored at the
     run's end, the bonds' release, the work balance, and where each run ended."""
     v = e["values"]
-    ms = lambda xs, f="{:.3g}": "{} +- {}".format(*(f.format(x) for x in _mean_sd(xs)))   # noqa: E731
     rows = []
     for rate in (1.0, 100.0):
         cell = lambda runs: [r for r in runs if (r["test"], r["rate_per_s"]) == ("brazilian", rate)]  # noqa: E731
@@ -854,11 +861,12 @@ def fracture_brazilian_energy(e):
                                   ("continuum, affine", cell(_ensemble_rows(e)), "continuum"),
                                   ("continuum, relaxed", cell(v["relaxed_runs"]), "continuum")):
             en = [r[side]["energies_j_per_m"] for r in runs]
-            rows.append((f"{rate:g}", label, len(runs), ms([x["work"] for x in en]), ms([x["stored"] for x in en]),
-                         ms([x["released" if side == "dem" else "fracture"] for x in en]),
-                         ms([x["dissipated_balance"] for x in en]),
-                         ms([r["end"][side]["strain"] for r in runs]),
-                         ms([r["end"][side]["over_peak"] for r in runs], "{:.2f}")))
+            rows.append((f"{rate:g}", label, len(runs), _ms([x["work"] for x in en], _g3),
+                         _ms([x["stored"] for x in en], _g3),
+                         _ms([x["released" if side == "dem" else "fracture"] for x in en], _g3),
+                         _ms([x["dissipated_balance"] for x in en], _g3),
+                         _ms([r["end"][side]["strain"] for r in runs], _g3),
+                         _pm([r["end"][side]["over_peak"] for r in runs])))
     return ("\n" + table(("rate (1/s)", "solver", "seeds", "caps' work (J/m)", "stored at the end (J/m)",
                           "bonds' release (J/m)", "work balance (J/m)", "strain at the end", "end stress over peak"),
                           rows)
