@@ -215,6 +215,7 @@ def nonlocal_pieces(nl, parts, pcs, n_points):
     n_global = parts.size * n_points
     rows = [(n_points * np.asarray(p["elements"], dtype=np.int64)[:, None] + np.arange(n_points)).ravel() for p in pcs]
     owner = np.repeat(parts, n_points)                   # the rank of every law point
+    orders = [np.argsort(rw, kind="stable") for rw in rows]     # to look global numbers up in each piece
     out = [{"send": {}, "recv": {}} for _ in pcs]
     for r, rw in enumerate(rows):
         out[r]["nl"], ghosts = local_tuple(nl, rw, n_global)
@@ -222,6 +223,5 @@ def nonlocal_pieces(nl, parts, pcs, n_points):
             q = int(q)
             gids = ghosts[owner[ghosts] == q]            # ascending
             out[r]["recv"][q] = rw.size + np.searchsorted(ghosts, gids)
-            order = np.argsort(rows[q], kind="stable")
-            out[q]["send"][r] = order[np.searchsorted(rows[q], gids, sorter=order)]
+            out[q]["send"][r] = orders[q][np.searchsorted(rows[q], gids, sorter=orders[q])]
     return out

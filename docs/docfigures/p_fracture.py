@@ -58,8 +58,8 @@ def fracture_compare(ctx):
         d, doc = _compare(ctx, test, rate, 1, smp, timing, INTACT)
         closure.append({"test": test, "rate_per_s": rate, "closure": "intact",
                         "continuum": {k: doc["continuum"][k] for k in BLOCK_KEYS}, "end_over_peak": end_over_peak(d)})
-    for r, (test, rate) in zip(runs, RUNS):
-        r["end_over_peak"] = end_over_peak(ctx.out(f"fracture_{test}_{rate:g}"))
+    for r in runs:
+        r["end_over_peak"] = {k: v["over_peak"] for k, v in r["end"].items()}
     from dem_validation.fracture_continuum import contact_closure
     from dem_validation.materials import Material
     return {"runs": runs, "seed_runs": seeds, "relaxed_runs": relaxed, "closure_runs": closure, "timing": timing,
