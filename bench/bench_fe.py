@@ -20,7 +20,9 @@ Laws:
                    beta a step) instead of severing within a few steps
     granular-nonlocal  granular-growing with [material.griffith] nonlocal_radius = 3 mm (3 element
                    sides, about 57 neighbours per element): every element is above the screen, so
-                   the bell average of the strain runs for every element every step (its worst case)
+                   the bell average of the strain runs for every element every step (its worst case);
+                   not run on a mesh whose neighbour lists would exceed the solver's cap
+                   (nonlocal_strain.MAX_ENTRIES, which a case is refused above; a line says so)
 Each figure is the median of `repeats` (>= 3) timed calls of the compiled loop (after a warm-up
 call), wall time / (steps x elements); a timed call is Solver.advance, so it includes the
 per-call dt update (kernels.critical_length).  --peer also runs the Akantu peer on one core
@@ -43,12 +45,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import numba  # noqa: E402
 
 from constitutive import damage, law, theory  # noqa: E402
-from continuum import materials, mesh, solver  # noqa: E402
+from continuum import materials, mesh, nonlocal_strain, solver  # noqa: E402
 
 PEER = Path(__file__).resolve().parents[2] / "shared" / "peers" / "akantu_explicit.sh"
 
 
-def peer_mesh(nx, ny, h=1e-3):
+PEER_H = 1e-3              # the peer's square side (m)
+
+
+def peer_mesh(nx, ny, h=PEER_H):
     """The Akantu peer's grid: (a, b, c) and (a, c, d) per square, counter-clockwise."""
     ix, iy = np.meshgrid(np.arange(nx + 1), np.arange(ny + 1), indexing="xy")
     X = np.column_stack([ix.ravel() * h, iy.ravel() * h])
@@ -135,6 +140,12 @@ def main():
     for n in a.sizes:
         msh = peer_mesh(n, n)
         for kind in a.laws:
+            if kind == "granular-nonlocal":
+                need = nonlocal_strain.estimate_entries(np.full(msh.n_elements, 0.5 * PEER_H ** 2), NONLOCAL_RADIUS)
+                if need > nonlocal_strain.MAX_ENTRIES:
+                    print(f"{kind:<16} {n:>5} {msh.n_elements:>10} not run: its neighbour lists need about {need:.3g} "
+                          f"entries, more than the solver's cap of {nonlocal_strain.MAX_ENTRIES:.3g}", flush=True)
+                    continue
             for th in a.threads:
                 if th > numba.config.NUMBA_NUM_THREADS:
                     continue

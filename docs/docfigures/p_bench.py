@@ -17,6 +17,8 @@ BENCH_COMMANDS = (("python bench/bench_law.py", {}),
 LAW_RE = re.compile(r"^law regime=(\w+)\s+threads=(\d+) elements=(\d+) median_s=\S+ "
                     r"element_updates_per_s=(\S+) ns_per_update=(\S+)", re.M)
 FE_RE = re.compile(r"^(elastic|granular-36|granular-bins|granular-growing|granular-nonlocal)\s+(\d+)\s+(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s", re.M)
+FE_NOT_RUN_RE = re.compile(r"^(granular-nonlocal)\s+(\d+)\s+(\d+) not run: its neighbour lists need about (\S+) entries, "
+                           r"more than the solver's cap of (\S+)$", re.M)
 AKANTU_RE = re.compile(r"^akantu_explicit (\d+)x\d+ \((\d+) triangles, (\d+) steps\), 1 core: ([\d.]+) ns", re.M)
 DEM_RE = re.compile(r"^\s+(\d+)\s+(\d+)\s+(\d+)\s+([\d.]+)\s+(\S+)\s+(\S+)\s+(\d+)\s*$", re.M)
 TABLES_RE = re.compile(r"^tables: 42 wave runs, (\d+) workers, wall ([\d.]+) s", re.M)
@@ -68,7 +70,9 @@ def parse(text):
     dem_text = next((v for k, v in sec.items() if "bench/bench_dem.py" in k), "")
     dem = [{"particles": int(m[0]), "bonds": int(m[1]), "steps": int(m[2]), "wall_s": float(m[3]),
             "particle_steps_per_s": float(m[4]), "bond_updates_per_s": float(m[5])} for m in DEM_RE.findall(dem_text)]
-    v = {"commands": list(sec), "law": law, "fe": fe, "akantu": akantu, "dem": dem}
+    v = {"commands": list(sec), "law": law, "fe": fe, "akantu": akantu, "dem": dem,
+         "fe_not_run": [{"law": m[0], "nx": int(m[1]), "elements": int(m[2]), "entries": float(m[3]), "cap": float(m[4])}
+                        for m in FE_NOT_RUN_RE.findall(fe_text)]}
     nm = NUMBA_RE.search(fe_text)
     if nm:
         v["fe_setup"] = {"numba": nm[1], "threads_max": int(nm[2]), "repeats": int(nm[3]), "load_start": float(nm[4])}

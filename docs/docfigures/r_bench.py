@@ -85,6 +85,9 @@ def bench_fe_table(e):
     s = v.get("fe_setup", {})
     load = f"; load average {s['load_start']:.2f} at the start, {s['load_end']:.2f} at the end" if "load_end" in s else ""
     e1, e3 = _fe(v, "elastic", sizes[0], 1), _fe(v, "elastic", sizes[-1], 1)
+    skipped = "".join(f" The nonlocal law was not run at {thousands(r['elements'])} elements: its neighbour lists "
+                      f"would need about {r['entries']:.3g} entries, more than the solver's cap of {r['cap']:.3g}, "
+                      f"which refuses such a case." for r in v.get("fe_not_run", []))
     return ("\n**Explicit FE cycle** (`python bench/bench_fe.py --repeats 3 --peer`; ns per element-cycle, the "
             f"ratio to Akantu's elastic cycle on the same mesh in brackets; {src(e)}{load}). Aims: elastic <= "
             f"{AIM_ELASTIC}x Akantu, {met(el_ok)} at every size; the 36-bin law faster than Akantu's elastic cycle, "
@@ -93,7 +96,11 @@ def bench_fe_table(e):
             + table(head, rows)
             + f"\n\nThe elastic cost per element-cycle on one thread goes from {e1:.1f} ns at "
             f"{thousands(n_el[sizes[0]])} elements to {e3:.1f} ns at {thousands(n_el[sizes[-1]])} "
-            f"({e3 / e1:.2f}x): the largest mesh no longer fits in the caches (docs/continuum.md section 7).\n")
+            f"({e3 / e1:.2f}x)" + (": the largest mesh no longer fits in the caches (docs/continuum.md section 7)."
+                                   if e3 / e1 > 1.1 else ": flat, although the largest mesh no longer fits in the "
+                                   "caches, so in this session the memory traffic did not set the cost "
+                                   "(docs/continuum.md section 7).")
+            + skipped + "\n")
 
 
 @block("bench_dem_table", "bench")
