@@ -47,7 +47,13 @@ class Mesh:
         return self.tri.shape[0]
 
     def centroids(self):
-        return self.X[self.tri[:, :3]].mean(axis=1)
+        """(n_el, 2) corner means, one coordinate column at a time (no (n_el, 3, 2) gather)."""
+        t = self.tri
+        c = np.empty((t.shape[0], 2))
+        for d in range(2):
+            x = self.X[:, d]
+            c[:, d] = (x[t[:, 0]] + x[t[:, 1]] + x[t[:, 2]]) / 3.0
+        return c
 
     def boundary_edges(self):
         return boundary_edges(self.tri)
@@ -85,9 +91,21 @@ def boundary_edges(tri):
     outward normal of edge (i, j) is (y_j - y_i, x_i - x_j) / length; (k, 3) rows (a, b, mid)
     for 6-node triangles."""
     e = element_edges(tri)
-    key = np.sort(e[:, :2], axis=1)
-    _, inv, cnt = np.unique(key, axis=0, return_inverse=True, return_counts=True)
-    return np.ascontiguousarray(e[cnt[inv.ravel()] == 1])
+    if e.shape[0] == 0:
+        return np.ascontiguousarray(e)
+    # one int64 key per undirected edge, sorted once: an edge is on the boundary when its key
+    # differs from both sorted neighbours' (a 1D sort, not a row-wise unique of pairs)
+    a, b = e[:, 0].astype(np.int64), e[:, 1].astype(np.int64)
+    key = np.minimum(a, b) * (int(max(a.max(), b.max())) + 1) + np.maximum(a, b)
+    order = np.argsort(key, kind="stable")
+    k = key[order]
+    single = np.ones(k.size, dtype=bool)
+    same = k[1:] == k[:-1]
+    single[1:] &= ~same
+    single[:-1] &= ~same
+    keep = np.zeros(k.size, dtype=bool)
+    keep[order[single]] = True
+    return np.ascontiguousarray(e[keep])
 
 
 def to_quadratic(mesh):

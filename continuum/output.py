@@ -227,6 +227,8 @@ class Output:
         if getattr(sim, "ranks", 1) > 1:
             return self._pieces(k)
         rel = f"vtu/{self.name}_{k:05d}.vtu"
+        if not self.vtu and not (self.png and self.png_error is None):
+            return                                   # nothing to write: the fields are not computed
         if self._grid is None:
             self._grid = triangle_grid(sim.mesh.X, sim.mesh.tri)
         cells = cell_fields(sim)

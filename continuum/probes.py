@@ -40,8 +40,19 @@ class SlabRecorder:
 
 
 def nearest_nodes(X, points):
+    """Index of the row of X nearest each point (the first of equals)."""
     points = np.atleast_2d(np.asarray(points, dtype=np.float64))
-    return np.array([int(np.argmin(np.sum((X - p) ** 2, axis=1))) for p in points])
+    x, y = np.ascontiguousarray(X[:, 0]), np.ascontiguousarray(X[:, 1])
+    out = np.empty(len(points), dtype=np.int64)
+    d = np.empty(x.shape[0])
+    for k, (px, py) in enumerate(points):
+        np.subtract(x, px, out=d)
+        d *= d
+        e = y - py
+        e *= e
+        d += e
+        out[k] = int(np.argmin(d))
+    return out
 
 
 def nearest_elements(centroids, points):
