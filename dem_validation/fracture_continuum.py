@@ -18,9 +18,12 @@ the DEM has no damping):
                            DEM's frictional grain contact, `contact_closure`)
     brazilian              the disk mesh of the DEM's diameter D, caps = the nodes within
                            (brazilian_cap + 1) mean radii of each pole (the extent of the DEM's
-                           cap disks), held in x, closing at rate x D / 2 each; stress =
-                           2 P / (pi D), P the mean of the caps' forces; the closure of
-                           `ContinuumSettings.closure`, as in compression (and in spall)
+                           cap disks), closing at rate x D / 2 each and, by `ContinuumSettings.caps`,
+                           held in x as the DEM's cap disks are ("held", the default) or free in x,
+                           a frictionless platen ("sliding": only the disk's centre node is held in
+                           x, against the rigid drift); stress = 2 P / (pi D), P the mean of the
+                           caps' forces; the closure of `ContinuumSettings.closure`, as in
+                           compression (and in spall)
     spall                  the block of the DEM's spall height, free top; the bottom face
                            loaded by the traction Z v(t), Z = sqrt(rho C22) of the intact law,
                            v(t) the DEM's pulse (a plane wave of particle velocity v(t); the face
@@ -57,6 +60,9 @@ BOOKS_EVERY = 16          # a continuum run keeps its energy books every this ma
 # DEM's frictional grain contact (`contact_closure`) and a cracked one its bond, as in the DEM;
 # "intact", every compressed bin carries the intact bond's normal stiffness
 CLOSURES = ("contact", "intact")
+# the Brazilian caps' x: "held", every cap node held in x (the DEM's cap disks are driven as rigid
+# bodies); "sliding", the cap nodes free in x (a frictionless platen), the disk's centre node held
+CAPS = ("held", "sliding")
 
 
 @dataclass(frozen=True)
@@ -69,6 +75,7 @@ class ContinuumSettings:
     concentration: bool = True          # Eq. 2 on the sample's measured force concentration (force_concentration.py)
     concentration_profile: bool = False  # tension / compression: c row by row from the sample's slabs, no weak row
     closure: str = "contact"            # compression, Brazilian, spall: what a compressed crack carries (CLOSURES)
+    caps: str = "held"                  # the Brazilian caps' x (CAPS)
     b1: float = 0.0                     # bulk viscosity (the DEM has no damping)
     b2: float = 0.0
     safety: float = 0.8
@@ -87,6 +94,8 @@ class ContinuumSettings:
         if self.closure not in CLOSURES:
             raise DEMInputError(f"continuum settings: 'closure' must be one of {', '.join(CLOSURES)}, "
                                 f"got {self.closure!r}")
+        if self.caps not in CAPS:
+            raise DEMInputError(f"continuum settings: 'caps' must be one of {', '.join(CAPS)}, got {self.caps!r}")
         if self.concentration_profile and not self.concentration:
             raise DEMInputError("continuum settings: 'concentration_profile' is the measured concentration slab by "
                                 "slab; it needs 'concentration' on")
@@ -309,8 +318,9 @@ def _record(run, settings, dt, strain_of, stress_of, test, extra, axis, lo, hi, 
 
 
 def uniaxial(smp: Sample, material: Material, test="tension", settings: FractureSettings = FractureSettings(),
-             cs: ContinuumSettings = ContinuumSettings()):
-    """The continuum's uniaxial tension / compression (module docstring)."""
+             cs: ContinuumSettings = ContinuumSettings(), run_class=None):
+    """The continuum's uniaxial tension / compression (module docstring).  run_class(sim, platens,
+    area) builds the ContinuumRun (a subclass that logs more: fracture_cascade), as in the DEM's."""
     from .longwave import bulk_density
     sign = {"tension": 1.0, "compression": -1.0}[test]
     cs.check()
@@ -346,7 +356,7 @@ def uniaxial(smp: Sample, material: Material, test="tension", settings: Fracture
                 cs, True, settings.max_strain / settings.rate)
     sim = build_solver(raw, cs)
     top_nodes = sim.mesh.node_sets["top"]
-    run = ContinuumRun(sim, [top_nodes], width * height)
+    run = (run_class or ContinuumRun)(sim, [top_nodes], width * height)
     masters = run.platens[0]
     res = _record(run, settings, sim.dt, lambda _t: float(sim.u[masters, 1].mean()) / height,
                   lambda r: -sign * float(r[0][1]) / width, test, extra, axis=1, lo=0.0, hi=height, r0=r0)
@@ -389,22 +399,33 @@ def brazilian(smp: Sample, material: Material, settings: FractureSettings = Frac
     cap = (settings.brazilian_cap + 1.0) * r0
     n_rings = max(int(round(R / (cs.element_diameters * 2.0 * r0))), 3)
     mat = granular_material(smp, material, bulk_density(smp, material), settings.beta0, cs, closure=True)
+    sets = {"top_cap": {"y_min": R - cap}, "bottom_cap": {"y_max": -(R - cap)}}
     bcs = []
     for name, direction in (("top_cap", -1.0), ("bottom_cap", 1.0)):
         t, vals = ramp_table(direction * v, t_ramp)
-        bcs += [{"set": name, "type": "fixed", "component": "x"},
-                {"set": name, "type": "velocity", "component": "y", "function": {"kind": "table", "t": t, "values": vals}}]
-    raw = _case("brazilian", {"kind": "disk", "radius": R, "n_rings": n_rings},
-                {"top_cap": {"y_min": R - cap}, "bottom_cap": {"y_max": -(R - cap)}}, mat, bcs, cs, False,
+        if cs.caps == "held":
+            bcs.append({"set": name, "type": "fixed", "component": "x"})
+        bcs.append({"set": name, "type": "velocity", "component": "y", "function": {"kind": "table", "t": t, "values": vals}})
+    if cs.caps == "sliding":          # the disk mesh's node 0 is its centre; a box of a quarter ring spacing holds it alone
+        q = 0.25 * R / n_rings
+        sets["centre"] = {"x_min": -q, "x_max": q, "y_min": -q, "y_max": q}
+        bcs.append({"set": "centre", "type": "fixed", "component": "x"})
+    raw = _case("brazilian", {"kind": "disk", "radius": R, "n_rings": n_rings}, sets, mat, bcs, cs, False,
                 settings.max_strain / settings.rate)
     sim = build_solver(raw, cs)
     run = ContinuumRun(sim, [sim.mesh.node_sets["top_cap"], sim.mesh.node_sets["bottom_cap"]], np.pi * R * R)
     top, bot = run.platens
-    return _record(run, settings, sim.dt,
-                   lambda _t: float(sim.u[bot, 1].mean() - sim.u[top, 1].mean()) / D,
-                   lambda r: 2.0 * (0.5 * (float(r[0][1]) - float(r[1][1]))) / (np.pi * D), "brazilian",
-                   {"diameter_m": D, "c_p_dem": c_p, "n_rings": n_rings, "n_top": int(top.size), "n_bottom": int(bot.size),
-                    "t_ramp_s": t_ramp}, axis=0, lo=-R, hi=R, r0=r0)
+
+    def closure(_t):
+        return float(sim.u[bot, 1].mean() - sim.u[top, 1].mean()) / D
+    res = _record(run, settings, sim.dt, closure,
+                  lambda r: 2.0 * (0.5 * (float(r[0][1]) - float(r[1][1]))) / (np.pi * D), "brazilian",
+                  {"diameter_m": D, "c_p_dem": c_p, "n_rings": n_rings, "n_top": int(top.size), "n_bottom": int(bot.size),
+                   "t_ramp_s": t_ramp, "caps": cs.caps}, axis=0, lo=-R, hi=R, r0=r0)
+    caps_nodes = np.concatenate([top, bot])
+    # how far the cap nodes moved away from the load axis at the end (0 for caps held in x)
+    res.extra["cap_spread_m"] = float(np.mean(np.sign(sim.mesh.X[caps_nodes, 0]) * sim.u[caps_nodes, 0]))
+    return res
 
 
 def spall(smp: Sample, material: Material, settings: FractureSettings = FractureSettings(),

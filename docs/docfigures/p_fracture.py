@@ -169,6 +169,73 @@ def fracture_brazilian_statics(ctx):
                       for n in (1,) + ENSEMBLE_SEEDS]}
 
 
+# the continuum's Brazilian disk again under other caps (--caps sliding: free in x, a frictionless
+# platen), continuum only: the DEM runs are the ensemble's
+CAP_MODELS = ("sliding",)
+CAP_RATES = (1.0, 100.0)
+CAP_SEEDS = (1,) + ENSEMBLE_SEEDS
+CAP_MODULI = ("affine", "relaxed")
+CAP_COMMAND = ("python -m dem_validation fracture --test brazilian --rate R --seed N --preset 270 --solvers continuum "
+               "--caps C [--stiffness-model relaxed] --out DIR (C " + ", ".join(CAP_MODELS) + "; R "
+               + ", ".join(f"{r:g}" for r in CAP_RATES) + f"; seeds 1 to {CAP_SEEDS[-1]}; affine and relaxed moduli)")
+
+
+@producer("fracture_brazilian_caps_models", CAP_COMMAND, expensive=True)
+def fracture_brazilian_caps_models(ctx):
+    """The continuum's Brazilian disks under the other cap models: each run's block and where it ended."""
+    timing, rows = {}, []
+    for n in CAP_SEEDS:
+        smp = ctx.dem_sample(270, n)
+        for caps in CAP_MODELS:
+            for rate in CAP_RATES:
+                for moduli in CAP_MODULI:
+                    opts = ["--solvers", "continuum", "--caps", caps] + (["--stiffness-model", "relaxed"]
+                                                                         if moduli == "relaxed" else [])
+                    d, doc = _compare(ctx, "brazilian", rate, n, smp, timing, opts)
+                    rows.append({"seed": n, "rate_per_s": rate, "moduli": moduli, "caps": caps,
+                                 "end": run_end(d)["continuum"],
+                                 "continuum": {k: doc["continuum"][k] for k in BLOCK_KEYS}})
+    return {"runs": rows, "timing": timing}
+
+
+# how the tensile band opens (fracture_cascade): seed 1, each row's c and the relaxed moduli, at
+# these rates, and the last again with the crack ten times faster (v_max_fraction 3)
+CASCADE_RATES = (1.0, 100.0, 1000.0)
+CASCADE_COMMAND = ("from Python: fracture_cascade.tension_cascade on the 270 preset's seed 1, "
+                   "ContinuumSettings(concentration_profile=True, relaxed_tensors=the sample's own), rates "
+                   + ", ".join(f"{r:g}" for r in CASCADE_RATES) + f"/s; {CASCADE_RATES[-1]:g}/s again with "
+                   "Material(v_max_fraction=3)")
+
+
+@producer("fracture_cascade", CASCADE_COMMAND, expensive=True)
+def fracture_cascade(ctx):
+    """When each bond (DEM) and element (continuum) of the tensile band is cut, per rate."""
+    from dataclasses import replace
+    from dem_validation.fracture import FractureSettings
+    from dem_validation.fracture_cascade import tension_cascade
+    from dem_validation.fracture_continuum import ContinuumSettings, measure_relaxed_tensors
+    from dem_validation.materials import Material
+    smp = ctx.dem_sample(270, 1)
+    st = FractureSettings()
+    tensors = measure_relaxed_tensors(smp, Material(), st.beta0, ctx.out("fracture_cascade") / "relaxed_tensors.npz")
+    cs = ContinuumSettings(concentration_profile=True, relaxed_tensors=str(tensors))
+    rows = []
+    for rate, vmf in [(r, None) for r in CASCADE_RATES] + [(CASCADE_RATES[-1], 3.0)]:
+        mat = Material() if vmf is None else replace(Material(), v_max_fraction=vmf)
+        t0 = time.perf_counter()
+        out = tension_cascade(smp, mat, replace(st, rate=rate), cs)
+        rows.append(dict(out, rate_per_s=rate, v_max_fraction=mat.v_max_fraction, v_max_m_per_s=mat.v_max,
+                         wall_s=time.perf_counter() - t0))
+        for k in ("dem", "continuum"):
+            b = out[k]
+            q = b["after_first_cut_s"] or {}
+            print(f"  {rate:g}/s, v_max fraction {mat.v_max_fraction:g}, {k}: {b['cut']} of {b['members']} band members "
+                  f"cut; after the first cut, median {q.get('0.5', float('nan')) * 1e6:.3g} us, 90 % "
+                  f"{q.get('0.9', float('nan')) * 1e6:.3g} us; one crack's cut time "
+                  f"{out['single_crack_cut_time_s'] * 1e6:.3g} us")
+    return {"runs": rows}
+
+
 # the tension test with each element row's own force concentration (--concentration profile): the
 # ensemble of seeds 1 to 8 at two rates under both moduli, and seed 1 over four decades of rate
 # beside the sample's one c

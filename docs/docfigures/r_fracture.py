@@ -908,3 +908,72 @@ def fracture_compile_history(e):
                           "dissipated per history (J/m)", "spread"), rows)
             + f"\n\n(270 preset, seed 1, 1/s; histories {', '.join(HISTORIES)}; spread: largest over smallest, "
               f"less 1; {provenance(e)}.)\n")
+
+
+@block("fracture_brazilian_caps_models", "fracture_compare", "fracture_brazilian_caps_models")
+def fracture_brazilian_caps_models(e_cmp, e_caps):
+    """The continuum's Brazilian disks under each cap model (held in x: the ensemble's; sliding),
+    each against the same seed's DEM disk: strength and energy ratios, where the runs ended,
+    the first growth's strain, the rose r."""
+    from dem_validation.fracture_compare import rose_correlation
+    from .p_fracture import CAP_MODELS, CAP_MODULI
+    cells = [r for r in _ensemble_rows(e_cmp) if r["test"] == "brazilian"]
+    dem = {(r["seed"], r["rate_per_s"]): r for r in cells}
+    runs = {("held", "affine", r["seed"], r["rate_per_s"]): dict(r["continuum"], end=r["end"]["continuum"]) for r in cells}
+    runs.update({("held", "relaxed", r["seed"], r["rate_per_s"]): dict(r["continuum"], end=r["end"]["continuum"])
+                 for r in e_cmp["values"]["relaxed_runs"] if r["test"] == "brazilian"})
+    runs.update({(r["caps"], r["moduli"], r["seed"], r["rate_per_s"]): dict(r["continuum"], end=r["end"])
+                 for r in e_caps["values"]["runs"]})
+    rows = []
+    for rate in sorted({k[1] for k in dem}):
+        seeds = sorted(n for n, q in dem if q == rate)
+        ds = [dem[(n, rate)]["dem"] for n in seeds]
+        ends = [dem[(n, rate)]["end"]["dem"] for n in seeds]
+        rows.append((f"{rate:g}", "DEM", "", len(seeds), "", "", _ms([d["first_growth_strain"] for d in ds], _g3),
+                     _ms([x["strain"] for x in ends], _g3), _pm([x["over_peak"] for x in ends]), ""))
+        for moduli in CAP_MODULI:
+            for caps in ("held",) + CAP_MODELS:
+                cs = [runs[(caps, moduli, n, rate)] for n in seeds]
+                q_s = [c["strength_pa"] / d["strength_pa"] for c, d in zip(cs, ds)]
+                q_e = [c["dissipated_j_per_m"] / d["dissipated_j_per_m"] for c, d in zip(cs, ds)]
+                r = [rose_correlation(d["damage_rose"], c["damage_rose"]) for c, d in zip(cs, ds)]
+                rows.append((f"{rate:g}", f"continuum, {moduli}", caps, len(seeds),
+                             f"{_pm(q_s)} ({_within(q_s, 'strength')})", f"{_pm(q_e)} ({_within(q_e, 'energy')})",
+                             _ms([c["first_growth_strain"] for c in cs], _g3),
+                             _ms([c["end"]["strain"] for c in cs], _g3), _pm([c["end"]["over_peak"] for c in cs]),
+                             _pm(r)))
+    return ("\n" + table(("rate (1/s)", "solver", "caps", "seeds", "strength over DEM (seeds within 15 %)",
+                          "dissipated over DEM (within 25 %)", "first growth strain", "strain at the end",
+                          "end stress over peak", "rose r"), rows)
+            + f"\n\n(270 preset, seeds 1 to 8, mean +- standard deviation over the seeds; held: every cap node "
+              f"held in x, the ensemble's runs; sliding: `--caps sliding`, the cap nodes free in x, the disk's "
+              f"centre node held; {provenance(e_cmp)}; {provenance(e_caps)}.)\n")
+
+
+@block("fracture_cascade", "fracture_cascade")
+def fracture_cascade(e):
+    """How the tensile band opens: per rate and solver, the band's members cut, the first cut's
+    delay after the first growth, and the spread of the others' cuts after it, in microseconds and
+    in one crack's own cut time."""
+    from dem_validation.fracture_cascade import BAND_WINDOW, CUT_LEVEL
+    from dem_validation.materials import Material
+    rows = []
+    for r in e["values"]["runs"]:
+        tc = r["single_crack_cut_time_s"]
+        label = f"{r['rate_per_s']:g}" + (f", v_max x {r['v_max_fraction'] / Material().v_max_fraction:g}"
+                                              if r["v_max_fraction"] != Material().v_max_fraction else "")
+        for side, name in (("dem", "DEM"), ("continuum", "continuum")):
+            b = r[side]
+            q = b["after_first_cut_s"]
+            rows.append((label, name, f"{b['cut']} of {b['members']}",
+                         f"{b['first_cut_after_growth_s'] * 1e6:.3g}",
+                         " / ".join(f"{q[k] * 1e6:.3g}" for k in ("0.1", "0.5", "0.9")),
+                         f"{q['0.9'] / tc:.2g}"))
+    tcs = sorted({f"{r['single_crack_cut_time_s'] * 1e6:.3g}" for r in e["values"]["runs"]}, key=float, reverse=True)
+    return ("\n" + table(("rate (1/s)", "solver", "band members cut", "first cut after the first growth (us)",
+                          "later cuts after the first: 10 / 50 / 90 % (us)", "90 % over one crack's cut time"),
+                         rows)
+            + f"\n\n(270 preset, seed 1, the continuum with each row's c and the relaxed moduli; a member (a DEM bond, "
+              f"a continuum element's most grown bin) is cut when its crack has grown through {CUT_LEVEL:g} of its "
+              f"ligament; the band: the members within {BAND_WINDOW:g} mean diameter of the run's band centre; one "
+              f"crack's cut time {CUT_LEVEL:g} (alpha - beta0) R / v_max: {' and '.join(tcs)} us; {provenance(e)}.)\n")
