@@ -20,7 +20,7 @@ import numpy as np
 
 from .dem import DEM
 from .errors import DEMInputError
-from .fracture_analysis import band_width, damage_profile
+from .fracture_analysis import band_width, cap_bond_readings, damage_profile
 from .fracture_run import LoadedRun, Platen, smooth_ramp
 from .materials import Material
 from .sample import Sample, sample_window
@@ -281,6 +281,7 @@ def brazilian(smp: Sample, material: Material, settings: FractureSettings = Frac
                                                   "n_bottom": int(bottom.sum()), "area_m2": area,
                                                   "particles": int(dem.n), "bonds_kept": int(dem.n_bonds)})
     _band(res, dem, run, axis=0, lo=xc - 0.5 * D, hi=xc + 0.5 * D, r0=r0)
+    res.extra["caps_at_end"] = cap_bond_readings(dem, [(top, 1.0), (bottom, -1.0)])
     return res
 
 

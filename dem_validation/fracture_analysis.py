@@ -164,3 +164,26 @@ def threshold_energy_over_charge(dem):
     stored = 0.5 / (f[K.B_GN, ok] * f[K.B_KN, ok])
     charge = 4.0 * dem.material.T * (f[K.B_ALPHA, ok] - dem.beta[ok]) * np.minimum(f[K.B_RI, ok], f[K.B_RJ, ok])
     return stored / charge
+
+
+def cap_bond_readings(dem, caps):
+    """Where a Brazilian disk's cap load goes now: the bonds that link a cap disk to a disk of the
+    body, the fraction of them severed, and the share of the caps' load (the y force the body puts
+    on their disks, compression > 0) that those bonds carry, the rest being grain contacts.
+    caps: [(mask, s)], s = +1 for the top cap (pushed up by the body), -1 for the bottom one."""
+    cap = np.zeros(dem.n, bool)
+    for m, _ in caps:
+        cap |= m
+    i, j = dem.bidx
+    link = cap[i] != cap[j]
+    fn, fs, _ = dem.bond_loads()
+    dx, dy, d = dem.pair_vectors(i, j)
+    fy_i = (fn * dy + fs * dx) / d                  # the bond's y force on disk i (`fracture_run.bond_virial_stress`)
+    on_cap = np.where(cap[i], fy_i, -fy_i)          # ... on the link's cap disk
+    total = bonds = 0.0
+    for m, s in caps:
+        total += s * float(dem.frc[1, m].sum())
+        bonds += s * float(on_cap[link & (m[i] | m[j])].sum())
+    return {"cap_bonds": int(link.sum()),
+            "cap_bonds_severed_fraction": float(np.mean(~dem.intact[link])) if link.any() else None,
+            "cap_load_share_bonds": bonds / total if total > 0 else None}

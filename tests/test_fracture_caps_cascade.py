@@ -51,3 +51,14 @@ def test_a_row_of_identical_elements_cuts_at_once_where_the_dem_band_cuts_bond_a
     assert c["cut"] >= 2 and d["cut"] >= 2
     assert c["after_first_cut_s"]["0.5"] == 0.0
     assert d["after_first_cut_s"]["0.5"] > 2.0 * tc
+
+
+def test_before_any_crack_the_dem_caps_load_passes_through_their_bonds(smp):  # noqa: F811
+    """`cap_bond_readings` on a DEM disk squeezed short of its first crack: no cap link severed,
+    and the cap links carry the caps' load (the share the grain contacts take is a few per cent)."""
+    from dem_validation.fracture import brazilian as dem_brazilian
+    res = dem_brazilian(smp, MAT, FractureSettings(rate=100.0, max_strain=0.0005))
+    c = res.extra["caps_at_end"]
+    assert res.extra["first_growth"] is None and c["cap_bonds"] > 0
+    assert c["cap_bonds_severed_fraction"] == 0.0
+    assert 0.9 < c["cap_load_share_bonds"] < 1.1

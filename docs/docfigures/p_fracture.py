@@ -198,6 +198,29 @@ def fracture_brazilian_caps_models(ctx):
     return {"runs": rows, "timing": timing}
 
 
+DEM_CAPS_COMMAND = ("from Python: fracture.run_test('brazilian', ...) on the 270 preset's seeds 1 to "
+                    f"{CAP_SEEDS[-1]} at " + ", ".join(f"{r:g}" for r in CAP_RATES) + "/s, its extra 'caps_at_end' "
+                    "(fracture_analysis.cap_bond_readings) and severed bonds")
+
+
+@producer("fracture_brazilian_dem_caps", DEM_CAPS_COMMAND, expensive=True)
+def fracture_brazilian_dem_caps(ctx):
+    """The DEM's Brazilian disks at their runs' end: the cap links severed against all bonds, the
+    share of the caps' load the links carry, the end stress over the peak."""
+    from dem_validation.fracture import FractureSettings, run_test
+    rows = []
+    for n in CAP_SEEDS:
+        smp = ctx.dem_sample(270, n)
+        for rate in CAP_RATES:
+            res = run_test("brazilian", smp, settings=FractureSettings(rate=rate))
+            c = res.extra["caps_at_end"]
+            rows.append(dict(c, seed=n, rate_per_s=rate, severed_fraction=res.extra["severed_bonds"] / res.extra["bonds"],
+                             end_over_peak=float(res.stress[-1] / res.strength_pa)))
+            print(f"  seed {n}, {rate:g}/s: cap links severed {c['cap_bonds_severed_fraction']:.2f}, all bonds "
+                  f"{rows[-1]['severed_fraction']:.2f}; the links carry {c['cap_load_share_bonds']:.2f} of the caps' load")
+    return {"runs": rows}
+
+
 # how the tensile band opens (fracture_cascade): seed 1, each row's c and the relaxed moduli, at
 # these rates, and the last again with the crack ten times faster (v_max_fraction 3)
 CASCADE_RATES = (1.0, 100.0, 1000.0)

@@ -950,6 +950,23 @@ def fracture_brazilian_caps_models(e_cmp, e_caps):
               f"centre node held; {provenance(e_cmp)}; {provenance(e_caps)}.)\n")
 
 
+@block("fracture_brazilian_dem_caps", "fracture_brazilian_dem_caps")
+def fracture_brazilian_dem_caps(e):
+    """The DEM disks at their runs' end, per rate over the seeds: cap links severed, all bonds
+    severed, the links' share of the caps' load, the end stress over the peak."""
+    rows = []
+    runs = e["values"]["runs"]
+    for rate in sorted({r["rate_per_s"] for r in runs}):
+        rs = [r for r in runs if r["rate_per_s"] == rate]
+        rows.append((f"{rate:g}", len(rs), _ms([r["cap_bonds"] for r in rs], lambda x: f"{x:.0f}"),
+                     _pm([r["cap_bonds_severed_fraction"] for r in rs]), _pm([r["severed_fraction"] for r in rs]),
+                     _pm([r["cap_load_share_bonds"] for r in rs]), _pm([r["end_over_peak"] for r in rs])))
+    return ("\n" + table(("rate (1/s)", "seeds", "cap links (bonds from a cap disk to the body)", "cap links severed",
+                          "all bonds severed", "the links' share of the caps' load", "end stress over peak"), rows)
+            + f"\n\n(270 preset, the DEM's Brazilian runs at their end, mean +- standard deviation over the seeds; "
+              f"{provenance(e)}.)\n")
+
+
 @block("fracture_cascade", "fracture_cascade")
 def fracture_cascade(e):
     """How the tensile band opens: per rate and solver, the band's members cut, the first cut's
