@@ -83,8 +83,8 @@ def end_over_peak(d):
 
 
 # the continuum's tension test at 1/s on seed 1 under refinement: (label, CLI options, element sizes)
-REFINEMENT = (("none", ["--band-diameters", 0], (1.0, 0.5, 0.25)),
-              ("crack band L = 2 diameters", ["--band-diameters", 2], (1.0, 0.5, 0.25)),
+REFINEMENT = (("none", ["--band-diameters", 0], (1.0, 0.5, 0.25, 0.125)),
+              ("crack band L = 2 diameters", ["--band-diameters", 2], (1.0, 0.5, 0.25, 0.125)),
               ("nonlocal R_nl = 1 diameter", ["--nonlocal-diameters", 1], (0.5, 0.25, 0.125)))
 REFINEMENT_COMMAND = ("python -m dem_validation fracture --test tension --rate 1 --seed 1 --preset 270 --solvers continuum "
                       "--element-diameters H [--band-diameters L | --nonlocal-diameters R] --out DIR ("

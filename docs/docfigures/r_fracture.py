@@ -234,7 +234,7 @@ def fracture_rose_ensemble(e):
 
 @block("fracture_refinement_table", "fracture_refinement")
 def fracture_refinement_table(e):
-    """Per regularisation the three element sizes side by side and the change between the two finest."""
+    """Per regularisation the element sizes side by side and the change between the two finest."""
     groups = {}
     for r in e["values"]["rows"]:
         groups.setdefault(r["regularisation"], []).append(r)
