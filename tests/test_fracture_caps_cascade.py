@@ -62,3 +62,18 @@ def test_before_any_crack_the_dem_caps_load_passes_through_their_bonds(smp):  # 
     assert res.extra["first_growth"] is None and c["cap_bonds"] > 0
     assert c["cap_bonds_severed_fraction"] == 0.0
     assert 0.9 < c["cap_load_share_bonds"] < 1.1
+
+
+def test_spall_below_its_window_grows_no_crack_and_far_above_it_the_continuum_stops_cleanly(smp):  # noqa: F811
+    """A pulse a decade below the spall rates leaves every bond and bin uncracked in both solvers;
+    a decade above them the continuum's run stops with the time step's reason (docs/fracture.md,
+    spall over two decades)."""
+    from dem_validation.errors import UnstableRunError
+    from dem_validation.fracture import run_test as dem_test
+    from dem_validation.fracture_continuum import run_test as continuum_test
+    low = FractureSettings(rate=20.0)
+    for fn in (dem_test, continuum_test):
+        res = fn("spall", smp, settings=low)
+        assert max(res.extra["damage_profile"]) == 0.0 and res.strength_pa > 0
+    with pytest.raises(UnstableRunError, match="time step"):
+        continuum_test("spall", smp, settings=FractureSettings(rate=2000.0))

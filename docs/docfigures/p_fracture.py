@@ -221,6 +221,47 @@ def fracture_brazilian_dem_caps(ctx):
     return {"runs": rows}
 
 
+# the spall test over two decades of pulse velocity, seed 1, both solvers (the comparison's rates are
+# 200 and 600/s, where this sample spalls and is crushed)
+SPALL_DECADES = (20.0, 200.0, 2000.0)
+SPALL_COMMAND = ("from Python: fracture.run_test('spall', ...) and fracture_continuum.run_test('spall', ...) on the "
+                 "270 preset's seed 1 at " + ", ".join(f"{r:g}" for r in SPALL_DECADES) + f"/s; the continuum at "
+                 f"{SPALL_DECADES[-1]:g}/s again with ContinuumSettings(safety=0.5)")
+
+
+@producer("fracture_spall_decades", SPALL_COMMAND, expensive=True)
+def fracture_spall_decades(ctx):
+    """Spall at three rates a decade apart in both solvers: peak slab tension, dissipation, the
+    damage of the most damaged slab (DEM: its severed bonds' fraction; continuum: its mean damage
+    grown), or why a run stopped."""
+    from dem_validation.errors import UnstableRunError
+    from dem_validation.fracture import FractureSettings, run_test
+    from dem_validation.fracture_continuum import ContinuumSettings, run_test as continuum_test
+    smp = ctx.dem_sample(270, 1)
+    rows = []
+    for rate in SPALL_DECADES:
+        st = FractureSettings(rate=rate)
+        row = {"rate_per_s": rate}
+        solvers = [("dem", run_test), ("continuum", continuum_test)]
+        if rate == SPALL_DECADES[-1]:            # again with a smaller time step (ContinuumSettings.safety)
+            solvers.append(("continuum_safety_0.5",
+                            lambda t, s, settings: continuum_test(t, s, settings=settings, cs=ContinuumSettings(safety=0.5))))
+        for name, fn in solvers:
+            try:
+                res = fn("spall", smp, settings=st)
+            except UnstableRunError as exc:
+                row[name] = {"stopped": str(exc)}
+                print(f"  spall {rate:g}/s, {name}: {exc}")
+                continue
+            row[name] = {"strength_pa": res.strength_pa, "strain_at_peak": res.strain_at_peak,
+                         "dissipated_j_per_m": res.dissipated_j_per_m, "worst_slab_damage": max(res.extra["damage_profile"]),
+                         "stopped": res.extra.get("stop")}
+            print(f"  spall {rate:g}/s, {name}: peak {res.strength_pa / 1e6:.3g} MPa at strain {res.strain_at_peak:.3g}, "
+                  f"dissipated {res.dissipated_j_per_m:.3g} J/m, most damaged slab {row[name]['worst_slab_damage']:.2f}")
+        rows.append(row)
+    return {"runs": rows}
+
+
 # how the tensile band opens (fracture_cascade): seed 1, each row's c and the relaxed moduli, at
 # these rates, and the last again with the crack ten times faster (v_max_fraction 3)
 CASCADE_RATES = (1.0, 100.0, 1000.0)

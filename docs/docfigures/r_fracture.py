@@ -967,6 +967,28 @@ def fracture_brazilian_dem_caps(e):
               f"{provenance(e)}.)\n")
 
 
+@block("fracture_spall_decades", "fracture_spall_decades")
+def fracture_spall_decades(e):
+    """Spall at rates a decade apart: each solver's peak slab tension, its strain, the dissipation
+    and the most damaged slab's damage, or why the run stopped."""
+    rows = []
+    for r in e["values"]["runs"]:
+        for side, name in (("dem", "DEM"), ("continuum", "continuum"), ("continuum_safety_0.5", "continuum, safety 0.5")):
+            if side not in r:
+                continue
+            b = r[side]
+            if "strength_pa" not in b:
+                rows.append((f"{r['rate_per_s']:g}", name, "stopped: " + b["stopped"], "", "", ""))
+                continue
+            rows.append((f"{r['rate_per_s']:g}", name, _mpa(b["strength_pa"]), f"{b['strain_at_peak']:.3g}",
+                         f"{b['dissipated_j_per_m']:.3g}", f"{b['worst_slab_damage']:.2f}"))
+    return ("\n" + table(("rate (1/s)", "solver", "peak slab tension (MPa)", "slab strain there", "dissipated (J/m)",
+                          "most damaged slab"), rows)
+            + f"\n\n(270 preset, seed 1, the comparison's default set-up (one c, the affine moduli, the contact "
+              f"closure); most damaged slab: the DEM's fraction of severed bonds, the continuum's mean damage grown, in "
+              f"slabs one grain diameter thick; {provenance(e)}.)\n")
+
+
 @block("fracture_cascade", "fracture_cascade")
 def fracture_cascade(e):
     """How the tensile band opens: per rate and solver, the band's members cut, the first cut's
