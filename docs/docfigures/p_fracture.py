@@ -224,9 +224,11 @@ def fracture_brazilian_dem_caps(ctx):
 # the spall test over two decades of pulse velocity, seed 1, both solvers (the comparison's rates are
 # 200 and 600/s, where this sample spalls and is crushed)
 SPALL_DECADES = (20.0, 200.0, 2000.0)
+SPALL_CHECK_RATES = (200.0, 600.0, 1000.0, 2000.0)     # the continuum's energy books under both closures, safety 0.5
 SPALL_COMMAND = ("from Python: fracture.run_test('spall', ...) and fracture_continuum.run_test('spall', ...) on the "
                  "270 preset's seed 1 at " + ", ".join(f"{r:g}" for r in SPALL_DECADES) + f"/s; the continuum at "
-                 f"{SPALL_DECADES[-1]:g}/s again with ContinuumSettings(safety=0.5)")
+                 f"{SPALL_DECADES[-1]:g}/s again with ContinuumSettings(safety=0.5); its energy books at "
+                 + ", ".join(f"{r:g}" for r in SPALL_CHECK_RATES) + "/s with safety 0.5 under both closures")
 
 
 @producer("fracture_spall_decades", SPALL_COMMAND, expensive=True)
@@ -236,7 +238,7 @@ def fracture_spall_decades(ctx):
     grown), or why a run stopped."""
     from dem_validation.errors import UnstableRunError
     from dem_validation.fracture import FractureSettings, run_test
-    from dem_validation.fracture_continuum import ContinuumSettings, run_test as continuum_test
+    from dem_validation.fracture_continuum import CLOSURES, ContinuumSettings, run_test as continuum_test
     smp = ctx.dem_sample(270, 1)
     rows = []
     for rate in SPALL_DECADES:
@@ -259,7 +261,17 @@ def fracture_spall_decades(ctx):
             print(f"  spall {rate:g}/s, {name}: peak {res.strength_pa / 1e6:.3g} MPa at strain {res.strain_at_peak:.3g}, "
                   f"dissipated {res.dissipated_j_per_m:.3g} J/m, most damaged slab {row[name]['worst_slab_damage']:.2f}")
         rows.append(row)
-    return {"runs": rows}
+    checks = []
+    for rate in SPALL_CHECK_RATES:
+        for closure in CLOSURES:
+            e = continuum_test("spall", smp, settings=FractureSettings(rate=rate),
+                               cs=ContinuumSettings(safety=0.5, closure=closure)).energies
+            checks.append({"rate_per_s": rate, "closure": closure, "work": e["work"], "kinetic": e["kinetic"],
+                           "dissipated_balance": e["dissipated_balance"], "fracture": e["fracture"],
+                           "balance_error": e["balance_error"]})
+            print(f"  spall {rate:g}/s, {closure} closure, safety 0.5: work {e['work']:.4g} J/m, kinetic "
+                  f"{e['kinetic']:.4g}, solver's energy residual {e['balance_error']:.4g}")
+    return {"runs": rows, "energy_checks": checks}
 
 
 # how the tensile band opens (fracture_cascade): seed 1, each row's c and the relaxed moduli, at

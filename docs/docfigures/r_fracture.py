@@ -982,11 +982,32 @@ def fracture_spall_decades(e):
                 continue
             rows.append((f"{r['rate_per_s']:g}", name, _mpa(b["strength_pa"]), f"{b['strain_at_peak']:.3g}",
                          f"{b['dissipated_j_per_m']:.3g}", f"{b['worst_slab_damage']:.2f}"))
+    checks = [(f"{c['rate_per_s']:g}", c["closure"], f"{c['work']:.4g}", f"{c['kinetic']:.4g}",
+               f"{c['dissipated_balance']:.4g}", f"{c['fracture']:.4g}", f"{100 * c['balance_error'] / c['work']:.1f} %")
+              for c in e["values"].get("energy_checks", [])]
     return ("\n" + table(("rate (1/s)", "solver", "peak slab tension (MPa)", "slab strain there", "dissipated (J/m)",
                           "most damaged slab"), rows)
+            + ("\n\nThe continuum's energy books in the same test (safety 0.5):\n\n"
+               + table(("rate (1/s)", "closure", "work (J/m)", "kinetic at the end (J/m)", "work balance (J/m)",
+                        "the law's release (J/m)", "the solver's residual, of the work"), checks) if checks else "")
             + f"\n\n(270 preset, seed 1, the comparison's default set-up (one c, the affine moduli, the contact "
               f"closure); most damaged slab: the DEM's fraction of severed bonds, the continuum's mean damage grown, in "
               f"slabs one grain diameter thick; {provenance(e)}.)\n")
+
+
+@block("fracture_energy_residuals", "fracture_compare")
+def fracture_energy_residuals(e):
+    """The continuum's own energy residual (the solver's "balance" change over the work) in the
+    ensemble's runs, per test and rate: mean +- sd over the seeds, with the closure each ran."""
+    groups = {}
+    for r in _ensemble_rows(e):
+        en = r["continuum"]["energies_j_per_m"]
+        groups.setdefault((r["test"], r["rate_per_s"]), []).append(100.0 * en["balance_error"] / en["work"])
+    rows = [(t, f"{rate:g}", "none (tension)" if t == "tension" else "contact", len(xs),
+             _ms(xs, lambda x: f"{x:.1f}") + " %") for (t, rate), xs in sorted(groups.items())]
+    return ("\n" + table(("test", "rate (1/s)", "crack closure", "seeds", "the solver's residual, of the work"), rows)
+            + f"\n\n(270 preset, the ensemble's continuum runs, affine moduli; residual: the change of kinetic + "
+              f"stored (secant) + fracture release - work from the start; {provenance(e)}.)\n")
 
 
 @block("fracture_cascade", "fracture_cascade")
