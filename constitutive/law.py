@@ -297,7 +297,12 @@ def contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     bond, k_n eps_n and k_s gamma per unit d, in tension and compression alike; a severed bin in
     compression the contact, phi k_c eps_n and the Coulomb friction of a tangential spring
     phi k_t (gamma - gamma_p) capped at mu phi k_c |eps_n|, the cap moving gamma_p (a return
-    mapping: the slip that keeps the force on the cap); a severed bin in tension nothing.
+    mapping: the slip that keeps the force on the cap); a severed bin in tension nothing.  A
+    cemented bin in compression whose cracked bond is softer than the contact (k_n < phi k_c)
+    carries phi k_c: its normal stiffness does not jump up when the last of the bond is cut
+    (a contact switching on at severance raised the stored energy at held strain, which under
+    crushing impact made energy), a departure from the DEM, whose contact acts only once its
+    bond is severed.
     gamma_p follows gamma while the cement holds or the contact is open, so that a contact that
     forms at severance or on closing starts with no tangential force, as the DEM's does (its
     tangential spring is created with the contact).  P_KC, P_KT hold phi k_c, phi k_t.  The
@@ -320,6 +325,8 @@ def contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
         cc, ss, cs_, h, en, gam = bin_strain(cs[k], sn[k], E11, E22, G12)
         if beta[e, k] < alpha:
             fn = bonds * w[k] * row[k] * en
+            if en < 0.0 and kc > row[k]:
+                fn += w[k] * (kc - row[k]) * en         # a closed crack: its contact carries what the bond cannot
             fs = bonds * w[k] * row[n + k] * gam
             row[at + k] = gam
         elif en < 0.0:
@@ -341,6 +348,43 @@ def contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
         return scale * S11, scale * S22, scale * S12
     B11, B22, B12 = voigt_stress(voigt, e, E11, E22, G12)
     return B11 + scale * S11, B22 + scale * S22, B12 + scale * S12
+
+
+@njit(cache=True)
+def contact_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
+    """Law point e's stored energy per reference area under CLOSURE_CONTACT at strain E, the
+    springs' own: the cemented bins' bonds through the cached moduli (their S:E/2, affine or
+    relaxed: linear springs), plus each severed compressed bin's contact, n_b d^2 p_k (k_c eps_n^2
+    + k_t (gamma - gamma_p)^2) / 2 at its slip gamma_p (kbins' last block, as `contact_stress`
+    left it).  The secant S:E/2 of the contact stress is not this once a contact has slipped (its
+    tangential term is k_t (gamma - gamma_p) gamma / 2); the difference is the friction work."""
+    n = cs.shape[0]
+    scale = params[P_NB] * params[P_D] * params[P_D]
+    alpha, kc, kt = params[P_ALPHA], params[P_KC], params[P_KT]
+    row = kbins[e]
+    at = row.shape[0] - n
+    total = 0.0
+    for k in range(n):
+        _, _, _, _, en, gam = bin_strain(cs[k], sn[k], E11, E22, G12)
+        if en >= 0.0:
+            continue
+        if beta[e, k] >= alpha:
+            slip = gam - row[at + k]
+            total += w[k] * (kc * en * en + kt * slip * slip)
+        elif kc > row[k]:
+            total += w[k] * (kc - row[k]) * en * en
+    return strain_energy(voigt, e, E11, E22, G12) + 0.5 * scale * total
+
+
+@njit(cache=True)
+def contact_energy_total(strains, weights, beta, voigt, kbins, params, cs, sn, w):
+    """sum_p weights[p] contact_energy(p, strains[p]) over the law points (J/m for weights the
+    points' reference areas)."""
+    total = 0.0
+    for p in range(strains.shape[0]):
+        total += weights[p] * contact_energy(p, strains[p, 0], strains[p, 1], strains[p, 2], beta, voigt, kbins,
+                                             params, cs, sn, w)
+    return total
 
 
 @njit(cache=True, error_model="numpy")

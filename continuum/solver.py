@@ -632,8 +632,7 @@ class Solver:
         fix = self._fix_nodes
         vn, f, ft = self._integer_step(fix)
         ke = ke_all - ke_fix_plain + 0.5 * float(np.sum(self.mass[fix, None] * vn * vn))
-        energy = kernels_t6.strain_energy_total if self.order == 2 else kernels.strain_energy_total
-        ie = float(energy(self.tri, self.G, self.u, self.S))
+        ie = self.stored_energy()
         d = dict(zip(ENERGY_KEYS, (float(x) for x in self.energy)))
         v = self.v[fix]
         half = 0.25 * self.dt
@@ -647,6 +646,21 @@ class Solver:
         d["external"] += work_g
         d["kinetic"], d["internal"] = ke, ie
         return with_balances(d)
+
+    def stored_energy(self):
+        """The body's stored energy (J/m): the secant sum A S:E/2 over the law points (exact for
+        the elastic law and for the granular law, linear in E at fixed damage, per bin with the
+        intact closure); with the contact closure and no initial stress the springs' own energy
+        instead (`law.contact_energy`: a slipped contact's is not its secant one)."""
+        gl = getattr(self.material, "law", None)
+        if gl is not None and gl.params[law.P_CLOSURE] > 1.5 and self.S0.shape[0] == 0:
+            strains = np.empty((self.n_points * self.n_el, 3))
+            kernels.own_strains(self.tri, self.G, self.u, strains)
+            weights = self.area if self.order == 1 else np.ascontiguousarray(self.G[:, 12::13]).ravel()
+            return float(law.contact_energy_total(strains, weights, gl.beta, gl.voigt, gl.kbins, gl.params, gl.cos,
+                                                  gl.sin, gl.weights))
+        energy = kernels_t6.strain_energy_total if self.order == 2 else kernels.strain_energy_total
+        return float(energy(self.tri, self.G, self.u, self.S))
 
     def contact_force(self):
         """Total compressive normal force (N per m) across the contact interface this step."""

@@ -157,3 +157,90 @@ def test_the_contact_remembers_its_slip_and_forgets_it_when_it_opens():
     assert forces(en, 4e-4 - delta)[1] == pytest.approx(cap - kt * delta, rel=1e-12)   # idempotent
     assert forces(-en, 1e-4) == pytest.approx((0.0, 0.0), abs=1e-9 * cap)         # open: nothing
     assert forces(en, 1e-4 + 0.1 * cap / kt)[1] == pytest.approx(0.1 * cap, rel=1e-10)
+
+
+def _energy(gl, E):
+    return law.contact_energy(0, E[0], E[1], E[2], gl.beta, gl.voigt, gl.kbins, gl.params, gl.cos, gl.sin, gl.weights)
+
+
+def test_a_slipped_contact_stores_its_springs_energy_not_the_secant_one():
+    """One severed bin sheared past its Coulomb cap: its stored energy is k_c eps_n^2 / 2 + cap^2 /
+    (2 k_t), the springs' own, where the secant S:E/2 of its stress would count cap gamma / 2."""
+    from dataclasses import replace as _replace
+    k0, kc, kt, mu = 9, 2.0e9, 1.0e9, 0.5
+    fab = _replace(FAB, weights=tuple(1.0 if k == k0 else 0.0 for k in range(36)))
+    gl = law.GranularLaw(fab, 1, np.full((1, 36), FAB.alpha), crack_closure=True,
+                         contact=law.ContactParams(kc, kt, mu, 1.0))
+    scale = FAB.bond_density * FAB.centre_distance ** 2
+    en, gam = -1e-4, 4e-4
+    E = _bin_strain_voigt(gl.theta[k0], en, gam)
+    S = _stress(gl, E)                                    # slips: the tangential force sits on the cap
+    cap = mu * kc * abs(en)
+    assert _energy(gl, E) / scale == pytest.approx(0.5 * kc * en ** 2 + 0.5 * cap ** 2 / kt, rel=1e-10)
+    secant = 0.5 * (S[0] * E[0] + S[1] * E[1] + S[2] * E[2]) / scale
+    assert secant == pytest.approx(0.5 * kc * en ** 2 + 0.5 * cap * gam, rel=1e-10)
+    assert _energy(gl, _bin_strain_voigt(gl.theta[k0], -en, gam)) == 0.0          # opened: nothing stored
+
+
+def test_work_round_a_closed_path_is_the_friction_the_contacts_dissipate():
+    """Every bin severed, a closed strain path in compression with shear: the work of the stress
+    round it is the change of the springs' energy (zero: back where it started, with the slips it
+    took) plus the friction work, the Coulomb force times each bin's slip summed step by step;
+    with the secant energy in its place the books would not close."""
+    gl = _law(FAB.alpha, law.ContactParams(2.0e9, 1.0e9, 0.5, 1.0))
+    n = gl.cos.shape[0]
+    at = gl.kbins.shape[1] - n
+    scale = FAB.bond_density * FAB.centre_distance ** 2
+    t = np.linspace(0.0, 2.0 * np.pi, 4001)
+    path = np.column_stack([-3e-4 + 1e-4 * np.sin(t), -2e-4 + 1e-4 * np.sin(t + 1.0), 2e-4 * np.sin(2.0 * t)])
+    S_prev, work, friction = _stress(gl, path[0]), 0.0, 0.0
+    w0, secant0 = _energy(gl, path[0]), 0.5 * (S_prev @ path[0])
+    for a, b in zip(path[:-1], path[1:]):
+        slip0 = gl.kbins[0, at:].copy()
+        S = _stress(gl, b)
+        work += 0.5 * (S_prev + S) @ (b - a)
+        _, _, _, _, en, gam = law.bin_strain(gl.cos, gl.sin, b[0], b[1], b[2])
+        ft = gl.params[law.P_KT] * (gam - gl.kbins[0, at:])       # the tangential force after the step
+        friction += scale * float(np.sum(gl.weights * ft * (gl.kbins[0, at:] - slip0)))
+        S_prev = S
+    stored = _energy(gl, path[-1]) - w0
+    assert friction > 0.1 * abs(work)                     # the path slips
+    assert work == pytest.approx(stored + friction, rel=2e-3)
+    secant = 0.5 * (S_prev @ path[-1]) - secant0
+    assert abs(work - (secant + friction)) > 10 * abs(work - (stored + friction))
+
+
+def test_a_compressed_bin_keeps_its_stiffness_as_its_bond_is_cut_through():
+    """A cemented bin whose cracked bond is softer than the grain contact carries the contact's
+    stiffness in compression (its crack is closed), so cutting the last of the bond changes
+    nothing: the stress just before severance is the severed bin's (a contact that switched on
+    only at severance would jump the stored energy up at held strain)."""
+    from dataclasses import replace as _replace
+    k0, kc = 9, 2.0e9
+    fab = _replace(FAB, weights=tuple(1.0 if k == k0 else 0.0 for k in range(36)))
+    contact = law.ContactParams(kc, 1.0e9, 0.5, 1.0)
+    laws = {b: law.GranularLaw(_replace(fab), 1, np.full((1, 36), b), crack_closure=True, contact=contact)
+            for b in (0.999 * FAB.alpha, FAB.alpha)}
+    k = laws[FAB.alpha].theta[k0]
+    E = _bin_strain_voigt(k, -1e-4, 0.0)
+    nearly, severed = (_stress(laws[b], E) for b in (0.999 * FAB.alpha, FAB.alpha))
+    assert laws[0.999 * FAB.alpha].kbins[0, k0] < kc                      # the cracked bond is the softer
+    assert nearly == pytest.approx(severed, rel=1e-9)
+    assert _energy(laws[0.999 * FAB.alpha], E) == pytest.approx(_energy(laws[FAB.alpha], E), rel=1e-9)
+    intact = law.GranularLaw(_replace(fab), 1, np.full((1, 36), 0.05), crack_closure=True, contact=contact)
+    assert intact.kbins[0, k0] > kc and abs(_stress(intact, E)[1]) > abs(severed[1])   # a sound bond is stiffer
+
+
+def test_a_crushing_impact_makes_no_energy():
+    """Plate impact far above the spall rates (2000/s, the time step at half its bound so that the
+    run goes on): with the contact closure the kinetic plus stored energy stays below the work the
+    pulse did, the work balance positive (it made energy while a bin's contact switched on only
+    at severance)."""
+    from dem_validation.fracture import FractureSettings
+    from dem_validation.fracture_continuum import ContinuumSettings, spall
+    from test_dem_fracture import MAT
+    from dem_validation.sample import SampleSettings, build_sample
+    smp = build_sample(SampleSettings(n=200, width_diameters=12.0, delta_max=0.5, seed=3))
+    e = spall(smp, MAT, FractureSettings(rate=2000.0), ContinuumSettings(safety=0.5)).energies
+    assert e["kinetic"] + e["stored"] < e["work"]
+    assert e["dissipated_balance"] > 0.05 * e["work"]
