@@ -297,12 +297,10 @@ def contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     bond, k_n eps_n and k_s gamma per unit d, in tension and compression alike; a severed bin in
     compression the contact, phi k_c eps_n and the Coulomb friction of a tangential spring
     phi k_t (gamma - gamma_p) capped at mu phi k_c |eps_n|, the cap moving gamma_p (a return
-    mapping: the slip that keeps the force on the cap); a severed bin in tension nothing.  A
-    cemented bin in compression whose cracked bond is softer than the contact (k_n < phi k_c)
-    carries phi k_c: its normal stiffness does not jump up when the last of the bond is cut
-    (a contact switching on at severance raised the stored energy at held strain, which under
-    crushing impact made energy), a departure from the DEM, whose contact acts only once its
-    bond is severed.
+    mapping: the slip that keeps the force on the cap); a severed bin in tension nothing.  As
+    in the DEM (a pair joined by an intact bond interacts only through it), the contact switches
+    on at severance: a bin cut through in compression, its bond by then softer than the
+    contact, gains stored energy at held strain (`contact_energy`).
     gamma_p follows gamma while the cement holds or the contact is open, so that a contact that
     forms at severance or on closing starts with no tangential force, as the DEM's does (its
     tangential spring is created with the contact).  P_KC, P_KT hold phi k_c, phi k_t.  The
@@ -325,8 +323,6 @@ def contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
         cc, ss, cs_, h, en, gam = bin_strain(cs[k], sn[k], E11, E22, G12)
         if beta[e, k] < alpha:
             fn = bonds * w[k] * row[k] * en
-            if en < 0.0 and kc > row[k]:
-                fn += w[k] * (kc - row[k]) * en         # a closed crack: its contact carries what the bond cannot
             fs = bonds * w[k] * row[n + k] * gam
             row[at + k] = gam
         elif en < 0.0:
@@ -371,8 +367,6 @@ def contact_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
         if beta[e, k] >= alpha:
             slip = gam - row[at + k]
             total += w[k] * (kc * en * en + kt * slip * slip)
-        elif kc > row[k]:
-            total += w[k] * (kc - row[k]) * en * en
     return strain_energy(voigt, e, E11, E22, G12) + 0.5 * scale * total
 
 
