@@ -1007,7 +1007,8 @@ def fracture_energy_residuals(e):
              _ms(xs, lambda x: f"{x:.1f}") + " %") for (t, rate), xs in sorted(groups.items())]
     return ("\n" + table(("test", "rate (1/s)", "crack closure", "seeds", "the solver's residual, of the work"), rows)
             + f"\n\n(270 preset, the ensemble's continuum runs, affine moduli; residual: the change of kinetic + "
-              f"stored (secant) + fracture release - work from the start; {provenance(e)}.)\n")
+              f"stored (the springs' own energy under the contact closure) + fracture release - work from the "
+              f"start; {provenance(e)}.)\n")
 
 
 @block("fracture_cascade", "fracture_cascade")
