@@ -65,7 +65,7 @@ def continuum_cut_run_class():
     class ContinuumCutRun(ContinuumRun):
         def __init__(self, *args, **kw):
             super().__init__(*args, **kw)
-            self.clock = CutClock(self.sim.n_el)
+            self.clock = CutClock(self.law.beta.shape[0])          # one member per law point
             self.alpha = float(self.law.fabric.alpha)
 
         def step(self):
@@ -75,7 +75,7 @@ def continuum_cut_run_class():
             return reactions
 
         def member_coordinates(self, axis):
-            return self.centroids[:, axis]
+            return np.repeat(self.centroids[:, axis], self.sim.n_points)
 
     return ContinuumCutRun
 
