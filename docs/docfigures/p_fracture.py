@@ -240,14 +240,26 @@ def fracture_spall_decades(ctx):
     from dem_validation.fracture import FractureSettings, run_test
     from dem_validation.fracture_continuum import CLOSURES, ContinuumSettings, run_test as continuum_test
     smp = ctx.dem_sample(270, 1)
+    checks, crushed = [], None
+    for rate in SPALL_CHECK_RATES:
+        for closure in CLOSURES:
+            res = continuum_test("spall", smp, settings=FractureSettings(rate=rate),
+                                 cs=ContinuumSettings(safety=0.5, closure=closure))
+            e = res.energies
+            if (rate, closure) == (SPALL_DECADES[-1], ContinuumSettings.closure):
+                crushed = res                    # the decades' last rate again with the smaller time step
+            checks.append({"rate_per_s": rate, "closure": closure, "work": e["work"], "kinetic": e["kinetic"],
+                           "dissipated_balance": e["dissipated_balance"], "fracture": e["fracture"],
+                           "balance_error": e["balance_error"]})
+            print(f"  spall {rate:g}/s, {closure} closure, safety 0.5: work {e['work']:.4g} J/m, kinetic "
+                  f"{e['kinetic']:.4g}, solver's energy residual {e['balance_error']:.4g}")
     rows = []
     for rate in SPALL_DECADES:
         st = FractureSettings(rate=rate)
         row = {"rate_per_s": rate}
         solvers = [("dem", run_test), ("continuum", continuum_test)]
-        if rate == SPALL_DECADES[-1]:            # again with a smaller time step (ContinuumSettings.safety)
-            solvers.append(("continuum_safety_0.5",
-                            lambda t, s, settings: continuum_test(t, s, settings=settings, cs=ContinuumSettings(safety=0.5))))
+        if rate == SPALL_DECADES[-1]:
+            solvers.append(("continuum_safety_0.5", lambda *_, **__: crushed))
         for name, fn in solvers:
             try:
                 res = fn("spall", smp, settings=st)
@@ -261,16 +273,6 @@ def fracture_spall_decades(ctx):
             print(f"  spall {rate:g}/s, {name}: peak {res.strength_pa / 1e6:.3g} MPa at strain {res.strain_at_peak:.3g}, "
                   f"dissipated {res.dissipated_j_per_m:.3g} J/m, most damaged slab {row[name]['worst_slab_damage']:.2f}")
         rows.append(row)
-    checks = []
-    for rate in SPALL_CHECK_RATES:
-        for closure in CLOSURES:
-            e = continuum_test("spall", smp, settings=FractureSettings(rate=rate),
-                               cs=ContinuumSettings(safety=0.5, closure=closure)).energies
-            checks.append({"rate_per_s": rate, "closure": closure, "work": e["work"], "kinetic": e["kinetic"],
-                           "dissipated_balance": e["dissipated_balance"], "fracture": e["fracture"],
-                           "balance_error": e["balance_error"]})
-            print(f"  spall {rate:g}/s, {closure} closure, safety 0.5: work {e['work']:.4g} J/m, kinetic "
-                  f"{e['kinetic']:.4g}, solver's energy residual {e['balance_error']:.4g}")
     return {"runs": rows, "energy_checks": checks}
 
 
