@@ -38,8 +38,10 @@ State per element (structure of arrays, float64, C-contiguous):
                                 is the same array (the name the continuum's kernels pass it by); with
                                 a crack band (n_el, 4 n_theta): then each bin's initial crack beta_c
                                 and its normal stiffness there (`griffith.crack_band_factor`); with
-                                the contact closure a last block of n_theta: each bin's contact slip
-                                gamma_p (`contact_stress`; kept in a restart with the rest of kbins)
+                                the contact closure a last block of 2 n_theta + 2 (`contact_tail`):
+                                each bin's contact slip gamma_p, whether its cement held at the last
+                                update, and the point's friction and switch-on energies so far
+                                (`contact_stress`; kept in a restart with the rest of kbins)
 """
 import math
 from dataclasses import dataclass
@@ -290,6 +292,13 @@ def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
     return scale * S11, scale * S22, scale * S12
 
 
+def contact_tail(n_theta):
+    """Columns of kbins' last block under the contact closure: per bin its contact slip
+    gamma_p and a flag, 1 while its cement held at the last update (`contact_stress`), then two
+    running energies per reference area, the friction work and the switch-on gain."""
+    return 2 * n_theta + 2
+
+
 @njit(cache=True)
 def contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     """The bin sum of CLOSURE_CONTACT (`ContactParams`), and the step's update of each bin's
@@ -306,6 +315,14 @@ def contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     tangential spring is created with the contact).  P_KC, P_KT hold phi k_c, phi k_t.  The
     update is idempotent at a given strain (a second call at it changes nothing).
 
+    The update also keeps the point's energy account of the contacts (kbins' last two columns,
+    per reference area; `contact_books_total`): the friction work, the Coulomb force times each
+    slip increment (the force after the step, a first-order quadrature), and the switch-on gain,
+    the energy a contact holds on the update its bin is cut through in compression,
+    n_b d^2 p_k (phi k_c eps_n^2 + F_t^2 / (phi k_t)) / 2: what the solver's work balance sees
+    appear at held strain.  A contact that closes again after opening starts from eps_n = 0 and
+    gains nothing but the step's discretisation.
+
     With relaxed moduli (P_MODULI) the cemented bins' bonds carry the element's cached relaxed
     moduli instead, voigt_stress (a severed bin's bond stiffness is zero in them as in the bin
     sum), and the contacts of the severed bins are added as their affine bin sum: a stated
@@ -318,28 +335,37 @@ def contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     S22 = 0.0
     S12 = 0.0
     row = kbins[e]
-    at = row.shape[0] - n           # the slip block
+    at = row.shape[0] - 2 * n - 2   # the slip block, then the cement flags (`contact_tail`)
+    friction = gain = 0.0
     for k in range(n):
         cc, ss, cs_, h, en, gam = bin_strain(cs[k], sn[k], E11, E22, G12)
         if beta[e, k] < alpha:
             fn = bonds * w[k] * row[k] * en
             fs = bonds * w[k] * row[n + k] * gam
-            row[at + k] = gam
+            row[at + k] = gam         # (its flag stays 1: set so at the start, a crack never heals)
         elif en < 0.0:
             fn = w[k] * kc * en
             cap = -mu * kc * en
             ft = kt * (gam - row[at + k])
             if abs(ft) > cap:
                 ft = math.copysign(cap, ft)
-                row[at + k] = gam - ft / kt
+                slip = gam - ft / kt
+                friction += w[k] * ft * (slip - row[at + k])
+                row[at + k] = slip
+            if row[at + n + k] > 0.5:        # cut through on this update: the contact switches on
+                gain += w[k] * (kc * en * en + (ft * ft / kt if kt > 0.0 else 0.0))
+            row[at + n + k] = 0.0
             fs = w[k] * ft
         else:
             fn = 0.0
             fs = 0.0
             row[at + k] = gam
+            row[at + n + k] = 0.0
         S11 += fn * cc - fs * cs_
         S22 += fn * ss + fs * cs_
         S12 += fn * cs_ + fs * h
+    row[-2] += scale * friction
+    row[-1] += 0.5 * scale * gain
     if bonds > 0.5:
         return scale * S11, scale * S22, scale * S12
     B11, B22, B12 = voigt_stress(voigt, e, E11, E22, G12)
@@ -358,7 +384,7 @@ def contact_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     scale = params[P_NB] * params[P_D] * params[P_D]
     alpha, kc, kt = params[P_ALPHA], params[P_KC], params[P_KT]
     row = kbins[e]
-    at = row.shape[0] - n
+    at = row.shape[0] - 2 * n - 2
     total = 0.0
     for k in range(n):
         _, _, _, _, en, gam = bin_strain(cs[k], sn[k], E11, E22, G12)
@@ -379,6 +405,14 @@ def contact_energy_total(strains, weights, beta, voigt, kbins, params, cs, sn, w
         total += weights[p] * contact_energy(p, strains[p, 0], strains[p, 1], strains[p, 2], beta, voigt, kbins,
                                              params, cs, sn, w)
     return total
+
+
+def contact_books_total(weights, kbins):
+    """The contact closure's energy account over the law points (J/m for weights the points'
+    reference areas, `contact_stress`): (friction work, switch-on gain) so far.  A solver's work
+    balance W - (K + U - K_0 - U_0) then equals the fracture release + friction - switch-on gain
+    to the time step's order."""
+    return float(weights @ kbins[:, -2]), float(weights @ kbins[:, -1])
 
 
 @njit(cache=True, error_model="numpy")
@@ -615,11 +649,15 @@ class GranularLaw:
         self.params = p
         self.voigt = np.zeros((beta.shape[0], N_VOIGT))
         self.voigt[:, V_CONC] = p[P_CONC]
-        # with the contact closure a last block of n_theta columns: each bin's contact slip (`contact_stress`)
+        # with the contact closure a last block (`contact_tail`): each bin's contact slip and cement
+        # flag, the point's friction and switch-on energies (`contact_stress`)
         self.contact = contact
-        self.kbins = np.zeros((beta.shape[0], (2 if contact is None else 3) * n_theta))
+        self.kbins = np.zeros((beta.shape[0], 2 * n_theta + (0 if contact is None else contact_tail(n_theta))))
         self.bound = self.kbins
         _refresh_all(self.beta, self.voigt, self.kbins, self.params, self.cos, self.sin, self.weights)
+        if contact is not None:
+            at = 3 * n_theta
+            self.kbins[:, at:at + n_theta] = self.beta < fabric.alpha
         intact = np.zeros((1, n_theta))
         v1, b1 = np.zeros((1, N_VOIGT)), np.zeros((1, 2 * n_theta))
         v1[0, V_CONC] = p[P_CONC]
@@ -666,8 +704,8 @@ class GranularLaw:
             raise ValueError(f"the crack-band ratios L / h_e must be {self.n_elements} positive numbers")
         n = self.n_theta
         self.voigt[:, V_TFAC] = np.maximum(ratio, 1.0)
-        slip = self.kbins[:, -n:] if self.contact is not None else self.kbins[:, :0]   # the contact's last block
-        self.kbins = np.ascontiguousarray(np.concatenate([self.kbins[:, :2 * n], self.beta, self.kbins[:, :n], slip],
+        tail = self.kbins[:, -contact_tail(n):] if self.contact is not None else self.kbins[:, :0]
+        self.kbins = np.ascontiguousarray(np.concatenate([self.kbins[:, :2 * n], self.beta, self.kbins[:, :n], tail],
                                                          axis=1))
         self.bound = self.kbins
         return int(np.count_nonzero(ratio < 1.0))

@@ -119,8 +119,12 @@ def with_balances(d):
     contact - external, constant by construction of "fracture", and "residual", the same with the
     law's "released" in place of "fracture": computed from the bins' stiffness drops in the growth
     sub-steps, it is a check of the time integration and of the law's consistency (its change from
-    t = 0 is O(dt) where cracks grow)."""
+    t = 0 is O(dt) where cracks grow).  Under the law's contact closure both also count its
+    contacts' friction work and less their switch-on gain ("closure_friction",
+    "closure_switch_on", `law.contact_books_total`), first-order sums: the balance is then a check
+    too, no longer constant by construction."""
     rest = d["kinetic"] + d["internal"] + d["viscous"] + d["absorbed"] + d["contact"] - d["external"]
+    rest += d.get("closure_friction", 0.0) - d.get("closure_switch_on", 0.0)
     d["balance"] = rest + d["fracture"]
     d["residual"] = rest + d["released"]
     return d
@@ -645,19 +649,30 @@ class Solver:
             d["external"] += float(np.sum(r * 0.5 * (v[i, k] + vn[i, k]))) * 0.5 * self.dt
         d["external"] += work_g
         d["kinetic"], d["internal"] = ke, ie
+        gl = self._contact_law()
+        if gl is not None:
+            d["closure_friction"], d["closure_switch_on"] = law.contact_books_total(self._point_weights(), gl.kbins)
         return with_balances(d)
+
+    def _contact_law(self):
+        """The granular law if it runs the contact closure, else None."""
+        gl = getattr(self.material, "law", None)
+        return gl if gl is not None and gl.params[law.P_CLOSURE] > 1.5 else None
+
+    def _point_weights(self):
+        """Each law point's reference area (a 6-node element's integration weights), in kbins' order."""
+        return self.area if self.order == 1 else np.ascontiguousarray(self.G[:, 12::13]).ravel()
 
     def stored_energy(self):
         """The body's stored energy (J/m): the secant sum A S:E/2 over the law points (exact for
         the elastic law and for the granular law, linear in E at fixed damage, per bin with the
         intact closure); with the contact closure and no initial stress the springs' own energy
         instead (`law.contact_energy`: a slipped contact's is not its secant one)."""
-        gl = getattr(self.material, "law", None)
-        if gl is not None and gl.params[law.P_CLOSURE] > 1.5 and self.S0.shape[0] == 0:
+        gl = self._contact_law()
+        if gl is not None and self.S0.shape[0] == 0:
             strains = np.empty((self.n_points * self.n_el, 3))
             kernels.own_strains(self.tri, self.G, self.u, strains)
-            weights = self.area if self.order == 1 else np.ascontiguousarray(self.G[:, 12::13]).ravel()
-            return float(law.contact_energy_total(strains, weights, gl.beta, gl.voigt, gl.kbins, gl.params, gl.cos,
+            return float(law.contact_energy_total(strains, self._point_weights(), gl.beta, gl.voigt, gl.kbins, gl.params, gl.cos,
                                                   gl.sin, gl.weights))
         energy = kernels_t6.strain_energy_total if self.order == 2 else kernels.strain_energy_total
         return float(energy(self.tri, self.G, self.u, self.S))

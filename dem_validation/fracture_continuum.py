@@ -269,6 +269,7 @@ class ContinuumRun:
         balance = e["external"] - (e["internal"] + e["kinetic"] - self.e0["internal"] - self.e0["kinetic"])
         return {"work": e["external"], "stored": e["internal"], "kinetic": e["kinetic"],
                 "fracture": e["fracture"], "viscous": e["viscous"], "dissipated_balance": balance,
+                "friction": e.get("closure_friction", 0.0), "switch_on": e.get("closure_switch_on", 0.0),
                 "balance_error": e["balance"] - self.e0["balance"]}
 
 

@@ -81,6 +81,8 @@ class Books:
     """The run's energy books (J/m) and counters."""
     work: float = 0.0
     released: float = 0.0
+    switch_on: float = 0.0      # the contacts' energy where a compressed bond was cut through (`_account_growth`)
+    friction0: float = 0.0      # the DEM's friction work at the start (kernels.P_FRICTION)
     e0: float = 0.0
     growth_events: int = 0
     history: list = field(default_factory=list)
@@ -110,6 +112,7 @@ class LoadedRun:
         self.v_prev = [np.asarray(p.velocity(0.0), float) for p in self.platens]
         self._set_velocities(self.v_prev)
         self.books.e0 = self.stored_energy() + self.kinetic_energy()
+        self.books.friction0 = float(dem.prm[K.P_FRICTION])
         self._before = (dem.pos.copy(), dem.rot.copy(), dem.bflt[K.B_US].copy())
 
     @property
@@ -166,6 +169,9 @@ class LoadedRun:
         grown = np.flatnonzero(dem.beta != beta_before)
         if grown.size:
             self._account_growth(grown, before, self._before)
+            cut = grown[(beta_before[grown] < self.alpha[grown]) & (dem.beta[grown] >= self.alpha[grown])]
+            if cut.size:
+                self._account_switch_on(cut, before[0])
         self._before = before
         return reactions
 
@@ -188,11 +194,27 @@ class LoadedRun:
         self.k_prev[:, b] = k_new
         self.books.growth_events += b.size
 
-    def _stretch(self, pos, i, j, b):
+    def _account_switch_on(self, b, pos0):
+        """Energy of the contacts that switch on where the bonds b were cut through this step
+        (kernels.contact_forces: a pair joined by an intact bond interacts only through it): the
+        normal spring k_n overlap^2 / 2 of each pair whose disks overlap, taken, as in
+        `_account_growth`, where the contact's first force acts from, the half step between the
+        configuration before this step and now.  Its tangential spring starts from its stored
+        stretch, which a bonded pair never loads (not counted)."""
+        dem = self.dem
+        i, j = dem.bidx[0, b], dem.bidx[1, b]
+        d = 0.5 * (self._distance(pos0, i, j) + self._distance(dem.pos, i, j))
+        overlap = np.maximum(dem.rad[i] + dem.rad[j] - d, 0.0)
+        self.books.switch_on += 0.5 * float(dem.prm[K.P_KCN]) * float(np.sum(overlap ** 2))
+
+    def _distance(self, pos, i, j):
         dx = pos[0, j] - pos[0, i]
         if self.dem.width > 0:
             dx -= self.dem.width * np.floor(dx / self.dem.width + 0.5)
-        return np.hypot(dx, pos[1, j] - pos[1, i]) - self.dem.bflt[K.B_D0, b]
+        return np.hypot(dx, pos[1, j] - pos[1, i])
+
+    def _stretch(self, pos, i, j, b):
+        return self._distance(pos, i, j) - self.dem.bflt[K.B_D0, b]
 
     def surface_energy(self):
         """2 T x the crack length grown, 2 (beta - beta0) R_min per bond (J/m)."""
@@ -201,14 +223,19 @@ class LoadedRun:
         return float(2.0 * self.dem.material.T * np.sum(2.0 * (self.dem.beta - self.beta0) * rmin))
 
     def energy_books(self):
-        """dict of the two dissipation routes and what is between them (J/m)."""
+        """dict of the two dissipation routes and what is between them (J/m): the work balance, and
+        the bonds' release with the contacts' friction and switch-on gain, whose sum less the
+        balance is "balance_error" (the continuum's books, fracture_continuum, in the same sign)."""
         stored, kin = self.stored_energy(), self.kinetic_energy()
         work = self.books.work
         balance = work - (stored + kin - self.books.e0)
+        friction, switch_on = float(self.dem.prm[K.P_FRICTION]) - self.books.friction0, self.books.switch_on
         return {"work": work, "stored": stored, "kinetic": kin, "initial": self.books.e0,
                 "dissipated_balance": balance, "released": self.books.released,
                 "surface": self.surface_energy(),
                 "balance_minus_released": balance - self.books.released,
+                "friction": friction, "switch_on": switch_on,
+                "balance_error": self.books.released + friction - switch_on - balance,   # the continuum's sign
                 "growth_events": self.books.growth_events}
 
     def rose(self):

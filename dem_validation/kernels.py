@@ -48,7 +48,8 @@ P_GRIFFITH = 17                     # crack growth on (> 0)
 P_T_OFF, P_VDX, P_VDY = 18, 19, 20  # driven particles: velocity (VDX, VDY) until T_OFF, then 0
 P_REC_COMP = 21                     # recorded velocity component (0 x, 1 y)
 P_STIFFNESS = 22                    # bond stiffness model code (constitutive.bond.STIFFNESS_*)
-NP = 23
+P_FRICTION = 23                     # not a parameter: the contacts' friction work so far (J/m, `contact_forces`)
+NP = 24
 
 # --- int64 counters -------------------------------------------------------------------------
 C_STEP, C_REBUILDS, C_GROWTH, C_SEVERED, C_REC_EVERY, C_NREC = 0, 1, 2, 3, 4, 5
@@ -216,8 +217,11 @@ def rebuild_neighbours(pos, rad, pos_ref, nl_ptr, nl_j, nl_b, nl_ut, lk_ptr, lk_
 @njit(cache=True)
 def contact_forces(pos, vel, omg, rad, frc, trq, bflt, nl_ptr, nl_j, nl_b, nl_ut, kcn, kct, mu, dt, width):
     """Stage 3: linear normal spring + tangential spring with Coulomb friction (history
-    kept in nl_ut), no cohesion.  A pair joined by an intact bond interacts only through it."""
+    kept in nl_ut), no cohesion.  A pair joined by an intact bond interacts only through it.
+    Returns the step's friction work: each sliding contact's Coulomb force times its slip, the
+    spring's stretch cut back to the limit (a first-order quadrature, the force after the slip)."""
     n = pos.shape[1]
+    friction = 0.0
     for i in range(n):
         for q in range(nl_ptr[i], nl_ptr[i + 1]):
             j = nl_j[q]
@@ -241,6 +245,7 @@ def contact_forces(pos, vel, omg, rad, frc, trq, bflt, nl_ptr, nl_j, nl_b, nl_ut
             fmax = mu * fn
             if abs(ft) > fmax:           # sliding: the spring is reset to the Coulomb limit
                 ft = math.copysign(fmax, ft)
+                friction += ft * (ut - ft / kct)
                 ut = ft / kct
             nl_ut[q] = ut
             fx = -fn * nx + ft * tx
@@ -251,6 +256,7 @@ def contact_forces(pos, vel, omg, rad, frc, trq, bflt, nl_ptr, nl_j, nl_b, nl_ut
             frc[1, j] -= fy
             trq[i] += rad[i] * ft
             trq[j] += rad[j] * ft
+    return friction
 
 
 @njit(cache=True)
@@ -411,8 +417,8 @@ def run_steps(n_steps, pos, vel, rot, omg, frc, trq, minv, iinv, rad, fixed, wal
                                   prm[P_SKIN], prm[P_WIDTH]) != OK:
                 return NL_OVERFLOW, s
             ctr[C_REBUILDS] += 1
-        contact_forces(pos, vel, omg, rad, frc, trq, bflt, nl_ptr, nl_j, nl_b, nl_ut,
-                       prm[P_KCN], prm[P_KCT], prm[P_MU], prm[P_DT], prm[P_WIDTH])
+        prm[P_FRICTION] += contact_forces(pos, vel, omg, rad, frc, trq, bflt, nl_ptr, nl_j, nl_b, nl_ut,
+                                          prm[P_KCN], prm[P_KCT], prm[P_MU], prm[P_DT], prm[P_WIDTH])
         bond_forces(pos, vel, rot, omg, frc, trq, bidx, bflt, prm, ctr)
         wall_and_body_forces(pos, vel, omg, rad, minv, frc, trq, wall_ut, prm)
         if not integrate(pos, vel, rot, omg, frc, trq, minv, iinv, fixed, prm):

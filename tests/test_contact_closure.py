@@ -189,23 +189,25 @@ def test_work_round_a_closed_path_is_the_friction_the_contacts_dissipate():
     with the secant energy in its place the books would not close."""
     gl = _law(FAB.alpha, law.ContactParams(2.0e9, 1.0e9, 0.5, 1.0))
     n = gl.cos.shape[0]
-    at = gl.kbins.shape[1] - n
+    at = 2 * n                                            # the slip block (law.contact_tail)
     scale = FAB.bond_density * FAB.centre_distance ** 2
     t = np.linspace(0.0, 2.0 * np.pi, 4001)
     path = np.column_stack([-3e-4 + 1e-4 * np.sin(t), -2e-4 + 1e-4 * np.sin(t + 1.0), 2e-4 * np.sin(2.0 * t)])
     S_prev, work, friction = _stress(gl, path[0]), 0.0, 0.0
     w0, secant0 = _energy(gl, path[0]), 0.5 * (S_prev @ path[0])
     for a, b in zip(path[:-1], path[1:]):
-        slip0 = gl.kbins[0, at:].copy()
+        slip0 = gl.kbins[0, at:at + n].copy()
         S = _stress(gl, b)
         work += 0.5 * (S_prev + S) @ (b - a)
         _, _, _, _, en, gam = law.bin_strain(gl.cos, gl.sin, b[0], b[1], b[2])
-        ft = gl.params[law.P_KT] * (gam - gl.kbins[0, at:])       # the tangential force after the step
-        friction += scale * float(np.sum(gl.weights * ft * (gl.kbins[0, at:] - slip0)))
+        ft = gl.params[law.P_KT] * (gam - gl.kbins[0, at:at + n])       # the tangential force after the step
+        friction += scale * float(np.sum(gl.weights * ft * (gl.kbins[0, at:at + n] - slip0)))
         S_prev = S
     stored = _energy(gl, path[-1]) - w0
     assert friction > 0.1 * abs(work)                     # the path slips
     assert work == pytest.approx(stored + friction, rel=2e-3)
+    # the law's own account of it (no switch-on: every bin was severed from the start)
+    assert law.contact_books_total(np.ones(1), gl.kbins) == pytest.approx((friction, 0.0), rel=1e-12, abs=1e-300)
     secant = 0.5 * (S_prev @ path[-1]) - secant0
     assert abs(work - (secant + friction)) > 10 * abs(work - (stored + friction))
 
@@ -230,3 +232,35 @@ def test_the_contact_switches_on_at_severance_and_a_compressed_bin_gains_energy(
     _stress(nearly, E), _stress(severed, E)
     assert _energy(nearly, E) / scale == pytest.approx(0.5 * kn * en ** 2, rel=1e-9)
     assert _energy(severed, E) / scale == pytest.approx(0.5 * kc * en ** 2, rel=1e-9)
+
+
+def test_the_switch_on_gain_is_booked_once_on_the_update_that_severs():
+    """One bin held in compression while its crack reaches alpha: the update that finds it cut
+    through books the contact's energy phi k_c eps_n^2 / 2 (per n_b d^2) as the switch-on gain;
+    the stored energy jumps by that less what the bond held (its release).  Further updates at the
+    same strain, an opening and a closing again book nothing more: a contact that closes starts
+    from eps_n = 0, and a bin severed from the start never switches on."""
+    from dataclasses import replace as _replace
+    k0, kc, en = 9, 2.0e9, -1e-4
+    fab = _replace(FAB, weights=tuple(1.0 if k == k0 else 0.0 for k in range(36)))
+    gl = law.GranularLaw(fab, 1, np.full((1, 36), 0.999 * FAB.alpha), crack_closure=True,
+                         contact=law.ContactParams(kc, 1.0e9, 0.5, 1.0))
+    scale = FAB.bond_density * FAB.centre_distance ** 2
+    E = _bin_strain_voigt(gl.theta[k0], en, 0.0)
+    books = lambda: law.contact_books_total(np.ones(1), gl.kbins)      # noqa: E731
+    _stress(gl, E)
+    before = _energy(gl, E)
+    assert books() == (0.0, 0.0) and before > 0.0                        # the cracked bond carries it
+    gl.beta[0, k0] = FAB.alpha                                            # the crack reaches the cement's edge
+    law.refresh_element(0, gl.beta, gl.voigt, gl.kbins, gl.params, gl.cos, gl.sin, gl.weights)
+    _stress(gl, E)
+    gain = 0.5 * kc * en ** 2 * scale
+    assert books() == pytest.approx((0.0, gain), rel=1e-12)
+    assert _energy(gl, E) - before == pytest.approx(gain - before, rel=1e-9)   # the bond's energy went as release
+    _stress(gl, E)
+    _stress(gl, _bin_strain_voigt(gl.theta[k0], -en, 0.0))               # opens
+    _stress(gl, E)                                                        # and closes again
+    assert books() == pytest.approx((0.0, gain), rel=1e-12)
+    severed = _law(FAB.alpha, law.ContactParams(kc, 1.0e9, 0.5, 1.0))
+    _stress(severed, (-1e-4, -1e-4, 0.0))
+    assert law.contact_books_total(np.ones(1), severed.kbins) == (0.0, 0.0)

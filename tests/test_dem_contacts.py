@@ -66,6 +66,24 @@ def test_contact_normal_spring_and_coulomb_limit():
     assert np.abs(contact_step(dem)).max() == 0.0 and np.abs(dem.nl_ut).max() == 0.0
 
 
+def test_friction_work_is_the_coulomb_force_times_the_slip():
+    """A contact sheared at a fixed overlap: the friction work contact_forces returns, summed over
+    the steps, is mu F_n times the slip, the shear displacement less the spring's stretch at the
+    Coulomb limit, mu F_n / k_t; none while the spring is still elastic."""
+    ov, du, steps = 1e-6, 1e-9, 2000
+    dem = contact_pair(ov)
+    kcn, kct, mu = dem.prm[K.P_KCN], dem.prm[K.P_KCT], dem.prm[K.P_MU]
+    contact_step(dem)
+    dem.vel[1, 1] = du / dem.dt
+    args = (dem.pos, dem.vel, dem.omg, dem.rad, dem.frc, dem.trq, dem.bflt, dem.nl_ptr, dem.nl_j, dem.nl_b, dem.nl_ut,
+            kcn, kct, mu, dem.dt, 0.0)
+    work = [K.contact_forces(*args) for _ in range(steps)]
+    fmax = mu * kcn * ov
+    elastic = int(fmax / kct / du)                     # steps before the spring reaches the limit
+    assert elastic > 10 and sum(work[:elastic]) == 0.0
+    assert sum(work) == pytest.approx(fmax * (steps * du - fmax / kct), rel=1e-9)
+
+
 def test_severed_bond_leaves_the_pair_to_contact():
     ov = 1e-6
     dem = contact_pair(ov)

@@ -29,6 +29,11 @@ def tension(smp):
     return uniaxial(smp, MAT, "tension", FractureSettings(rate=1.0))
 
 
+@pytest.fixture(scope="module")
+def compression(smp):
+    return uniaxial(smp, MAT, "compression", FractureSettings(rate=1.0))
+
+
 def _peak(res):
     return next(r for r in res.roses if r["label"] == "peak")
 
@@ -128,12 +133,25 @@ def test_brazilian_splits_along_the_load(smp):
     assert res.extra["bonds_kept"] < smp.n_bonds and res.strength_pa > 0
 
 
-def test_compression_cracks_oblique_bonds_and_is_stronger(smp, tension):
+def test_energy_books_close_with_friction_and_the_contacts_switch_on(compression):
+    """Compression crushes the sample: bonds are cut through in compression, and the contact that
+    then switches on at the pair's overlap (a pair joined by an intact bond interacts only
+    through it) holds energy the work never put there; the sliding contacts do friction work.
+    Both are booked apart (kernels.contact_forces' friction, fracture_run's switch-on), and the
+    work balance is the bonds' release + friction - switch-on to 2 % of the work (measured
+    0.8 %), where leaving out either would miss it by over 15 %."""
+    e = compression.energies
+    assert e["friction"] > 0.15 * e["work"] and e["switch_on"] > 0.15 * e["work"]
+    assert abs(e["balance_error"]) < 0.02 * e["work"]
+    assert e["balance_error"] == pytest.approx(e["released"] + e["friction"] - e["switch_on"] - e["dissipated_balance"])
+
+
+def test_compression_cracks_oblique_bonds_and_is_stronger(smp, tension, compression):
     """Uniaxial compression: a compressed bond's crack sees no normal stress (Eq. 2 with sigma_n = 0),
     so only the shear on oblique bonds grows cracks: the first growth is between 20 and 70 degrees
     from the horizontal, and Eq. 2's mean-field ratio for that stress peaks there too; the peak is
     several times the tensile one (measured 7.4x; asserted > 3x)."""
-    res = uniaxial(smp, MAT, "compression", FractureSettings(rate=1.0))
+    res = compression
     first = next(r for r in res.roses if r["label"] == "first growth")
     oblique = set(range(2, 7)) | set(range(11, 16))
     assert set(np.flatnonzero(np.array(first["grown_fraction"]) > 0)) <= oblique

@@ -48,6 +48,7 @@ from .exchange import Halo, PointHalo
 STATE = ("u", "v", "S", "fT", "vold", "fe", "energy", "ct_force", "ct_open", "stab", "bc",   # on the ranks only
          "state_arrays", "state_scalars", "load_state")
 ENERGY_ORDER = ("kinetic", "internal", "external", "viscous", "fracture", "absorbed", "contact", "released", "surface")
+CLOSURE_BOOKS = ("closure_friction", "closure_switch_on")    # Solver.energies' under the contact closure
 
 
 ABORT_GRACE_S = 1.0
@@ -223,8 +224,9 @@ class Rank:
             e = sim.energies()
         finally:
             sim.mass = full
-        total = self._sum(np.array([e[k] for k in ENERGY_ORDER]))
-        d = dict(zip(ENERGY_ORDER, (float(x) for x in total)))
+        keys = ENERGY_ORDER + tuple(k for k in CLOSURE_BOOKS if k in e)     # every rank runs the same law
+        total = self._sum(np.array([e[k] for k in keys]))
+        d = dict(zip(keys, (float(x) for x in total)))
         return with_balances(d)
 
     def contact_force(self, _=None):

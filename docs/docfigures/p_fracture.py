@@ -250,7 +250,7 @@ def fracture_spall_decades(ctx):
                 crushed = res                    # the decades' last rate again with the smaller time step
             checks.append({"rate_per_s": rate, "closure": closure, "work": e["work"], "kinetic": e["kinetic"],
                            "dissipated_balance": e["dissipated_balance"], "fracture": e["fracture"],
-                           "balance_error": e["balance_error"]})
+                           "friction": e["friction"], "switch_on": e["switch_on"], "balance_error": e["balance_error"]})
             print(f"  spall {rate:g}/s, {closure} closure, safety 0.5: work {e['work']:.4g} J/m, kinetic "
                   f"{e['kinetic']:.4g}, solver's energy residual {e['balance_error']:.4g}")
     rows = []

@@ -983,13 +983,15 @@ def fracture_spall_decades(e):
             rows.append((f"{r['rate_per_s']:g}", name, _mpa(b["strength_pa"]), f"{b['strain_at_peak']:.3g}",
                          f"{b['dissipated_j_per_m']:.3g}", f"{b['worst_slab_damage']:.2f}"))
     checks = [(f"{c['rate_per_s']:g}", c["closure"], f"{c['work']:.4g}", f"{c['kinetic']:.4g}",
-               f"{c['dissipated_balance']:.4g}", f"{c['fracture']:.4g}", f"{100 * c['balance_error'] / c['work']:.1f} %")
+               f"{c['dissipated_balance']:.4g}", f"{c['fracture']:.4g}", f"{c['friction']:.3g}", f"{c['switch_on']:.4g}",
+               f"{100 * c['balance_error'] / c['work']:.1f} %")
               for c in e["values"].get("energy_checks", [])]
     return ("\n" + table(("rate (1/s)", "solver", "peak slab tension (MPa)", "slab strain there", "dissipated (J/m)",
                           "most damaged slab"), rows)
             + ("\n\nThe continuum's energy books in the same test (safety 0.5):\n\n"
                + table(("rate (1/s)", "closure", "work (J/m)", "kinetic at the end (J/m)", "work balance (J/m)",
-                        "the law's release (J/m)", "the solver's residual, of the work"), checks) if checks else "")
+                        "the law's release (J/m)", "contacts' friction (J/m)", "contacts' switch-on gain (J/m)",
+                        "books' error, of the work"), checks) if checks else "")
             + f"\n\n(270 preset, seed 1, the comparison's default set-up (one c, the affine moduli, the contact "
               f"closure); most damaged slab: the DEM's fraction of severed bonds, the continuum's mean damage grown, in "
               f"slabs one grain diameter thick; {provenance(e)}.)\n")
@@ -997,18 +999,26 @@ def fracture_spall_decades(e):
 
 @block("fracture_energy_residuals", "fracture_compare")
 def fracture_energy_residuals(e):
-    """The continuum's own energy residual (the solver's "balance" change over the work) in the
-    ensemble's runs, per test and rate: mean +- sd over the seeds, with the closure each ran."""
+    """Each solver's energy books in the ensemble's runs, per test and rate, as fractions of the
+    work (mean +- sd over the seeds): the bonds' release, the contacts' friction and switch-on
+    gain, the work balance, and what the books leave unexplained."""
     groups = {}
     for r in _ensemble_rows(e):
-        en = r["continuum"]["energies_j_per_m"]
-        groups.setdefault((r["test"], r["rate_per_s"]), []).append(100.0 * en["balance_error"] / en["work"])
-    rows = [(t, f"{rate:g}", "none (tension)" if t == "tension" else "contact", len(xs),
-             _ms(xs, lambda x: f"{x:.1f}") + " %") for (t, rate), xs in sorted(groups.items())]
-    return ("\n" + table(("test", "rate (1/s)", "crack closure", "seeds", "the solver's residual, of the work"), rows)
-            + f"\n\n(270 preset, the ensemble's continuum runs, affine moduli; residual: the change of kinetic + "
-              f"stored (the springs' own energy under the contact closure) + fracture release - work from the "
-              f"start; {provenance(e)}.)\n")
+        for side in ("dem", "continuum"):
+            en = r[side]["energies_j_per_m"]
+            release = en["released"] if side == "dem" else en["fracture"]
+            groups.setdefault((r["test"], r["rate_per_s"], side), []).append(
+                [100.0 * x / en["work"] for x in (release, en["friction"], en["switch_on"], en["dissipated_balance"],
+                                                   en["balance_error"])])
+    pct = lambda x: f"{x:.1f}"                  # noqa: E731
+    rows = [(t, f"{rate:g}", "DEM" if side == "dem" else "continuum", len(xs),
+             *(_ms([x[k] for x in xs], pct) + " %" for k in range(5)))
+            for (t, rate, side), xs in sorted(groups.items())]
+    return ("\n" + table(("test", "rate (1/s)", "solver", "seeds", "bonds' release", "contacts' friction",
+                          "contacts' switch-on gain", "work balance", "books' error"), rows)
+            + f"\n\n(270 preset, the ensemble's runs, the continuum's with the affine moduli and the contact closure; "
+              f"each of the work; work balance: W - (K + U - K_0 - U_0), U the springs' own energy; books' error: "
+              f"release + friction - switch-on - work balance; {provenance(e)}.)\n")
 
 
 @block("fracture_cascade", "fracture_cascade")
