@@ -651,7 +651,7 @@ class Solver:
         d["kinetic"], d["internal"] = ke, ie
         gl = self._contact_law()
         if gl is not None:
-            d["closure_friction"], d["closure_switch_on"] = law.contact_books_total(self._point_weights(), gl.kbins)
+            d["closure_friction"], d["closure_switch_on"] = law.contact_books_total(self.point_weights(), gl.kbins)
         return with_balances(d)
 
     def _contact_law(self):
@@ -659,9 +659,9 @@ class Solver:
         gl = getattr(self.material, "law", None)
         return gl if gl is not None and gl.params[law.P_CLOSURE] > 1.5 else None
 
-    def _point_weights(self):
-        """Each law point's reference area (a 6-node element's integration weights), in kbins' order."""
-        return self.area if self.order == 1 else np.ascontiguousarray(self.G[:, 12::13]).ravel()
+    def point_weights(self):
+        """Each law point's reference area (a 6-node element's integration weights), in the law's row order."""
+        return self.area if self.order == 1 else np.ascontiguousarray(kernels_t6.point_weights(self.G)).ravel()
 
     def stored_energy(self):
         """The body's stored energy (J/m): the secant sum A S:E/2 over the law points (exact for
@@ -672,7 +672,7 @@ class Solver:
         if gl is not None and self.S0.shape[0] == 0:
             strains = np.empty((self.n_points * self.n_el, 3))
             kernels.own_strains(self.tri, self.G, self.u, strains)
-            return float(law.contact_energy_total(strains, self._point_weights(), gl.beta, gl.voigt, gl.kbins, gl.params, gl.cos,
+            return float(law.contact_energy_total(strains, self.point_weights(), gl.beta, gl.voigt, gl.kbins, gl.params, gl.cos,
                                                   gl.sin, gl.weights))
         energy = kernels_t6.strain_energy_total if self.order == 2 else kernels.strain_energy_total
         return float(energy(self.tri, self.G, self.u, self.S))

@@ -160,6 +160,27 @@ class DEM:
         K.bond_loads(self.pos, self.rot, self.bidx, self.bflt, self.width, *out)
         return tuple(out)
 
+    def contact_loads(self):
+        """The grain contacts acting now, as the last force evaluation left their tangential
+        springs: (i, j, fx, fy), the pairs (i < j) whose disks overlap and are not joined by an
+        intact bond, and the force each contact puts on disk i (N per m of thickness;
+        kernels.contact_forces' normal spring k_n overlap and tangential k_t u_t, capped at the
+        Coulomb limit of the current overlap)."""
+        self.refresh_neighbours()
+        nq = int(self.nl_ptr[-1])
+        i = np.repeat(np.arange(self.n), np.diff(self.nl_ptr[:self.n + 1]))
+        j, b = self.nl_j[:nq], self.nl_b[:nq]
+        bonded = np.zeros(nq, bool)
+        bonded[b >= 0] = self.intact[b[b >= 0]]
+        dx, dy, d = self.pair_vectors(i, j)
+        overlap = self.rad[i] + self.rad[j] - d
+        on = (overlap > 0.0) & ~bonded
+        nx, ny = dx[on] / d[on], dy[on] / d[on]
+        fn = self.prm[K.P_KCN] * overlap[on]
+        cap = self.prm[K.P_MU] * fn
+        ft = np.clip(self.prm[K.P_KCT] * self.nl_ut[:nq][on], -cap, cap)
+        return i[on], j[on], -fn * nx - ft * ny, -fn * ny + ft * nx
+
     def bond_angles(self):
         """Bond orientations theta in (-pi/2, pi/2], from the horizontal."""
         dx, dy, _ = self.pair_vectors(self.bidx[0], self.bidx[1])

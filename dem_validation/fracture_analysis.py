@@ -166,6 +166,25 @@ def threshold_energy_over_charge(dem):
     return stored / charge
 
 
+def section_load(dem, y0):
+    """The vertical load through the horizontal line y = y0 now: the y force that the disks above
+    it put on those below through each pair whose centres lie on either side (compression > 0,
+    N per m), and the part of it the intact bonds carry, the rest being grain contacts
+    (`DEM.contact_loads`).  In a quasi-static disk it is the caps' load."""
+    def across(i, j, fy_i):
+        upper = dem.pos[1, i] > y0
+        cross = upper != (dem.pos[1, j] > y0)
+        return float(np.sum(np.where(upper, fy_i, -fy_i)[cross]))
+    i, j = dem.bidx
+    fn, fs, _ = dem.bond_loads()                    # zero for severed bonds
+    dx, dy, d = dem.pair_vectors(i, j)
+    bonds = across(i, j, (fn * dy + fs * dx) / d)   # the bond's y force on disk i (`cap_bond_readings`)
+    ci, cj, _, cfy = dem.contact_loads()
+    contacts = across(ci, cj, cfy)
+    total = bonds + contacts
+    return {"section_load_n_per_m": total, "section_share_bonds": bonds / total if total > 0 else None}
+
+
 def cap_bond_readings(dem, caps):
     """Where a Brazilian disk's cap load goes now: the bonds that link a cap disk to a disk of the
     body, the fraction of them severed, and the share of the caps' load (the y force the body puts

@@ -426,7 +426,31 @@ def brazilian(smp: Sample, material: Material, settings: FractureSettings = Frac
     caps_nodes = np.concatenate([top, bot])
     # how far the cap nodes moved away from the load axis at the end (0 for caps held in x)
     res.extra["cap_spread_m"] = float(np.mean(np.sign(sim.mesh.X[caps_nodes, 0]) * sim.u[caps_nodes, 0]))
+    if not run.unstable:
+        res.extra["section_at_end"] = section_load(run, r0)
     return res
+
+
+def section_load(run, half_band):
+    """The vertical load through the disk's horizontal mid-section now, as the law points within
+    half_band of it carry it: their area-weighted mean -S22 times the disk's diameter (N per m,
+    compression > 0; the section's true load is the chord integral, this its band average), and
+    the part of it the cemented bins' bonds carry, through the cached moduli (the law's
+    `voigt_stress`; severed bins have none there), the rest being the severed bins' contacts
+    under the contact closure.  The DEM's `fracture_analysis.section_load` in the same split."""
+    from continuum import kernels
+    sim, gl = run.sim, run.law
+    strains = np.empty((sim.n_points * sim.n_el, 3))
+    kernels.own_strains(sim.tri, sim.G, sim.u, strains)
+    y = np.repeat(run.centroids[:, 1], sim.n_points)
+    sel = np.abs(y) < half_band
+    w = sim.point_weights()[sel]
+    v, E = gl.voigt[sel], strains[sel]
+    s22_bonds = v[:, 3] * E[:, 0] + v[:, 1] * E[:, 1] + v[:, 5] * E[:, 2]
+    diameter = float(np.ptp(sim.mesh.X[:, 0]))
+    total = -float(w @ sim.S[sel, 1]) / float(w.sum()) * diameter
+    bonds = -float(w @ s22_bonds) / float(w.sum()) * diameter
+    return {"section_load_n_per_m": total, "section_share_bonds": bonds / total if total > 0 else None}
 
 
 def spall(smp: Sample, material: Material, settings: FractureSettings = FractureSettings(),

@@ -77,3 +77,48 @@ def test_spall_below_its_window_grows_no_crack_and_far_above_it_the_continuum_st
         assert max(res.extra["damage_profile"]) == 0.0 and res.strength_pa > 0
     with pytest.raises(UnstableRunError, match="time step"):
         continuum_test("spall", smp, settings=FractureSettings(rate=2000.0))
+
+
+def test_an_uncracked_dem_disk_passes_the_caps_load_through_its_mid_section_by_its_bonds(smp):  # noqa: F811
+    """Static equilibrium of the DEM's section reading (`fracture_analysis.section_load`, bonds and
+    `DEM.contact_loads`): a disk squeezed slowly with cracks that cannot grow carries the caps'
+    load through its horizontal mid-section, to 1 % (measured 0.03 %), all of it through bonds."""
+    from dem_validation.fracture import brazilian as dem_brazilian
+    res = dem_brazilian(smp, MAT, FractureSettings(rate=1.0, max_strain=1e-3, beta0=1e-9))
+    s = res.extra["section_at_end"]
+    assert s["caps_load_n_per_m"] > 0.0
+    assert s["section_load_n_per_m"] == pytest.approx(s["caps_load_n_per_m"], rel=0.01)
+    assert s["section_share_bonds"] == pytest.approx(1.0, abs=1e-12)
+
+
+def test_dem_contact_loads_are_the_kernels_contact_forces(smp):  # noqa: F811
+    """`DEM.contact_loads` summed per disk is the force kernels.contact_forces puts on it, on a
+    sample whose bonds are all severed (every touching pair a contact)."""
+    from dem_validation import kernels as K
+    dem = smp.to_dem(MAT)
+    dem.bflt[K.B_BETA] = dem.bflt[K.B_ALPHA]
+    dem.set_time_step()
+    dem.run(20)
+    i, j, fx, fy = dem.contact_loads()
+    assert i.size > 0
+    want = np.zeros((2, dem.n))
+    dem.refresh_neighbours()
+    K.contact_forces(dem.pos, dem.vel, dem.omg, dem.rad, want, np.zeros(dem.n), dem.bflt, dem.nl_ptr, dem.nl_j,
+                     dem.nl_b, dem.nl_ut.copy(), dem.prm[K.P_KCN], dem.prm[K.P_KCT], dem.prm[K.P_MU], 0.0,
+                     dem.width)
+    got = np.zeros((2, dem.n))
+    np.add.at(got[0], i, fx)
+    np.add.at(got[1], i, fy)
+    np.add.at(got[0], j, -fx)
+    np.add.at(got[1], j, -fy)
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-9 * np.abs(want).max())
+
+
+def test_the_continuum_disk_s_mid_section_is_all_bonds_uncracked_and_mostly_contacts_once_split(smp):  # noqa: F811
+    """`fracture_continuum.section_load`: before any crack the cemented bins carry the whole
+    mid-section (share 1); at the end of a 2/s disk, split along its load axis, the severed bins'
+    contacts carry most of what the section still carries."""
+    before = brazilian(smp, MAT, FractureSettings(rate=1.0, max_strain=1e-3, beta0=1e-9)).extra["section_at_end"]
+    assert before["section_load_n_per_m"] > 0 and before["section_share_bonds"] == pytest.approx(1.0, abs=1e-9)
+    after = brazilian(smp, MAT, FractureSettings(rate=2.0)).extra["section_at_end"]
+    assert after["section_load_n_per_m"] > 0 and 0.0 < after["section_share_bonds"] < 0.5

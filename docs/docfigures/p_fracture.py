@@ -221,6 +221,35 @@ def fracture_brazilian_dem_caps(ctx):
     return {"runs": rows}
 
 
+LOAD_PATH_COMMAND = ("from Python: fracture.run_test('brazilian', ...) and fracture_continuum.run_test('brazilian', ...) "
+                     f"on the 270 preset's seeds 1 to {CAP_SEEDS[-1]} at " + ", ".join(f"{r:g}" for r in CAP_RATES)
+                     + "/s, their extra 'section_at_end' (fracture_analysis.section_load, "
+                     "fracture_continuum.section_load)")
+
+
+@producer("fracture_brazilian_load_path", LOAD_PATH_COMMAND, expensive=True)
+def fracture_brazilian_load_path(ctx):
+    """The Brazilian disks at their runs' end, both solvers: the load through the disk's
+    horizontal mid-section, the share of it the bonds carry (the rest: contacts), against the
+    peak load; the DEM's section load against its caps' (how far from quasi-static the end is)."""
+    import math
+    from dem_validation.fracture import FractureSettings, run_test
+    from dem_validation.fracture_continuum import run_test as continuum_test
+    rows = []
+    for n in CAP_SEEDS:
+        smp = ctx.dem_sample(270, n)
+        for rate in CAP_RATES:
+            for solver, fn in (("dem", run_test), ("continuum", continuum_test)):
+                res = fn("brazilian", smp, settings=FractureSettings(rate=rate))
+                s = res.extra["section_at_end"]
+                peak_load = 0.5 * math.pi * res.extra["diameter_m"] * res.strength_pa     # P = pi D sigma / 2
+                rows.append(dict(s, seed=n, rate_per_s=rate, solver=solver, peak_load_n_per_m=peak_load,
+                                 end_over_peak=float(res.stress[-1] / res.strength_pa)))
+                print(f"  seed {n}, {rate:g}/s, {solver}: mid-section load {s['section_load_n_per_m'] / peak_load:.2f} "
+                      f"of the peak load, bonds' share {s['section_share_bonds']:.2f}")
+    return {"runs": rows}
+
+
 # the spall test over two decades of pulse velocity, seed 1, both solvers (the comparison's rates are
 # 200 and 600/s, where this sample spalls and is crushed)
 SPALL_DECADES = (20.0, 200.0, 2000.0)

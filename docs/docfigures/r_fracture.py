@@ -967,6 +967,32 @@ def fracture_brazilian_dem_caps(e):
               f"{provenance(e)}.)\n")
 
 
+@block("fracture_brazilian_load_path", "fracture_brazilian_load_path")
+def fracture_brazilian_load_path(e):
+    """Per rate and solver over the seeds, at the runs' end: the end stress over the peak, the
+    mid-section's load over the peak load, the bonds' share of it, what the contacts carry over
+    the peak load, and the DEM's section load over its caps'."""
+    rows = []
+    runs = e["values"]["runs"]
+    for rate in sorted({r["rate_per_s"] for r in runs}):
+        for solver in ("dem", "continuum"):
+            rs = [r for r in runs if r["rate_per_s"] == rate and r["solver"] == solver]
+            load = [r["section_load_n_per_m"] / r["peak_load_n_per_m"] for r in rs]
+            share = [r["section_share_bonds"] for r in rs]
+            caps = (_pm([r["section_load_n_per_m"] / r["caps_load_n_per_m"] for r in rs]) if solver == "dem" else "")
+            rows.append((f"{rate:g}", "DEM" if solver == "dem" else "continuum", len(rs),
+                         _pm([r["end_over_peak"] for r in rs]), _pm(load), _pm(share),
+                         _pm([x * (1.0 - y) for x, y in zip(load, share)]), caps))
+    return ("\n" + table(("rate (1/s)", "solver", "seeds", "end stress over peak", "mid-section load over the peak load",
+                          "the bonds' share of it", "the contacts' load over the peak load",
+                          "mid-section load over the caps' (DEM)"), rows)
+            + f"\n\n(270 preset, the Brazilian runs at their end, mean +- standard deviation over the seeds; the "
+              f"DEM's section load: the y forces of the bonds and contacts of the pairs across the horizontal line "
+              f"through the disk's centre; the continuum's: the area-weighted mean S22 of the law points within one "
+              f"grain radius of it times the diameter, its bonds' part through the cemented bins' moduli; the peak load "
+              f"pi D sigma_peak / 2; {provenance(e)}.)\n")
+
+
 @block("fracture_spall_decades", "fracture_spall_decades")
 def fracture_spall_decades(e):
     """Spall at rates a decade apart: each solver's peak slab tension, its strain, the dissipation
