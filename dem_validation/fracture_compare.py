@@ -4,7 +4,7 @@
     python -m dem_validation fracture --test tension|compression|brazilian|spall [--rate R] [--seed N]
         [--preset 1042|270] [--beta0 B] [--v-max-fraction F] [--solvers dem,continuum]
         [--element-diameters H] [--band-diameters L | --nonlocal-diameters R] [--concentration measured|none|profile]
-        [--closure contact|intact] [--caps held|sliding]
+        [--closure contact|intact] [--contacts affine|relaxed] [--caps held|sliding]
         [--stiffness-model affine|relaxed] [--out DIR]
 
 runs the DEM test (`fracture.run_test`) and its continuum counterpart
@@ -31,7 +31,7 @@ from .__main__ import _atomic, _jsonable
 from .errors import DEMInputError, UnstableRunError
 from .fracture import run_test as dem_run_test
 from .fracture_cli import bounded_float, build_parser, prepare_run
-from .fracture_continuum import CAPS, CLOSURES, ContinuumSettings, measure_relaxed_tensors
+from .fracture_continuum import CAPS, CLOSURES, CONTACTS, ContinuumSettings, measure_relaxed_tensors
 from .fracture_continuum import run_test as continuum_run_test
 from .fracture_run import bin_centres_deg
 
@@ -197,6 +197,10 @@ def build_compare_parser():
                          "default: a severed bin carries the DEM's frictional grain contact on its touching pairs, a "
                          "cracked one its bond, as in the DEM) or intact (every compressed bin the intact bond's "
                          "normal stiffness)")
+    ap.add_argument("--contacts", choices=CONTACTS, default=ContinuumSettings.contacts,
+                    help="with the contact closure: the continuum's contact springs, the DEM's own strained with the "
+                         "element (affine, the default: an upper bound) or scaled by the touching pairs' contact "
+                         "network's relaxed stiffness over its affine one, by statics on the sample (relaxed)")
     ap.add_argument("--caps", choices=CAPS, default=ContinuumSettings.caps,
                     help="Brazilian only: the continuum's caps held in x, as the DEM's rigid cap disks (held, the "
                          "default), or free in x, a frictionless platen with the disk's centre node held in x (sliding)")
@@ -213,11 +217,14 @@ def main(argv=None):
         cs = ContinuumSettings(element_diameters=args.element_diameters, band_diameters=band,
                                nonlocal_diameters=args.nonlocal_diameters, concentration=args.concentration != "none",
                                concentration_profile=args.concentration == "profile", closure=args.closure,
-                               caps=args.caps)
+                               caps=args.caps, contacts=args.contacts)
         cs.check()                    # before prepare_run makes the output folder
         if cs.concentration_profile and args.test not in ("tension", "compression"):
             raise DEMInputError(f"fracture: --concentration profile: slab by slab along the load of a uniaxial test; "
                                 f"tension or compression, not {args.test}")
+        if cs.contacts != ContinuumSettings.contacts and args.test == "tension":
+            raise DEMInputError(f"fracture: --contacts {cs.contacts}: the contact closure's springs; the tension "
+                                "test compresses no crack")
         if cs.caps != ContinuumSettings.caps and args.test != "brazilian":
             raise DEMInputError(f"fracture: --caps {cs.caps}: the Brazilian disk's caps; the {args.test} test has none")
         if args.stiffness_model == "relaxed" and args.test != "tension" and args.closure == "intact":
@@ -239,6 +246,7 @@ def main(argv=None):
                    stiffness_model=args.stiffness_model,
                    concentration=args.concentration, closure=args.closure if args.test != "tension" else None,
                    caps=cs.caps if args.test == "brazilian" else None,
+                   contacts=cs.contacts if args.test != "tension" and args.closure == "contact" else None,
                    v_max_m_per_s=material.v_max)
         _atomic(out / "comparison.json", lambda p: p.write_text(json.dumps(doc, indent=1, default=_jsonable)))
         _atomic(out / "curves.csv", lambda p: write_curves(results, p))

@@ -63,6 +63,10 @@ CLOSURES = ("contact", "intact")
 # the Brazilian caps' x: "held", every cap node held in x (the DEM's cap disks are driven as rigid
 # bodies); "sliding", the cap nodes free in x (a frictionless platen), the disk's centre node held
 CAPS = ("held", "sliding")
+# the contact closure's springs: "affine", the DEM's k_c and k_t on every touching pair, strained
+# with the element (an upper bound); "relaxed", both scaled by the touching pairs' contact network's
+# relaxed stiffness over its affine one, by statics on the sample (`contact_relaxation`)
+CONTACTS = ("affine", "relaxed")
 
 
 @dataclass(frozen=True)
@@ -76,6 +80,7 @@ class ContinuumSettings:
     concentration_profile: bool = False  # tension / compression: c row by row from the sample's slabs, no weak row
     closure: str = "contact"            # compression, Brazilian, spall: what a compressed crack carries (CLOSURES)
     caps: str = "held"                  # the Brazilian caps' x (CAPS)
+    contacts: str = "affine"            # the contact closure's springs (CONTACTS)
     b1: float = 0.0                     # bulk viscosity (the DEM has no damping)
     b2: float = 0.0
     safety: float = 0.8
@@ -96,6 +101,12 @@ class ContinuumSettings:
                                 f"got {self.closure!r}")
         if self.caps not in CAPS:
             raise DEMInputError(f"continuum settings: 'caps' must be one of {', '.join(CAPS)}, got {self.caps!r}")
+        if self.contacts not in CONTACTS:
+            raise DEMInputError(f"continuum settings: 'contacts' must be one of {', '.join(CONTACTS)}, "
+                                f"got {self.contacts!r}")
+        if self.contacts != "affine" and self.closure != "contact":
+            raise DEMInputError("continuum settings: 'contacts' are the contact closure's springs; the intact "
+                                "closure has none")
         if self.concentration_profile and not self.concentration:
             raise DEMInputError("continuum settings: 'concentration_profile' is the measured concentration slab by "
                                 "slab; it needs 'concentration' on")
@@ -134,20 +145,49 @@ def granular_material(smp: Sample, material: Material, rho, beta0, cs: Continuum
                                 "crack closure (--closure intact); the contact closure, the default, they can")
         moduli = {"stiffness_model": "relaxed", "relaxed_tensors": Path(cs.relaxed_tensors).name}
     if closure and cs.closure == "contact":
-        moduli["contact"] = contact_closure(smp, material)
+        moduli["contact"] = contact_closure(smp, material, relaxation=contact_relaxation(smp, material)
+                                            if cs.contacts == "relaxed" else 1.0)
     return {**continuum_material(smp, material, rho, N_BINS), "damage": {"kind": "isotropic", "beta0": float(beta0)},
             "griffith": griffith, "crack_closure": bool(closure), **moduli}
 
 
-def contact_closure(smp: Sample, material: Material):
+def contact_closure(smp: Sample, material: Material, relaxation=1.0):
     """The case's [material.contact] from the DEM (nothing fitted): the grain contact's normal and
     tangential stiffness and friction of `Material`, and the fraction of the sample's bonded pairs
     whose disks touch or overlap (gap <= 0) in the reference state: the pairs that the DEM hands
     to a contact when their bond is severed (the others keep a gap that the tests' strains of
-    about 1 % do not close)."""
-    _, _, delta = bond_geometry(smp)
-    return {"kn": float(material.contact_kn), "kt": float(material.contact_kn * material.contact_kt_ratio),
-            "friction": float(material.friction), "touching_fraction": float(np.mean(delta <= 0.0))}
+    about 1 % do not close).  relaxation scales both springs (`contact_relaxation`; 1: affine)."""
+    return {"kn": float(relaxation * material.contact_kn),
+            "kt": float(relaxation * material.contact_kn * material.contact_kt_ratio),
+            "friction": float(material.friction), "touching_fraction": float(np.mean(touching_pairs(smp)))}
+
+
+def touching_pairs(smp: Sample):
+    """Per bond of the sample: whether its disks touch or overlap (gap <= 0) in the reference state."""
+    return bond_geometry(smp)[2] <= 0.0
+
+
+def contact_relaxation(smp: Sample, material: Material):
+    """How much of the affine contact stiffness the DEM's grains keep when they move freely: the
+    sample's touching bonded pairs (`touching_pairs`, the contact closure's phi) as a network of
+    bilateral contacts, normal k_c and tangential k_t springs (no bending, no friction limit),
+    relaxed by linear statics between the wave runs' held layers and read in their window
+    (`statics.relaxed_moduli`, `longwave.held_layers`, as the relaxed moduli are): the trace of
+    its relaxed Voigt moduli over the affine one's.  1 on a perfect triangular lattice, below
+    on a disordered packing.  The contact closure's springs are strained with the element, so
+    that the affine contacts are an upper bound, as Eq. 8 is of the bonds."""
+    from .longwave import held_layers, sample_area
+    from .statics import BondNetwork, relaxed_moduli
+    net = BondNetwork.from_dem(smp.to_dem(material), sample_area(smp))
+    touch = touching_pairs(smp)
+    if net.i.size != touch.size or not touch.any():
+        raise DEMInputError("contact relaxation: the sample needs intact bonds, some of whose disks touch")
+    k = np.zeros((3, touch.size))
+    k[0], k[1] = np.where(touch, material.contact_kn, 0.0), np.where(touch, material.contact_kn * material.contact_kt_ratio,
+                                                                      0.0)
+    held, window = held_layers(smp)
+    out = relaxed_moduli(net.with_stiffness(k), held=held, window=window)
+    return float(np.trace(out["window_relaxed"]) / np.trace(out["window_affine"]))
 
 
 def measure_relaxed_tensors(smp: Sample, material: Material, beta0, path, refs=6, ref_seed=11):

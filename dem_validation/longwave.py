@@ -70,13 +70,13 @@ def lattice_network(nx, ny, R=1.0e-3, delta=0.2, beta=0.0, jitter=0.0, seed=0, m
     return BondNetwork(pos + jit, i, j, r, k, nx * a * ny * h, nx * a)
 
 
-def lattice_sample(jitter, nx=12, ny=80, seed=2, R=1.0e-3):
-    """A triangular-lattice strip (`lattice_network` periodic in x only, ny rows) as a DEM
-    `Sample`, bottom row one radius above y = 0 (inside the driven layer): a column for the
-    wave experiment whose static limit is known (relaxed = affine = `lattice_moduli` without
-    jitter)."""
+def lattice_sample(jitter, nx=12, ny=80, seed=2, R=1.0e-3, delta=0.2):
+    """A triangular-lattice strip (`lattice_network` periodic in x only, ny rows, spacing
+    2R(1 + delta)) as a DEM `Sample`, bottom row one radius above y = 0 (inside the driven
+    layer): a column for the wave experiment whose static limit is known (relaxed = affine =
+    `lattice_moduli` without jitter)."""
     from .sample import Sample
-    net = lattice_network(nx, ny, R=R, jitter=jitter, seed=seed, periodic_y=False)
+    net = lattice_network(nx, ny, R=R, delta=delta, jitter=jitter, seed=seed, periodic_y=False)
     pos = net.pos.copy()
     pos[0] = np.mod(pos[0], net.width)
     pos[1] += R

@@ -299,3 +299,34 @@ def test_relaxed_moduli_with_the_contact_closure_soften_compression_by_the_tenso
     assert after.min() < 0.8 * relaxed.strength_pa
     assert relaxed.strength_pa < affine.strength_pa
     assert 0.0 < relaxed.energies["fracture"] < affine.energies["fracture"]
+
+
+def test_contact_relaxation_is_one_on_a_perfect_lattice_and_below_on_a_packing(smp):
+    """`contact_relaxation`: the touching pairs' contact network relaxed by statics against its
+    affine stiffness.  On a perfect triangular lattice of touching disks every disk is a centre
+    of symmetry and no fluctuation lowers the energy (ratio 1); on the seeded packing the
+    disks' free moves take a large part of it."""
+    from dem_validation.fracture_continuum import contact_relaxation
+    from dem_validation.longwave import lattice_sample
+    assert contact_relaxation(lattice_sample(0.0, nx=8, ny=30, delta=-1e-4), MAT) == pytest.approx(1.0, abs=1e-9)
+    assert 0.1 < contact_relaxation(smp, MAT) < 0.9
+
+
+def test_relaxed_contacts_unload_the_split_brazilian_disk_further_at_the_same_strength(smp):
+    """The contacts act once a bin is severed: scaling them by the contact network's relaxation
+    leaves the Brazilian disk's peak (its first split) alone and lowers what its split halves
+    carry at the end."""
+    from dem_validation.fracture_continuum import ContinuumSettings, brazilian
+    st = FractureSettings(rate=2.0)
+    affine, relaxed = (brazilian(smp, MAT, st, ContinuumSettings(contacts=c)) for c in ("affine", "relaxed"))
+    assert relaxed.strength_pa == pytest.approx(affine.strength_pa, rel=0.01)
+    assert relaxed.stress[-1] < 0.9 * affine.stress[-1]
+
+
+@pytest.mark.parametrize("argv, word", [(["--test", "tension", "--contacts", "relaxed"], "compresses no crack"),
+                                        (["--test", "compression", "--closure", "intact", "--contacts", "relaxed"],
+                                         "the intact closure has none")])
+def test_relaxed_contacts_need_the_contact_closure(argv, word, tmp_path, capsys):
+    assert main(argv + ["--out", str(tmp_path / "o")]) == 2
+    assert word in capsys.readouterr().err
+    assert not (tmp_path / "o").exists()

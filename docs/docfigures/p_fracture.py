@@ -16,6 +16,11 @@ SEED_RUNS = tuple((t, r, n) for n in ENSEMBLE_SEEDS for t, r in ENSEMBLE_TESTS)
 # contact closure where bonds are compressed)
 RELAXED_TESTS = ENSEMBLE_TESTS
 RELAXED_RUNS = tuple((t, r, n) for n in (1,) + ENSEMBLE_SEEDS for t, r in RELAXED_TESTS)
+# the relaxed moduli's runs of the tests that compress bonds again with the relaxed contacts too
+# (--contacts relaxed: the contact springs scaled by the contact network's relaxation, by statics)
+RELAXED_CONTACT_TESTS = tuple(x for x in RELAXED_TESTS if x[0] != "tension")
+RELAXED_CONTACT_RUNS = tuple((t, r, n) for n in (1,) + ENSEMBLE_SEEDS for t, r in RELAXED_CONTACT_TESTS)
+RELAXED_CONTACTS = ["--stiffness-model", "relaxed", "--contacts", "relaxed"]
 # the tests that compress bonds again with the intact closure, continuum only (what the contact closure changed)
 CLOSURE_RUNS = tuple(x for x in RUNS if x[0] != "tension" and x != ("spall", 600.0))
 INTACT = ["--closure", "intact", "--solvers", "continuum"]
@@ -24,7 +29,8 @@ COMMAND = ("python -m dem_validation fracture --test TEST --rate R --seed N --pr
            + ", ".join(f"{t} {r:g}" for t, r in ENSEMBLE_TESTS)
            + f", seeds {ENSEMBLE_SEEDS[0]} to {ENSEMBLE_SEEDS[-1]}; --stiffness-model relaxed: "
            + ", ".join(f"{t} {r:g}" for t, r in RELAXED_TESTS) + f", seeds 1 to {ENSEMBLE_SEEDS[-1]}; "
-           + " ".join(INTACT) + ": " + ", ".join(f"{t} {r:g}" for t, r in CLOSURE_RUNS) + ", seed 1)")
+           + " ".join(RELAXED_CONTACTS) + ": " + ", ".join(f"{t} {r:g}" for t, r in RELAXED_CONTACT_TESTS)
+           + f", seeds 1 to {ENSEMBLE_SEEDS[-1]}; " + " ".join(INTACT) + ": " + ", ".join(f"{t} {r:g}" for t, r in CLOSURE_RUNS) + ", seed 1)")
 FIG = "docs/figures"
 BLOCK_KEYS = ("strength_pa", "strain_at_peak", "dissipated_j_per_m", "dissipated_from", "first_growth_bins",
               "first_growth_stress_pa", "first_growth_strain", "first_peak_pa", "concentration",
@@ -53,6 +59,10 @@ def fracture_compare(ctx):
     for test, rate, seed in RELAXED_RUNS:
         d, doc = _compare(ctx, test, rate, seed, ctx.dem_sample(270, seed), timing, ["--stiffness-model", "relaxed"])
         relaxed.append(dict(_row(test, rate, doc), seed=seed, end=run_end(d)))
+    relaxed_contacts = []
+    for test, rate, seed in RELAXED_CONTACT_RUNS:
+        d, doc = _compare(ctx, test, rate, seed, ctx.dem_sample(270, seed), timing, RELAXED_CONTACTS)
+        relaxed_contacts.append(dict(_row(test, rate, doc), seed=seed, end=run_end(d)))
     closure = []
     for test, rate in CLOSURE_RUNS:
         d, doc = _compare(ctx, test, rate, 1, smp, timing, INTACT)
@@ -62,7 +72,8 @@ def fracture_compare(ctx):
         r["end_over_peak"] = {k: v["over_peak"] for k, v in r["end"].items()}
     from dem_validation.fracture_continuum import contact_closure
     from dem_validation.materials import Material
-    return {"runs": runs, "seed_runs": seeds, "relaxed_runs": relaxed, "closure_runs": closure, "timing": timing,
+    return {"runs": runs, "seed_runs": seeds, "relaxed_runs": relaxed, "relaxed_contact_runs": relaxed_contacts,
+            "closure_runs": closure, "timing": timing,
             "concentration": _concentration(smp), "contact": contact_closure(smp, Material())}
 
 

@@ -181,15 +181,17 @@ def ensemble_summary(label, rate, rs):
 def fracture_compare_relaxed(e):
     """The ensemble of every relaxed cell with the affine moduli (the default) and with the sample's relaxed ones."""
     v = e["values"]
-    affine, relaxed = _ensemble_rows(e), v["relaxed_runs"]
+    affine, relaxed, contacts = _ensemble_rows(e), v["relaxed_runs"], v.get("relaxed_contact_runs", [])
     rows = []
     for test, rate in sorted({(r["test"], r["rate_per_s"]) for r in relaxed}):
-        for label, rs in (("affine", affine), ("relaxed", relaxed)):
-            rows.append(ensemble_summary(f"{test}, {label}", rate,
-                                         [r for r in rs if (r["test"], r["rate_per_s"]) == (test, rate)]))
+        for label, rs in (("affine", affine), ("relaxed", relaxed), ("relaxed, relaxed contacts", contacts)):
+            cell = [r for r in rs if (r["test"], r["rate_per_s"]) == (test, rate)]
+            if cell:
+                rows.append(ensemble_summary(f"{test}, {label}", rate, cell))
     return ("\n" + table(ENSEMBLE_HEAD, rows)
             + f"\n\n(270 preset, seeds 1 to {max(r['seed'] for r in v['relaxed_runs'])}, the same DEM runs "
-              f"under both; relaxed: `--stiffness-model relaxed`; {provenance(e)}.)\n")
+              f"under all; relaxed: `--stiffness-model relaxed`; relaxed contacts: `--contacts relaxed` too, the "
+              f"contact closure's springs scaled by the contact network's relaxation; {provenance(e)}.)\n")
 
 
 def _rose_cells(e):
@@ -859,7 +861,11 @@ def fracture_brazilian_energy(e):
         cell = lambda runs: [r for r in runs if (r["test"], r["rate_per_s"]) == ("brazilian", rate)]  # noqa: E731
         for label, runs, side in (("DEM", cell(_ensemble_rows(e)), "dem"),
                                   ("continuum, affine", cell(_ensemble_rows(e)), "continuum"),
-                                  ("continuum, relaxed", cell(v["relaxed_runs"]), "continuum")):
+                                  ("continuum, relaxed", cell(v["relaxed_runs"]), "continuum"),
+                                  ("continuum, relaxed, relaxed contacts", cell(v.get("relaxed_contact_runs", [])),
+                                   "continuum")):
+            if not runs:
+                continue
             en = [r[side]["energies_j_per_m"] for r in runs]
             rows.append((f"{rate:g}", label, len(runs), _ms([x["work"] for x in en], _g3),
                          _ms([x["stored"] for x in en], _g3),
