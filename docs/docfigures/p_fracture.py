@@ -235,7 +235,9 @@ def fracture_brazilian_dem_caps(ctx):
 LOAD_PATH_COMMAND = ("from Python: fracture.run_test('brazilian', ...) and fracture_continuum.run_test('brazilian', ...) "
                      f"on the 270 preset's seeds 1 to {CAP_SEEDS[-1]} at " + ", ".join(f"{r:g}" for r in CAP_RATES)
                      + "/s, their extra 'section_at_end' (fracture_analysis.section_load, "
-                     "fracture_continuum.section_load)")
+                     "fracture_continuum.section_load); the continuum again with ContinuumSettings(relaxed_tensors=the "
+                     "sample's own, contacts='relaxed')")
+LOAD_PATH_SOLVERS = ("dem", "continuum", "continuum, relaxed, relaxed contacts")
 
 
 @producer("fracture_brazilian_load_path", LOAD_PATH_COMMAND, expensive=True)
@@ -245,13 +247,21 @@ def fracture_brazilian_load_path(ctx):
     peak load; the DEM's section load against its caps' (how far from quasi-static the end is)."""
     import math
     from dem_validation.fracture import FractureSettings, run_test
+    from dem_validation.fracture_continuum import ContinuumSettings, measure_relaxed_tensors
     from dem_validation.fracture_continuum import run_test as continuum_test
+    from dem_validation.materials import Material
     rows = []
     for n in CAP_SEEDS:
         smp = ctx.dem_sample(270, n)
+        tensors = measure_relaxed_tensors(smp, Material(), FractureSettings().beta0,
+                                          ctx.out(f"fracture_load_path_seed{n}") / "relaxed_tensors.npz")
+        relaxed = ContinuumSettings(relaxed_tensors=str(tensors), contacts="relaxed")
+        runs = dict(zip(LOAD_PATH_SOLVERS, (lambda st: run_test("brazilian", smp, settings=st),
+                                            lambda st: continuum_test("brazilian", smp, settings=st),
+                                            lambda st: continuum_test("brazilian", smp, settings=st, cs=relaxed))))
         for rate in CAP_RATES:
-            for solver, fn in (("dem", run_test), ("continuum", continuum_test)):
-                res = fn("brazilian", smp, settings=FractureSettings(rate=rate))
+            for solver, fn in runs.items():
+                res = fn(FractureSettings(rate=rate))
                 s = res.extra["section_at_end"]
                 peak_load = 0.5 * math.pi * res.extra["diameter_m"] * res.strength_pa     # P = pi D sigma / 2
                 rows.append(dict(s, seed=n, rate_per_s=rate, solver=solver, peak_load_n_per_m=peak_load,

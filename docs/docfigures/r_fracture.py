@@ -980,13 +980,16 @@ def fracture_brazilian_load_path(e):
     the peak load, and the DEM's section load over its caps'."""
     rows = []
     runs = e["values"]["runs"]
+    from .p_fracture import LOAD_PATH_SOLVERS
     for rate in sorted({r["rate_per_s"] for r in runs}):
-        for solver in ("dem", "continuum"):
+        for solver in LOAD_PATH_SOLVERS:
             rs = [r for r in runs if r["rate_per_s"] == rate and r["solver"] == solver]
+            if not rs:
+                continue
             load = [r["section_load_n_per_m"] / r["peak_load_n_per_m"] for r in rs]
             share = [r["section_share_bonds"] for r in rs]
             caps = (_pm([r["section_load_n_per_m"] / r["caps_load_n_per_m"] for r in rs]) if solver == "dem" else "")
-            rows.append((f"{rate:g}", "DEM" if solver == "dem" else "continuum", len(rs),
+            rows.append((f"{rate:g}", "DEM" if solver == "dem" else solver, len(rs),
                          _pm([r["end_over_peak"] for r in rs]), _pm(load), _pm(share),
                          _pm([x * (1.0 - y) for x, y in zip(load, share)]), caps))
     return ("\n" + table(("rate (1/s)", "solver", "seeds", "end stress over peak", "mid-section load over the peak load",
