@@ -557,7 +557,11 @@ def readme_fracture(e, e_prof):
             + " at 1/s. With the sample's relaxed moduli under the contact closure, over the seeds at 1/s: the "
               "Brazilian disk's " + _cell_seeds(e, "brazilian", 1.0, "relaxed_runs") + "; compression with the "
               "sample's one c " + _cell_seeds(e, "compression", 1.0, "relaxed_runs") + ", with each row's c "
-            + _compression_seeds(e_prof, 1.0, "relaxed") + ". The damage roses: two DEM samples' roses correlate at "
+            + _compression_seeds(e_prof, 1.0, "relaxed")
+            + ("; with the contacts relaxed too (`--contacts relaxed`), the Brazilian disk's "
+               + _cell_seeds(e, "brazilian", 1.0, "relaxed_contact_runs") if e["values"].get("relaxed_contact_runs")
+               else "")
+            + ". The damage roses: two DEM samples' roses correlate at "
             + _pm([c[3]["dem_pairwise_r"] for c in cells]) + " over the cells (one sample's rose is noisy); the "
               f"seed-mean roses meet r >= {AIMS['rose_r']:g} in {len(_rose_cells_met(cells))} of {len(cells)} cells "
               f"with the affine moduli, {len(_rose_cells_met(cells, 4))} with the relaxed.")
