@@ -170,7 +170,9 @@ def section_load(dem, y0):
     """The vertical load through the horizontal line y = y0 now: the y force that the disks above
     it put on those below through each pair whose centres lie on either side (compression > 0,
     N per m), and the part of it the intact bonds carry, the rest being grain contacts
-    (`DEM.contact_loads`).  In a quasi-static disk it is the caps' load."""
+    (`DEM.contact_loads`).  In a quasi-static disk it is the caps' load.  Also: of the bonds across
+    the line, the fraction severed, and of those, the fraction whose disks touch now (the pairs
+    whose contact can carry load)."""
     def across(i, j, fy_i):
         upper = dem.pos[1, i] > y0
         cross = upper != (dem.pos[1, j] > y0)
@@ -182,7 +184,12 @@ def section_load(dem, y0):
     ci, cj, _, cfy = dem.contact_loads()
     contacts = across(ci, cj, cfy)
     total = bonds + contacts
-    return {"section_load_n_per_m": total, "section_share_bonds": bonds / total if total > 0 else None}
+    cross = (dem.pos[1, i] > y0) != (dem.pos[1, j] > y0)
+    severed = cross & ~dem.intact
+    touching = d < dem.rad[i] + dem.rad[j]
+    return {"section_load_n_per_m": total, "section_share_bonds": bonds / total if total > 0 else None,
+            "severed_fraction": float(np.mean(severed[cross])) if cross.any() else None,
+            "severed_touching_fraction": float(np.mean(touching[severed])) if severed.any() else None}
 
 
 def cap_bond_readings(dem, caps):

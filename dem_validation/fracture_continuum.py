@@ -477,7 +477,10 @@ def section_load(run, half_band):
     compression > 0; the section's true load is the chord integral, this its band average), and
     the part of it the cemented bins' bonds carry, through the cached moduli (the law's
     `voigt_stress`; severed bins have none there), the rest being the severed bins' contacts
-    under the contact closure.  The DEM's `fracture_analysis.section_load` in the same split."""
+    under the contact closure.  The DEM's `fracture_analysis.section_load` in the same split.  Also:
+    the severed share of the bonds across the section (each bin by its bonds crossing a horizontal
+    line, point area x bin weight x |sin theta|), and of it the share compressed now (eps_n < 0:
+    the bins whose contact carries load, on the touching fraction phi of their pairs)."""
     from continuum import kernels
     sim, gl = run.sim, run.law
     strains = np.empty((sim.n_points * sim.n_el, 3))
@@ -490,7 +493,16 @@ def section_load(run, half_band):
     diameter = float(np.ptp(sim.mesh.X[:, 0]))
     total = -float(w @ sim.S[sel, 1]) / float(w.sum()) * diameter
     bonds = -float(w @ s22_bonds) / float(w.sum()) * diameter
-    return {"section_load_n_per_m": total, "section_share_bonds": bonds / total if total > 0 else None}
+    # the severed bins' share of the bonds across the section (point area x bin weight x |sin theta|, the
+    # chance that a bond of the bin crosses a horizontal line), and of it the share compressed now
+    severed = gl.beta[sel] >= gl.fabric.alpha
+    c, sn = np.cos(gl.theta), np.sin(gl.theta)
+    en = c ** 2 * E[:, :1] + sn ** 2 * E[:, 1:2] + (c * sn) * E[:, 2:3]
+    share = w[:, None] * (gl.weights * np.abs(sn))[None, :]
+    cut = float(np.sum(share * severed))
+    return {"section_load_n_per_m": total, "section_share_bonds": bonds / total if total > 0 else None,
+            "severed_fraction": cut / float(np.sum(share)),
+            "severed_compressed_fraction": float(np.sum(share * severed * (en < 0.0))) / cut if cut > 0 else None}
 
 
 def spall(smp: Sample, material: Material, settings: FractureSettings = FractureSettings(),

@@ -89,6 +89,7 @@ def test_an_uncracked_dem_disk_passes_the_caps_load_through_its_mid_section_by_i
     assert s["caps_load_n_per_m"] > 0.0
     assert s["section_load_n_per_m"] == pytest.approx(s["caps_load_n_per_m"], rel=0.01)
     assert s["section_share_bonds"] == pytest.approx(1.0, abs=1e-12)
+    assert s["severed_fraction"] == 0.0 and s["severed_touching_fraction"] is None
 
 
 def test_dem_contact_loads_are_the_kernels_contact_forces(smp):  # noqa: F811
@@ -120,5 +121,7 @@ def test_the_continuum_disk_s_mid_section_is_all_bonds_uncracked_and_mostly_cont
     contacts carry most of what the section still carries."""
     before = brazilian(smp, MAT, FractureSettings(rate=1.0, max_strain=1e-3, beta0=1e-9)).extra["section_at_end"]
     assert before["section_load_n_per_m"] > 0 and before["section_share_bonds"] == pytest.approx(1.0, abs=1e-9)
+    assert before["severed_fraction"] == 0.0 and before["severed_compressed_fraction"] is None
     after = brazilian(smp, MAT, FractureSettings(rate=2.0)).extra["section_at_end"]
     assert after["section_load_n_per_m"] > 0 and 0.0 < after["section_share_bonds"] < 0.5
+    assert 0.0 < after["severed_fraction"] < 1.0 and 0.0 < after["severed_compressed_fraction"] <= 1.0

@@ -247,7 +247,7 @@ def fracture_brazilian_load_path(ctx):
     peak load; the DEM's section load against its caps' (how far from quasi-static the end is)."""
     import math
     from dem_validation.fracture import FractureSettings, run_test
-    from dem_validation.fracture_continuum import ContinuumSettings, measure_relaxed_tensors
+    from dem_validation.fracture_continuum import ContinuumSettings, contact_closure, measure_relaxed_tensors
     from dem_validation.fracture_continuum import run_test as continuum_test
     from dem_validation.materials import Material
     rows = []
@@ -265,6 +265,7 @@ def fracture_brazilian_load_path(ctx):
                 s = res.extra["section_at_end"]
                 peak_load = 0.5 * math.pi * res.extra["diameter_m"] * res.strength_pa     # P = pi D sigma / 2
                 rows.append(dict(s, seed=n, rate_per_s=rate, solver=solver, peak_load_n_per_m=peak_load,
+                                 touching_fraction=contact_closure(smp, Material())["touching_fraction"],
                                  end_over_peak=float(res.stress[-1] / res.strength_pa)))
                 print(f"  seed {n}, {rate:g}/s, {solver}: mid-section load {s['section_load_n_per_m'] / peak_load:.2f} "
                       f"of the peak load, bonds' share {s['section_share_bonds']:.2f}")

@@ -993,16 +993,22 @@ def fracture_brazilian_load_path(e):
             load = [r["section_load_n_per_m"] / r["peak_load_n_per_m"] for r in rs]
             share = [r["section_share_bonds"] for r in rs]
             caps = (_pm([r["section_load_n_per_m"] / r["caps_load_n_per_m"] for r in rs]) if solver == "dem" else "")
+            carrying = [r["severed_touching_fraction"] if solver == "dem"
+                        else r["severed_compressed_fraction"] * r["touching_fraction"] for r in rs]
             rows.append((f"{rate:g}", "DEM" if solver == "dem" else solver, len(rs),
                          _pm([r["end_over_peak"] for r in rs]), _pm(load), _pm(share),
-                         _pm([x * (1.0 - y) for x, y in zip(load, share)]), caps))
+                         _pm([x * (1.0 - y) for x, y in zip(load, share)]), caps,
+                         _pm([r["severed_fraction"] for r in rs]), _pm(carrying)))
     return ("\n" + table(("rate (1/s)", "solver", "seeds", "end stress over peak", "mid-section load over the peak load",
                           "the bonds' share of it", "the contacts' load over the peak load",
-                          "mid-section load over the caps' (DEM)"), rows)
+                          "mid-section load over the caps' (DEM)", "bonds across it severed",
+                          "of those, pairs in contact"), rows)
             + f"\n\n(270 preset, the Brazilian runs at their end, mean +- standard deviation over the seeds; the "
               f"DEM's section load: the y forces of the bonds and contacts of the pairs across the horizontal line "
               f"through the disk's centre; the continuum's: the area-weighted mean S22 of the law points within one "
-              f"grain radius of it times the diameter, its bonds' part through the cemented bins' moduli; the peak load "
+              f"grain radius of it times the diameter, its bonds' part through the cemented bins' moduli; bonds across "
+              f"it: the DEM's crossing the line, the continuum's bins weighted by |sin theta|; pairs in contact: the "
+              f"DEM's severed pairs whose disks touch, the continuum's compressed severed bins times phi; the peak load "
               f"pi D sigma_peak / 2; {provenance(e)}.)\n")
 
 
