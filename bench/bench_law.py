@@ -4,6 +4,8 @@ Prints element-updates per second on 1 and 2 threads for three regimes:
   fast      Griffith on, strains below the bound: one cached 3x3 product per element (the
             common case in a wave run)
   bins      crack closure on: the 36-bin stress sum every update (the law's full cost)
+  contact   the contact closure, half the bins (seeded) severed and compressed with shear: the
+            bin sum with each severed bin's frictional contact, its slip and its energy account
   growing   Griffith on with strains above threshold in every element: bins + subcycled
             growth + moduli refresh (the worst case, a fracturing region)
 and, on one thread, the moduli refresh of an element (its bin stiffnesses, moduli and Griffith
@@ -29,11 +31,18 @@ def run_one(n_el, repeats, regime):
     fab = theory.BondFabric(alpha=0.5, delta=0.2, R=1e-3, E_b=10e9, nu_b=0.2, bond_density=2.0e5,
                             stiffness="exact", shear=True)
     gp = law.GriffithParams(T=5.0, v_max=300.0, dbeta_max=0.01)
-    mat = law.GranularLaw(fab, n_el, damage.case1(0.05, 0.3, 0.0), n_theta=36, griffith=gp,
-                          crack_closure=(regime == "bins"))
     rng = np.random.default_rng(0)
+    if regime == "contact":
+        beta = np.where(rng.random((n_el, 36)) < 0.5, fab.alpha, 0.05)
+        mat = law.GranularLaw(fab, n_el, beta, n_theta=36, griffith=gp, crack_closure=True,
+                              contact=law.ContactParams(2e9, 1e9, 0.5, 0.7))
+    else:
+        mat = law.GranularLaw(fab, n_el, damage.case1(0.05, 0.3, 0.0), n_theta=36, griffith=gp,
+                              crack_closure=(regime == "bins"))
     scale = 2e-3 if regime == "growing" else 1e-6
     E = np.ascontiguousarray(rng.normal(scale=scale, size=(n_el, 3)))
+    if regime == "contact":
+        E[:, :2] -= 2e-6                       # compressed, so that the severed bins' contacts act
     S = np.zeros((n_el, 3))
     args = (mat.beta, mat.voigt, mat.bound, mat.params, mat.cos, mat.sin, mat.weights, S)
     law.granular_stress_many(E, 1e-9, *args)  # compile / warm
@@ -101,7 +110,7 @@ def main():
         else:
             run_one(int(a.child[1]), a.repeats, a.child[0])
         return
-    for regime, n in (("fast", a.elements), ("bins", a.elements), ("growing", a.elements // 20)):
+    for regime, n in (("fast", a.elements), ("bins", a.elements), ("contact", a.elements), ("growing", a.elements // 20)):
         for threads in (1, 2):
             env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
             subprocess.run([sys.executable, __file__, "--child", regime, str(n), "--repeats", str(a.repeats)],

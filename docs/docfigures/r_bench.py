@@ -8,6 +8,7 @@ from .registry import block
 
 LAW_LABELS = {"fast": "Griffith on, no bond can crack (cached moduli + exact Griffith bound)",
               "bins": "crack closure on: the 36-bin sum in every update",
+              "contact": "the contact closure, half the bins severed and compressed: the bin sum with their contacts",
               "growing": "every element cracking: bins + subcycled growth + moduli refresh"}
 FE_LABELS = {"elastic": "elastic", "granular-36": "granular, 36 bins, Griffith on (fast path)",
              "granular-bins": "granular, 36-bin loop in every element (crack closure on)",
@@ -41,7 +42,9 @@ def met(ok):
 def bench_law_table(e):
     v = e["values"]
     rows = []
-    for regime in ("fast", "bins", "growing"):
+    for regime in ("fast", "bins", "contact", "growing"):
+        if not any(x["regime"] == regime for x in v["law"]):
+            continue                           # an older benchmark file without the regime
         cells = []
         for th in (1, 2):
             r = next(x for x in v["law"] if x["regime"] == regime and x["threads"] == th)
