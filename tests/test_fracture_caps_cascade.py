@@ -125,3 +125,17 @@ def test_the_continuum_disk_s_mid_section_is_all_bonds_uncracked_and_mostly_cont
     after = brazilian(smp, MAT, FractureSettings(rate=2.0)).extra["section_at_end"]
     assert after["section_load_n_per_m"] > 0 and 0.0 < after["section_share_bonds"] < 0.5
     assert 0.0 < after["severed_fraction"] < 1.0 and 0.0 < after["severed_compressed_fraction"] <= 1.0
+
+
+def test_the_contact_closure_s_books_converge_at_first_order_under_crushing(smp):  # noqa: F811
+    """A spall pulse at crushing speed severs many bins in compression: the contacts' switch-on
+    gain is a fifth of the work, and the books that count it (with the friction) close to a few
+    per cent, that error halving with the time step (first order: the two sums' quadratures;
+    measured 2.2, 1.2, 0.6 % at safety 0.5, 0.25, 0.125)."""
+    from dem_validation.fracture_continuum import run_test as continuum_test
+    err = {}
+    for safety in (0.5, 0.25):
+        e = continuum_test("spall", smp, MAT, FractureSettings(rate=1000.0), ContinuumSettings(safety=safety)).energies
+        assert e["switch_on"] - e["friction"] > 0.15 * e["work"]
+        err[safety] = abs(e["balance_error"]) / e["work"]
+    assert err[0.5] < 0.04 and err[0.25] < 0.7 * err[0.5]

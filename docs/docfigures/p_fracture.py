@@ -276,10 +276,14 @@ def fracture_brazilian_load_path(ctx):
 # 200 and 600/s, where this sample spalls and is crushed)
 SPALL_DECADES = (20.0, 200.0, 2000.0)
 SPALL_CHECK_RATES = (200.0, 600.0, 1000.0, 2000.0)     # the continuum's energy books under both closures, safety 0.5
+# the contact closure's books at the crushing rates again with smaller time steps (their first-order terms)
+SPALL_CONVERGENCE = ((1000.0, 2000.0), (0.25, 0.125))
 SPALL_COMMAND = ("from Python: fracture.run_test('spall', ...) and fracture_continuum.run_test('spall', ...) on the "
                  "270 preset's seed 1 at " + ", ".join(f"{r:g}" for r in SPALL_DECADES) + f"/s; the continuum at "
                  f"{SPALL_DECADES[-1]:g}/s again with ContinuumSettings(safety=0.5); its energy books at "
-                 + ", ".join(f"{r:g}" for r in SPALL_CHECK_RATES) + "/s with safety 0.5 under both closures")
+                 + ", ".join(f"{r:g}" for r in SPALL_CHECK_RATES) + "/s with safety 0.5 under both closures, at "
+                 + ", ".join(f"{r:g}" for r in SPALL_CONVERGENCE[0]) + "/s also with safety "
+                 + ", ".join(f"{x:g}" for x in SPALL_CONVERGENCE[1]) + " under the contact closure")
 
 
 @producer("fracture_spall_decades", SPALL_COMMAND, expensive=True)
@@ -292,18 +296,20 @@ def fracture_spall_decades(ctx):
     from dem_validation.fracture_continuum import CLOSURES, ContinuumSettings, run_test as continuum_test
     smp = ctx.dem_sample(270, 1)
     checks, crushed = [], None
-    for rate in SPALL_CHECK_RATES:
-        for closure in CLOSURES:
-            res = continuum_test("spall", smp, settings=FractureSettings(rate=rate),
-                                 cs=ContinuumSettings(safety=0.5, closure=closure))
-            e = res.energies
-            if (rate, closure) == (SPALL_DECADES[-1], ContinuumSettings.closure):
-                crushed = res                    # the decades' last rate again with the smaller time step
-            checks.append({"rate_per_s": rate, "closure": closure, "work": e["work"], "kinetic": e["kinetic"],
-                           "dissipated_balance": e["dissipated_balance"], "fracture": e["fracture"],
-                           "friction": e["friction"], "switch_on": e["switch_on"], "balance_error": e["balance_error"]})
-            print(f"  spall {rate:g}/s, {closure} closure, safety 0.5: work {e['work']:.4g} J/m, kinetic "
-                  f"{e['kinetic']:.4g}, solver's energy residual {e['balance_error']:.4g}")
+    variants = [(rate, closure, 0.5) for rate in SPALL_CHECK_RATES for closure in CLOSURES]
+    variants += [(rate, "contact", s) for rate in SPALL_CONVERGENCE[0] for s in SPALL_CONVERGENCE[1]]
+    for rate, closure, safety in variants:
+        res = continuum_test("spall", smp, settings=FractureSettings(rate=rate),
+                             cs=ContinuumSettings(safety=safety, closure=closure))
+        e = res.energies
+        if (rate, closure, safety) == (SPALL_DECADES[-1], ContinuumSettings.closure, 0.5):
+            crushed = res                    # the decades' last rate again with the smaller time step
+        checks.append({"rate_per_s": rate, "closure": closure, "safety": safety, "work": e["work"],
+                       "kinetic": e["kinetic"],
+                       "dissipated_balance": e["dissipated_balance"], "fracture": e["fracture"],
+                       "friction": e["friction"], "switch_on": e["switch_on"], "balance_error": e["balance_error"]})
+        print(f"  spall {rate:g}/s, {closure} closure, safety {safety:g}: work {e['work']:.4g} J/m, kinetic "
+              f"{e['kinetic']:.4g}, solver's energy residual {e['balance_error']:.4g}")
     rows = []
     for rate in SPALL_DECADES:
         st = FractureSettings(rate=rate)

@@ -1027,14 +1027,15 @@ def fracture_spall_decades(e):
                 continue
             rows.append((f"{r['rate_per_s']:g}", name, _mpa(b["strength_pa"]), f"{b['strain_at_peak']:.3g}",
                          f"{b['dissipated_j_per_m']:.3g}", f"{b['worst_slab_damage']:.2f}"))
-    checks = [(f"{c['rate_per_s']:g}", c["closure"], f"{c['work']:.4g}", f"{c['kinetic']:.4g}",
+    checks = [(f"{c['rate_per_s']:g}", c["closure"], f"{c.get('safety', 0.5):g}", f"{c['work']:.4g}", f"{c['kinetic']:.4g}",
                f"{c['dissipated_balance']:.4g}", f"{c['fracture']:.4g}", f"{c['friction']:.3g}", f"{c['switch_on']:.4g}",
                f"{100 * c['balance_error'] / c['work']:.1f} %")
-              for c in e["values"].get("energy_checks", [])]
+              for c in sorted(e["values"].get("energy_checks", []),
+                              key=lambda c: (c["rate_per_s"], c["closure"], -c.get("safety", 0.5)))]
     return ("\n" + table(("rate (1/s)", "solver", "peak slab tension (MPa)", "slab strain there", "dissipated (J/m)",
                           "most damaged slab"), rows)
-            + ("\n\nThe continuum's energy books in the same test (safety 0.5):\n\n"
-               + table(("rate (1/s)", "closure", "work (J/m)", "kinetic at the end (J/m)", "work balance (J/m)",
+            + ("\n\nThe continuum's energy books in the same test:\n\n"
+               + table(("rate (1/s)", "closure", "time step safety", "work (J/m)", "kinetic at the end (J/m)", "work balance (J/m)",
                         "the law's release (J/m)", "contacts' friction (J/m)", "contacts' switch-on gain (J/m)",
                         "books' error, of the work"), checks) if checks else "")
             + f"\n\n(270 preset, seed 1, the comparison's default set-up (one c, the affine moduli, the contact "
