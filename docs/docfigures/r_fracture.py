@@ -437,7 +437,10 @@ def fracture_cone(e):
 
 def _pct_of_release(r):
     b = _books(r)
-    return f"{100 * b['balance_minus_release'] / b['stiffness_drop_release']:+.1f} %"
+    pct = lambda x: f"{100 * x / b['stiffness_drop_release']:+.1f} %"      # noqa: E731
+    return (pct(b["balance_minus_release"])
+            + (f" (friction {100 * b['friction'] / b['stiffness_drop_release']:.1f} %, less a switch-on gain of "
+               f"{100 * b['switch_on'] / b['stiffness_drop_release']:.1f} %)" if "friction" in b else ""))
 
 
 @block("fracture_energy_friction", "fracture_dem")
