@@ -81,7 +81,7 @@ class Books:
     """The run's energy books (J/m) and counters."""
     work: float = 0.0
     released: float = 0.0
-    switch_on: float = 0.0      # the contacts' energy where a compressed bond was cut through (`_account_growth`)
+    switch_on: float = 0.0      # the contacts' energy where a compressed bond was cut through (`_account_switch_on`)
     friction0: float = 0.0      # the DEM's friction work at the start (kernels.P_FRICTION)
     e0: float = 0.0
     growth_events: int = 0
