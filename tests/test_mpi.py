@@ -492,3 +492,21 @@ def test_two_ranks_equal_the_serial_run_with_the_contact_closure(tmp_path):
     cs, s = _history(serial)
     _, i = _history(intact)
     assert not np.allclose(s, i, rtol=1e-6, atol=0.0)
+
+
+def test_two_ranks_book_the_contacts_friction_and_switch_on_as_the_serial_run(tmp_path):
+    """A weak cement (T = 0.01) splits the contact closure's Brazilian disk within the shrunk run
+    and cuts bins through in compression: the contacts' friction and switch-on energies, each
+    rank's law points summed (distributed.CLOSURE_BOOKS), are the serial run's, and the balance
+    that counts them is too."""
+    sets = CASES["brazilian_disk"] + ["material.contact={kn=2e8, kt=1e8, friction=0.5, touching_fraction=0.7}",
+                                      "material.griffith={T=0.01, v_max=300.0, dbeta_max=0.01}"]
+    serial, par = tmp_path / "serial", tmp_path / "mpi"
+    for d, ranks in ((serial, None), (par, 2)):
+        r = _run("brazilian_disk", d, sets, ranks=ranks)
+        assert r.returncode == 0, r.stderr
+    es, ep = (json.loads((d / "summary.json").read_text()) for d in (serial, par))
+    for k in ("closure_friction", "closure_switch_on"):
+        assert es["energy_J_per_m"][k] > 0.0
+        assert ep["energy_J_per_m"][k] == pytest.approx(es["energy_J_per_m"][k], rel=1e-6)
+    assert ep["energy_balance_error"] == pytest.approx(es["energy_balance_error"], rel=1e-4)
