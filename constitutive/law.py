@@ -302,7 +302,7 @@ def contact_tail(n_theta):
 @njit(cache=True)
 def contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     """The bin sum of CLOSURE_CONTACT (`ContactParams`), and the step's update of each bin's
-    contact slip gamma_p (kbins' last block): a bin whose cement holds (beta < alpha) carries its
+    contact slip gamma_p (kbins' contact tail, `contact_tail`): a bin whose cement holds (beta < alpha) carries its
     bond, k_n eps_n and k_s gamma per unit d, in tension and compression alike; a severed bin in
     compression the contact, phi k_c eps_n and the Coulomb friction of a tangential spring
     phi k_t (gamma - gamma_p) capped at mu phi k_c |eps_n|, the cap moving gamma_p (a return
@@ -347,12 +347,14 @@ def contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
             fn = w[k] * kc * en
             cap = -mu * kc * en
             ft = kt * (gam - row[at + k])
+            switch_on = row[at + n + k] > 0.5    # cut through on this update: the contact switches on
             if abs(ft) > cap:
                 ft = math.copysign(cap, ft)
                 slip = gam - ft / kt
-                friction += w[k] * ft * (slip - row[at + k])
+                if not switch_on:                # a contact that acted over the step did the friction work
+                    friction += w[k] * ft * (slip - row[at + k])
                 row[at + k] = slip
-            if row[at + n + k] > 0.5:        # cut through on this update: the contact switches on
+            if switch_on:
                 gain += w[k] * (kc * en * en + (ft * ft / kt if kt > 0.0 else 0.0))
             row[at + n + k] = 0.0
             fs = w[k] * ft
@@ -377,7 +379,7 @@ def contact_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     """Law point e's stored energy per reference area under CLOSURE_CONTACT at strain E, the
     springs' own: the cemented bins' bonds through the cached moduli (their S:E/2, affine or
     relaxed: linear springs), plus each severed compressed bin's contact, n_b d^2 p_k (k_c eps_n^2
-    + k_t (gamma - gamma_p)^2) / 2 at its slip gamma_p (kbins' last block, as `contact_stress`
+    + k_t (gamma - gamma_p)^2) / 2 at its slip gamma_p (kbins' contact tail, as `contact_stress`
     left it).  The secant S:E/2 of the contact stress is not this once a contact has slipped (its
     tangential term is k_t (gamma - gamma_p) gamma / 2); the difference is the friction work."""
     n = cs.shape[0]
@@ -655,8 +657,8 @@ class GranularLaw:
         self.kbins = np.zeros((beta.shape[0], 2 * n_theta + (0 if contact is None else contact_tail(n_theta))))
         self.bound = self.kbins
         _refresh_all(self.beta, self.voigt, self.kbins, self.params, self.cos, self.sin, self.weights)
-        if contact is not None:
-            at = 3 * n_theta
+        if contact is not None:                  # the cement flags, after the slip block
+            at = self.kbins.shape[1] - contact_tail(n_theta) + n_theta
             self.kbins[:, at:at + n_theta] = self.beta < fabric.alpha
         intact = np.zeros((1, n_theta))
         v1, b1 = np.zeros((1, N_VOIGT)), np.zeros((1, 2 * n_theta))
@@ -697,8 +699,8 @@ class GranularLaw:
         """The crack band (`griffith.crack_band_factor`): every law point's ratio L / h_e
         (n_elements values > 0), stored as r = max(1, L / h_e) (an element larger than L keeps the
         brittle drop: it dissipates more than L's band would, docs/model.md section 6), and each
-        bin's current crack and normal stiffness as the R-curve's start (kbins grows to 4 n_theta
-        columns).  Returns the number of law points with L / h_e < 1."""
+        bin's current crack and normal stiffness as the R-curve's start (kbins grows by 2 n_theta
+        columns, before the contact closure's tail if any).  Returns the number of law points with L / h_e < 1."""
         ratio = np.asarray(ratio, dtype=np.float64)
         if ratio.shape != (self.n_elements,) or not np.all(np.isfinite(ratio) & (ratio > 0)):
             raise ValueError(f"the crack-band ratios L / h_e must be {self.n_elements} positive numbers")

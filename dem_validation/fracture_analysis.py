@@ -166,6 +166,15 @@ def threshold_energy_over_charge(dem):
     return stored / charge
 
 
+def bond_y_forces(dem):
+    """Each bond's y force on its disk i now (zero for a severed bond; `fracture_run.bond_virial_stress`'s
+    convention, its normal force positive in tension) and the bond's length."""
+    i, j = dem.bidx
+    fn, fs, _ = dem.bond_loads()
+    dx, dy, d = dem.pair_vectors(i, j)
+    return (fn * dy + fs * dx) / d, d
+
+
 def section_load(dem, y0):
     """The vertical load through the horizontal line y = y0 now: the y force that the disks above
     it put on those below through each pair whose centres lie on either side (compression > 0,
@@ -173,18 +182,20 @@ def section_load(dem, y0):
     (`DEM.contact_loads`).  In a quasi-static disk it is the caps' load.  Also: of the bonds across
     the line, the fraction severed, and of those, the fraction whose disks touch now (the pairs
     whose contact can carry load)."""
-    def across(i, j, fy_i):
+    def crossing(i, j):
         upper = dem.pos[1, i] > y0
-        cross = upper != (dem.pos[1, j] > y0)
+        return upper, upper != (dem.pos[1, j] > y0)
+
+    def across(i, j, fy_i):
+        upper, cross = crossing(i, j)
         return float(np.sum(np.where(upper, fy_i, -fy_i)[cross]))
     i, j = dem.bidx
-    fn, fs, _ = dem.bond_loads()                    # zero for severed bonds
-    dx, dy, d = dem.pair_vectors(i, j)
-    bonds = across(i, j, (fn * dy + fs * dx) / d)   # the bond's y force on disk i (`cap_bond_readings`)
+    fy_i, d = bond_y_forces(dem)
+    bonds = across(i, j, fy_i)
     ci, cj, _, cfy = dem.contact_loads()
     contacts = across(ci, cj, cfy)
     total = bonds + contacts
-    cross = (dem.pos[1, i] > y0) != (dem.pos[1, j] > y0)
+    cross = crossing(i, j)[1]
     severed = cross & ~dem.intact
     touching = d < dem.rad[i] + dem.rad[j]
     return {"section_load_n_per_m": total, "section_share_bonds": bonds / total if total > 0 else None,
@@ -202,10 +213,8 @@ def cap_bond_readings(dem, caps):
         cap |= m
     i, j = dem.bidx
     link = cap[i] != cap[j]
-    fn, fs, _ = dem.bond_loads()
-    dx, dy, d = dem.pair_vectors(i, j)
-    fy_i = (fn * dy + fs * dx) / d                  # the bond's y force on disk i (`fracture_run.bond_virial_stress`)
-    on_cap = np.where(cap[i], fy_i, -fy_i)          # ... on the link's cap disk
+    fy_i = bond_y_forces(dem)[0]
+    on_cap = np.where(cap[i], fy_i, -fy_i)          # the bond's y force on the link's cap disk
     total = bonds = 0.0
     for m, s in caps:
         total += s * float(dem.frc[1, m].sum())

@@ -197,9 +197,10 @@ class LoadedRun:
     def _account_switch_on(self, b, pos0):
         """Energy of the contacts that switch on where the bonds b were cut through this step
         (kernels.contact_forces: a pair joined by an intact bond interacts only through it): the
-        normal spring k_n overlap^2 / 2 of each pair whose disks overlap, taken, as in
-        `_account_growth`, where the contact's first force acts from, the half step between the
-        configuration before this step and now.  Its tangential spring starts from its stored
+        normal spring k_n overlap^2 / 2 of each pair whose disks overlap, taken where the
+        contact's first force acts from: its first force is the next step's, at the configuration
+        now, and acts from the half step between the configuration before this step and now (the
+        leapfrog's, as in `_account_growth` for a stiffness drop one step earlier).  Its tangential spring starts from its stored
         stretch, which a bonded pair never loads (not counted)."""
         dem = self.dem
         i, j = dem.bidx[0, b], dem.bidx[1, b]

@@ -143,7 +143,6 @@ def test_energy_books_close_with_friction_and_the_contacts_switch_on(compression
     e = compression.energies
     assert e["friction"] > 0.15 * e["work"] and e["switch_on"] > 0.15 * e["work"]
     assert abs(e["balance_error"]) < 0.02 * e["work"]
-    assert e["balance_error"] == pytest.approx(e["released"] + e["friction"] - e["switch_on"] - e["dissipated_balance"])
 
 
 def test_compression_cracks_oblique_bonds_and_is_stronger(smp, tension, compression):

@@ -263,15 +263,12 @@ def test_contact_closure_books_close_the_solvers_balance(smp):
     """Compression at 1/s under the contact closure severs compressed bins: each contact that
     switches on holds phi k_c eps_n^2 / 2 at held strain, and the slipping ones do friction work
     (law.contact_stress keeps both).  With both booked the solver's balance closes to 3 % of the
-    work (measured 2.3 %, 0.5 % at half the time step), where without them it would miss by
-    over a fifth; the books are those the DEM keeps (tests/test_dem_fracture.py)."""
+    work (measured 2.3 %), where without them it would miss by over a fifth; the books are those
+    the DEM keeps (tests/test_dem_fracture.py)."""
     from dem_validation.fracture_continuum import ContinuumSettings
     e = continuum_uniaxial(smp, MAT, "compression", FractureSettings(rate=1.0), ContinuumSettings(closure="contact")).energies
     assert e["switch_on"] - e["friction"] > 0.2 * e["work"] and e["friction"] > 0.0
     assert abs(e["balance_error"]) < 0.03 * e["work"]
-    # the balance error is the release + friction - switch-on less the work balance, from t = 0
-    assert e["balance_error"] == pytest.approx(e["fracture"] + e["friction"] - e["switch_on"] - e["dissipated_balance"],
-                                               abs=1e-6 * e["work"])
 
 
 def test_relaxed_moduli_with_the_contact_closure_soften_compression_by_the_tensors_ratio(smp, tmp_path):

@@ -236,7 +236,7 @@ LOAD_PATH_COMMAND = ("from Python: fracture.run_test('brazilian', ...) and fract
                      f"on the 270 preset's seeds 1 to {CAP_SEEDS[-1]} at " + ", ".join(f"{r:g}" for r in CAP_RATES)
                      + "/s, their extra 'section_at_end' (fracture_analysis.section_load, "
                      "fracture_continuum.section_load); the continuum again with ContinuumSettings(relaxed_tensors=the "
-                     "sample's own, contacts='relaxed')")
+                     "sample's own, contacts='relaxed'); fracture_continuum.contact_relaxation of each sample")
 LOAD_PATH_SOLVERS = ("dem", "continuum", "continuum, relaxed, relaxed contacts")
 
 
@@ -247,12 +247,14 @@ def fracture_brazilian_load_path(ctx):
     peak load; the DEM's section load against its caps' (how far from quasi-static the end is)."""
     import math
     from dem_validation.fracture import FractureSettings, run_test
-    from dem_validation.fracture_continuum import ContinuumSettings, contact_closure, measure_relaxed_tensors
+    from dem_validation.fracture_continuum import (ContinuumSettings, contact_closure, contact_relaxation,
+                                                   measure_relaxed_tensors)
     from dem_validation.fracture_continuum import run_test as continuum_test
     from dem_validation.materials import Material
-    rows = []
+    rows, relaxation = [], {}
     for n in CAP_SEEDS:
         smp = ctx.dem_sample(270, n)
+        relaxation[str(n)] = contact_relaxation(smp, Material())
         tensors = measure_relaxed_tensors(smp, Material(), FractureSettings().beta0,
                                           ctx.out(f"fracture_load_path_seed{n}") / "relaxed_tensors.npz")
         relaxed = ContinuumSettings(relaxed_tensors=str(tensors), contacts="relaxed")
@@ -269,7 +271,7 @@ def fracture_brazilian_load_path(ctx):
                                  end_over_peak=float(res.stress[-1] / res.strength_pa)))
                 print(f"  seed {n}, {rate:g}/s, {solver}: mid-section load {s['section_load_n_per_m'] / peak_load:.2f} "
                       f"of the peak load, bonds' share {s['section_share_bonds']:.2f}")
-    return {"runs": rows}
+    return {"runs": rows, "contact_relaxation": relaxation}
 
 
 # the spall test over two decades of pulse velocity, seed 1, both solvers (the comparison's rates are

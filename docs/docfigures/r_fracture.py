@@ -437,10 +437,10 @@ def fracture_cone(e):
 
 def _pct_of_release(r):
     b = _books(r)
-    pct = lambda x: f"{100 * x / b['stiffness_drop_release']:+.1f} %"      # noqa: E731
+    pct = lambda x, sign="+": f"{100 * x / b['stiffness_drop_release']:{sign}.1f} %"      # noqa: E731
     return (pct(b["balance_minus_release"])
-            + (f" (friction {100 * b['friction'] / b['stiffness_drop_release']:.1f} %, less a switch-on gain of "
-               f"{100 * b['switch_on'] / b['stiffness_drop_release']:.1f} %)" if "friction" in b else ""))
+            + (f" (friction {pct(b['friction'], '')}, less a switch-on gain of {pct(b['switch_on'], '')})"
+               if "friction" in b else ""))
 
 
 @block("fracture_energy_friction", "fracture_dem")
@@ -1015,6 +1015,13 @@ def fracture_brazilian_load_path(e):
               f"pi D sigma_peak / 2; {provenance(e)}.)\n")
 
 
+@block("fracture_contact_relaxation", "fracture_brazilian_load_path")
+def fracture_contact_relaxation(e):
+    """The contact networks' relaxation (fracture_continuum.contact_relaxation) over the seeds."""
+    r = e["values"]["contact_relaxation"]
+    return f"{min(r.values()):.2f} to {max(r.values()):.2f} on the {len(r)} seeded 270-disk samples"
+
+
 @block("fracture_spall_decades", "fracture_spall_decades")
 def fracture_spall_decades(e):
     """Spall at rates a decade apart: each solver's peak slab tension, its strain, the dissipation
@@ -1065,7 +1072,8 @@ def fracture_energy_residuals(e):
             for (t, rate, side), xs in sorted(groups.items())]
     return ("\n" + table(("test", "rate (1/s)", "solver", "seeds", "bonds' release", "contacts' friction",
                           "contacts' switch-on gain", "work balance", "books' error"), rows)
-            + f"\n\n(270 preset, the ensemble's runs, the continuum's with the affine moduli and the contact closure; "
+            + f"\n\n(270 preset, the ensemble's runs, the continuum's with the affine moduli and, where bonds are "
+              f"compressed, the contact closure; "
               f"each of the work; work balance: W - (K + U - K_0 - U_0), U the springs' own energy; books' error: "
               f"release + friction - switch-on - work balance; {provenance(e)}.)\n")
 
