@@ -20,7 +20,7 @@ from . import case as case_mod
 from . import kernels_t6, materials, mesh as mesh_mod, nonlocal_strain, picking, probes, restart as restart_mod
 from .case import CaseError
 from .output import HISTORY_ENERGIES, Output, history_columns
-from .solver import InstabilityError, Solver
+from .solver import CLOSURE_BOOKS, InstabilityError, Solver
 
 
 # printed before the first compiled call: numba compiles the kernels on a first run (about a
@@ -473,7 +473,7 @@ def run(c, out_dir=None, progress=True, restart=None, builder=None):
             "ns_per_element_cycle": 1e9 * t_loop / steps0 / sim.n_el if steps0 else None,
             "energy_J_per_m": {k: e[k] for k in ("kinetic", "internal", "fracture", "viscous", "absorbed",
                                                   "contact", "external", "released", "surface",
-                                                  "closure_friction", "closure_switch_on") if k in e},
+                                                  *CLOSURE_BOOKS) if k in e},
             "energy_balance_error": relative_drift(e, e0, "balance"),
             "energy_residual_error": relative_drift(e, e0, "residual"),
             "released_over_surface": e["released"] / e["surface"] if e["surface"] > 0.0 else None,

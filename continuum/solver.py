@@ -60,6 +60,8 @@ class InstabilityError(RuntimeError):
 # Griffith driving force summed in the law's growth sub-steps from the bins' own stiffness drops
 # and "surface" the surface energy 2 T x crack length charged (law.grow_element_cracks)
 ENERGY_KEYS = ("external", "viscous", "fracture", "absorbed", "contact", "released", "surface")
+# the law's contact closure's own books (`law.contact_books_total`): friction work, switch-on gain
+CLOSURE_BOOKS = ("closure_friction", "closure_switch_on")
 
 
 def _on_solver_threads(method):
@@ -124,7 +126,8 @@ def with_balances(d):
     "closure_switch_on", `law.contact_books_total`), first-order sums: the balance is then a check
     too, no longer constant by construction."""
     rest = d["kinetic"] + d["internal"] + d["viscous"] + d["absorbed"] + d["contact"] - d["external"]
-    rest += d.get("closure_friction", 0.0) - d.get("closure_switch_on", 0.0)
+    friction, switch_on = (d.get(k, 0.0) for k in CLOSURE_BOOKS)
+    rest += friction - switch_on
     d["balance"] = rest + d["fracture"]
     d["residual"] = rest + d["released"]
     return d
@@ -651,7 +654,7 @@ class Solver:
         d["kinetic"], d["internal"] = ke, ie
         gl = self._contact_law()
         if gl is not None:
-            d["closure_friction"], d["closure_switch_on"] = law.contact_books_total(self.point_weights(), gl.kbins)
+            d.update(zip(CLOSURE_BOOKS, law.contact_books_total(self.point_weights(), gl.kbins)))
         return with_balances(d)
 
     def _contact_law(self):

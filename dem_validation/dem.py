@@ -109,12 +109,14 @@ class DEM:
         if hasattr(self, "pos_ref"):
             self.invalidate_neighbours()
 
-    def pair_vectors(self, i, j):
-        """Branch vectors x_j - x_i (minimum image in x) and their lengths."""
-        dx = self.pos[0, j] - self.pos[0, i]
+    def pair_vectors(self, i, j, pos=None):
+        """Branch vectors x_j - x_i (minimum image in x) and their lengths, at the current
+        positions or at the given ones pos (2, n)."""
+        pos = self.pos if pos is None else pos
+        dx = pos[0, j] - pos[0, i]
         if self.width > 0:
             dx -= self.width * np.floor(dx / self.width + 0.5)
-        dy = self.pos[1, j] - self.pos[1, i]
+        dy = pos[1, j] - pos[1, i]
         return dx, dy, np.hypot(dx, dy)
 
     def add_bonds(self, i, j, beta=0.0, alpha=None):

@@ -281,14 +281,9 @@ def brazilian(smp: Sample, material: Material, settings: FractureSettings = Frac
                                                   "n_bottom": int(bottom.sum()), "area_m2": area,
                                                   "particles": int(dem.n), "bonds_kept": int(dem.n_bonds)})
     _band(res, dem, run, axis=0, lo=xc - 0.5 * D, hi=xc + 0.5 * D, r0=r0)
-    res.extra["caps_at_end"] = cap_bond_readings(dem, [(top, 1.0), (bottom, -1.0)])
-    res.extra["section_at_end"] = dict(section_load(dem, yc), caps_load_n_per_m=_caps_load(dem, top, bottom))
+    caps = res.extra["caps_at_end"] = cap_bond_readings(dem, [(top, 1.0), (bottom, -1.0)])
+    res.extra["section_at_end"] = dict(section_load(dem, yc), caps_load_n_per_m=caps["caps_load_n_per_m"])
     return res
-
-
-def _caps_load(dem, top, bottom):
-    """The mean of the loads the body puts on the two caps (N per m, compression > 0)."""
-    return 0.5 * (float(dem.frc[1, top].sum()) - float(dem.frc[1, bottom].sum()))
 
 
 def run_test(test, smp: Sample, material: Material = Material(), settings: FractureSettings = FractureSettings()):

@@ -207,7 +207,8 @@ def cap_bond_readings(dem, caps):
     """Where a Brazilian disk's cap load goes now: the bonds that link a cap disk to a disk of the
     body, the fraction of them severed, and the share of the caps' load (the y force the body puts
     on their disks, compression > 0) that those bonds carry, the rest being grain contacts.
-    caps: [(mask, s)], s = +1 for the top cap (pushed up by the body), -1 for the bottom one."""
+    caps: [(mask, s)], s = +1 for the top cap (pushed up by the body), -1 for the bottom one.
+    Also the caps' mean load (N per m, compression > 0)."""
     cap = np.zeros(dem.n, bool)
     for m, _ in caps:
         cap |= m
@@ -221,4 +222,5 @@ def cap_bond_readings(dem, caps):
         bonds += s * float(on_cap[link & (m[i] | m[j])].sum())
     return {"cap_bonds": int(link.sum()),
             "cap_bonds_severed_fraction": float(np.mean(~dem.intact[link])) if link.any() else None,
-            "cap_load_share_bonds": bonds / total if total > 0 else None}
+            "cap_load_share_bonds": bonds / total if total > 0 else None,
+            "caps_load_n_per_m": total / len(caps)}

@@ -305,11 +305,13 @@ class ContinuumRun:
         return dict(self._books) if self.unstable else self._energy_books()
 
     def _energy_books(self):
+        from continuum.solver import CLOSURE_BOOKS
         e = self.sim.energies()
+        friction, switch_on = (e.get(k, 0.0) for k in CLOSURE_BOOKS)
         balance = e["external"] - (e["internal"] + e["kinetic"] - self.e0["internal"] - self.e0["kinetic"])
         return {"work": e["external"], "stored": e["internal"], "kinetic": e["kinetic"],
                 "fracture": e["fracture"], "viscous": e["viscous"], "dissipated_balance": balance,
-                "friction": e.get("closure_friction", 0.0), "switch_on": e.get("closure_switch_on", 0.0),
+                "friction": friction, "switch_on": switch_on,
                 "balance_error": e["balance"] - self.e0["balance"]}
 
 

@@ -209,10 +209,7 @@ class LoadedRun:
         self.books.switch_on += 0.5 * float(dem.prm[K.P_KCN]) * float(np.sum(overlap ** 2))
 
     def _distance(self, pos, i, j):
-        dx = pos[0, j] - pos[0, i]
-        if self.dem.width > 0:
-            dx -= self.dem.width * np.floor(dx / self.dem.width + 0.5)
-        return np.hypot(dx, pos[1, j] - pos[1, i])
+        return self.dem.pair_vectors(i, j, pos)[2]
 
     def _stretch(self, pos, i, j, b):
         return self._distance(pos, i, j) - self.dem.bflt[K.B_D0, b]

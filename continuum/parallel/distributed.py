@@ -41,14 +41,13 @@ from constitutive import law
 from .. import kernels, materials, nonlocal_strain, restart, runner
 from ..case import CaseError, relaxed_tensors_of
 from ..mesh import Mesh
-from ..solver import InstabilityError, Solver, with_balances
+from ..solver import CLOSURE_BOOKS, InstabilityError, Solver, with_balances
 from . import checkpoint, partition
 from .exchange import Halo, PointHalo
 
 STATE = ("u", "v", "S", "fT", "vold", "fe", "energy", "ct_force", "ct_open", "stab", "bc",   # on the ranks only
          "state_arrays", "state_scalars", "load_state")
 ENERGY_ORDER = ("kinetic", "internal", "external", "viscous", "fracture", "absorbed", "contact", "released", "surface")
-CLOSURE_BOOKS = ("closure_friction", "closure_switch_on")    # Solver.energies' under the contact closure
 
 
 ABORT_GRACE_S = 1.0
