@@ -292,6 +292,7 @@ def closure_stress(e, E11, E22, G12, beta, kbins, params, cs, sn, w):
     return scale * S11, scale * S22, scale * S12
 
 
+@njit(cache=True, inline="always")
 def contact_tail(n_theta):
     """Columns of kbins' last block under the contact closure: per bin its contact slip
     gamma_p and a flag, 1 while its cement held at the last update (`contact_stress`), then two
@@ -335,7 +336,7 @@ def contact_stress(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     S22 = 0.0
     S12 = 0.0
     row = kbins[e]
-    at = row.shape[0] - 2 * n - 2   # the slip block, then the cement flags (`contact_tail`)
+    at = row.shape[0] - contact_tail(n)     # the slip block, then the cement flags
     friction = gain = 0.0
     for k in range(n):
         cc, ss, cs_, h, en, gam = bin_strain(cs[k], sn[k], E11, E22, G12)
@@ -386,7 +387,7 @@ def contact_energy(e, E11, E22, G12, beta, voigt, kbins, params, cs, sn, w):
     scale = params[P_NB] * params[P_D] * params[P_D]
     alpha, kc, kt = params[P_ALPHA], params[P_KC], params[P_KT]
     row = kbins[e]
-    at = row.shape[0] - 2 * n - 2
+    at = row.shape[0] - contact_tail(n)
     total = 0.0
     for k in range(n):
         _, _, _, _, en, gam = bin_strain(cs[k], sn[k], E11, E22, G12)

@@ -483,6 +483,7 @@ def section_load(run, half_band):
     the severed share of the bonds across the section (each bin by its bonds crossing a horizontal
     line, point area x bin weight x |sin theta|), and of it the share compressed now (eps_n < 0:
     the bins whose contact carries load, on the touching fraction phi of their pairs)."""
+    from constitutive.law import voigt_stress
     from continuum import kernels
     sim, gl = run.sim, run.law
     strains = np.empty((sim.n_points * sim.n_el, 3))
@@ -490,8 +491,8 @@ def section_load(run, half_band):
     y = np.repeat(run.centroids[:, 1], sim.n_points)
     sel = np.abs(y) < half_band
     w = sim.point_weights()[sel]
-    v, E = gl.voigt[sel], strains[sel]
-    s22_bonds = v[:, 3] * E[:, 0] + v[:, 1] * E[:, 1] + v[:, 5] * E[:, 2]
+    E = strains[sel]
+    s22_bonds = np.array([voigt_stress(gl.voigt, p, *strains[p])[1] for p in np.flatnonzero(sel)])
     diameter = float(np.ptp(sim.mesh.X[:, 0]))
     total = -float(w @ sim.S[sel, 1]) / float(w.sum()) * diameter
     bonds = -float(w @ s22_bonds) / float(w.sum()) * diameter
