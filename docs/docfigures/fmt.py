@@ -33,20 +33,33 @@ def pm(mean, std, nd=2, unit=""):
     return f"{mean:.{nd}f} +- {std:.{nd}f}{u}"
 
 
+# a producer's command longer than this is named by its regenerate line in a block's caption, and
+# written out once, in docs/producers.md
+LONG_COMMAND = 200
+
+
+def command_shown(e):
+    """What a caption names for entry e: its command, or for a long one (a producer of many runs)
+    the regenerate line that reruns it and a pointer to docs/producers.md, which lists the runs."""
+    if len(e["command"]) > LONG_COMMAND and "name" in e:
+        return f"`python docs/regenerate.py --only {e['name']}` (its runs: docs/producers.md)"
+    return f"`{e['command']}`"
+
+
 def provenance(*entries):
     """'`command`, date' for the entries a block shows (each command once; one date at the end
     when they were all run the same day)."""
     cmds, dates = [], []
     for e in entries:
-        if e["command"] not in cmds:
-            cmds.append(e["command"])
+        if command_shown(e) not in cmds:
+            cmds.append(command_shown(e))
         if e["date"] not in dates:
             dates.append(e["date"])
     if len(dates) == 1:
-        return "; ".join(f"`{c}`" for c in cmds) + f", {dates[0]}"
+        return "; ".join(cmds) + f", {dates[0]}"
     seen = []
     for e in entries:
-        item = f"`{e['command']}`, {e['date']}"
+        item = f"{command_shown(e)}, {e['date']}"
         if item not in seen:
             seen.append(item)
     return "; ".join(seen)

@@ -39,7 +39,7 @@ def render_block(name, figures, blocks):
     if missing:
         raise BlockError(f"block {name!r} needs figures.json entries {missing}: run "
                          f"python docs/regenerate.py --only {' '.join(missing)}")
-    text = b.func(*[figures[s] for s in b.sources])
+    text = b.func(*[dict(figures[s], name=s) for s in b.sources])
     if "<!--" in text:
         raise BlockError(f"block {name!r} rendered a marker")
     return text

@@ -27,3 +27,16 @@ def case_schema(e):
 def case_excerpt(e):
     v = e["values"]
     return f"\nAn excerpt of `{v['file']}`:\n\n```toml\n{v['toml']}\n```\n"
+
+
+@block("producer_commands")
+def producer_commands():
+    """Every producer of docs/figures.json with the command it runs (the captions name the long
+    ones by their regenerate line only)."""
+    from .registry import PRODUCERS
+    lines = []
+    for name, p in PRODUCERS.items():
+        flag = " (expensive: runs only with --only or --all)" if p.expensive else ""
+        doc = " ".join((p.func.__doc__ or "").strip().split("\n\n")[0].split())
+        lines.append(f"- **{name}**{flag}: {doc}\n\n  `{p.command}`")
+    return "\n" + "\n".join(lines) + "\n"
