@@ -81,7 +81,8 @@ def make_material(kind, n_el):
     return materials.Granular(m, 2070.0)
 
 
-def time_case(msh, kind, threads, repeats, target_s=1.0):
+def build_case(msh, kind, threads):
+    """The solver of one law on the peer's mesh, started as the module docstring says."""
     mat = make_material(kind, msh.n_elements)
     sim = solver.Solver(msh, mat, threads=threads)
     left = msh.X[:, 0] < 1e-12
@@ -94,6 +95,11 @@ def time_case(msh, kind, threads, repeats, target_s=1.0):
         sim.v[:] = 0.0
         sim.fixed(edge, "x")
         sim.fixed(edge, "y")
+    return sim
+
+
+def time_case(msh, kind, threads, repeats, target_s=1.0):
+    sim = build_case(msh, kind, threads)
     sim.advance(2)                                   # compile / warm up
     t0 = time.perf_counter()
     sim.advance(2)

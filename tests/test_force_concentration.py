@@ -9,7 +9,7 @@ from constitutive import damage, law, theory
 from dem_validation.force_concentration import bond_ratios, relaxed_bond_ratios, uniaxial_voigt
 from dem_validation.statics import BondNetwork, relax
 from test_dem_claims import MAT, held_rows, triangular_lattice
-from test_dem_fracture import smp, tension  # noqa: F401  (the seeded 200-disk sample and its 1/s tension run)
+from test_dem_fracture import compression, smp, tension  # noqa: F401  (the seeded 200-disk sample, its 1/s runs)
 
 NX, NY, R, DELTA, BETA = 12, 10, 1.0e-3, 0.2, 0.1
 
@@ -52,6 +52,33 @@ def test_statics_predicts_the_dem_first_crack(smp, tension):  # noqa: F811
     predicted = 1.0 / np.sqrt(relaxed_bond_ratios(smp, MAT, [0.0, 1.0, 0.0]).max())
     measured = tension.extra["first_growth"]["strain"]
     assert measured == pytest.approx(predicted, rel=0.10)
+
+
+@pytest.mark.parametrize("test,sign", [("tension", 1.0), ("compression", -1.0)])
+def test_statics_names_the_bond_that_cracks_first(smp, tension, compression, test, sign):  # noqa: F811
+    """Which bond the DEM cracks first, predicted from the state alone: under the test's uniaxial
+    strain, linear statics ranks the sample's 560 bonds by Eq. 2's ratio; the DEM run's first
+    growing bond (by its reference midpoint) is among the three it ranks highest (measured: rank
+    3 in tension, its ratio 0.88 of the largest; rank 1 in compression), in tension near the load
+    axis and in compression on the oblique shear cone.  A bond drawn at random would be there one
+    time in about 190."""
+    from dem_validation.force_concentration import _relaxed_ratios
+    from dem_validation.fracture import FractureSettings
+    run = {"tension": tension, "compression": compression}[test]
+    grown = np.array(run.extra["first_growth"]["bond_midpoints_m"])
+    dem, ratios = _relaxed_ratios(smp, MAT, np.array([[0.0, sign, 0.0]]), FractureSettings().beta0, FractureSettings())
+    i, j = dem.bidx[:, dem.intact]
+    p, w = smp.pos, smp.width
+    dx = p[0, j] - p[0, i]
+    dx -= w * np.floor(dx / w + 0.5)
+    mid = np.stack([p[0, i] + 0.5 * dx, 0.5 * (p[1, i] + p[1, j])])
+    top = np.argsort(-ratios[0])[:3]
+    gap = [np.min(np.hypot((grown[0] - mid[0, b] + 0.5 * w) % w - 0.5 * w, grown[1] - mid[1, b])) for b in top]
+    assert min(gap) < 1e-9 * w
+    b = top[int(np.argmin(gap))]
+    angle = abs(np.degrees(np.arctan2(p[1, j[b]] - p[1, i[b]], dx[b])))
+    angle = min(angle, 180.0 - angle)                 # from the horizontal, 0..90
+    assert angle > 60.0 if test == "tension" else 20.0 < angle < 70.0
 
 
 def test_profile_partitions_the_bonds_and_its_worst_slab_holds_the_worst_bond(smp):  # noqa: F811

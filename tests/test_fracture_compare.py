@@ -87,15 +87,53 @@ def test_continuum_strength_rises_with_rate(continuum_tension):
     assert s100 > 1.01 * s1
 
 
-def test_command_writes_the_documented_keys(smp, tmp_path):
+def test_part_of_the_rate_effect_is_the_finite_crack_speed_in_both_solvers(smp, continuum_tension):
+    """A crack ten times faster (v_max_fraction 0.3 -> 3, in both solvers) takes part of the rise
+    of the tensile strength from 1 to 100/s away, and leaves the rest (the inertia of a sample
+    loaded within a few transits): measured, the DEM's rise 19.6 % -> 13.5 %, the continuum's
+    3.6 % -> 1.0 %; asserted: at least a tenth of each rise goes, and the DEM keeps over 5 %."""
+    from dataclasses import replace
+
+    from dem_validation.fracture_continuum import uniaxial as continuum_uniaxial
+    fast_crack = replace(MAT, v_max_fraction=10.0 * MAT.v_max_fraction)
+
+    def rise(run, mat):
+        s1, s100 = (run(smp, mat, "tension", FractureSettings(rate=r)).strength_pa for r in (1.0, 100.0))
+        return s100 / s1 - 1.0
+    c = continuum_tension[100.0].strength_pa / continuum_tension[1.0].strength_pa - 1.0
+    assert rise(continuum_uniaxial, fast_crack) < 0.9 * c
+    d = rise(uniaxial, MAT)
+    d_fast = rise(uniaxial, fast_crack)
+    assert 0.05 < d_fast < 0.9 * d
+
+
+def test_continuum_tension_books_close(continuum_tension):
+    """The comparison's tension runs (crack band, force concentration, no contacts): the work of
+    the pulled top less the stored and kinetic energy gained is the law's accumulated release,
+    within 0.1 % of the work (measured 0.01 %), at both rates; both are read from independent sums
+    (the nodal work, the springs' energy at the end, the release of each growing bin)."""
+    for res in continuum_tension.values():
+        e = res.energies
+        assert e["fracture"] > 0.1 * e["work"] and e["friction"] == e["switch_on"] == 0.0
+        assert abs(e["balance_error"]) < 1e-3 * e["work"]
+
+
+@pytest.mark.parametrize("test,rate", [("tension", 100.0), ("compression", 100.0), ("brazilian", 100.0),
+                                       ("spall", 200.0)])
+def test_command_writes_the_documented_keys(smp, tmp_path, test, rate):
+    """Each of the four tests through the command: both blocks with every documented key, the
+    rose over the 18 bins, the ratios and r computed from the blocks, the curves of both solvers,
+    the figure; a real run in both (a peak, growth in the DEM's rose)."""
     smp.save(tmp_path / "sample.npz")
-    assert main(["--test", "tension", "--rate", "100", "--out", str(tmp_path)]) == 0
+    assert main(["--test", test, "--rate", f"{rate:g}", "--out", str(tmp_path)]) == 0
     doc = json.loads((tmp_path / "comparison.json").read_text())
     for solver in ("dem", "continuum"):
         for k in KEYS:
             assert k in doc[solver], (solver, k)
         assert len(doc[solver]["damage_rose"]) == N_BINS
-        assert doc[solver]["rate_per_s"] == 100.0
+        assert doc[solver]["rate_per_s"] == rate
+        assert doc[solver]["strength_pa"] > 1e6
+    assert max(doc["dem"]["damage_rose"]) > 0.05            # beta0 = 0.05: some crack grew
     ratios = doc["ratios_continuum_over_dem"]
     assert ratios["strength_pa"] == pytest.approx(doc["continuum"]["strength_pa"] / doc["dem"]["strength_pa"])
     assert ratios["dissipated_j_per_m"] == pytest.approx(doc["continuum"]["dissipated_j_per_m"]

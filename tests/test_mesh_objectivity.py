@@ -53,17 +53,20 @@ def test_without_band_length_the_dissipation_falls_with_h():
     assert max(x["peak_pa"] for x in r) < 1.05 * min(x["peak_pa"] for x in r)
 
 
-@pytest.mark.parametrize("kind,spacings", [("diagonal", (0.5e-3, 0.25e-3)), ("jittered", (0.25e-3, 0.125e-3))])
+@pytest.mark.parametrize("kind,spacings", [("diagonal", (1e-3, 0.5e-3, 0.25e-3)),
+                                            ("jittered", (0.5e-3, 0.25e-3, 0.125e-3))])
 def test_crack_band_makes_the_released_energy_objective_at_the_same_strength(kind, spacings):
     """With band_length = 2 mm (griffith.crack_band_factor: Eq. 2's threshold, then a tail that
-    carries L / h_e times the brittle drop's work): on the two finest meshes the released energy
-    per unit width agrees within 5 % (measured 8.06 / 8.04 J/m^2 "diagonal", 8.90 / 9.01
-    "jittered"; unregularised it falls by 23 % and 10 %) and so does the peak (within 1.5 %), and
-    the peak is the unregularised one within 1 % (the band leaves the strength to Eq. 2)."""
-    coarse, fine = study(kind, spacings, L)
+    carries L / h_e times the brittle drop's work), on three meshes: the released energy per unit
+    width converges (each halving of h changes it less than the one before: measured 8.75 / 8.06 /
+    8.04 J/m^2 "diagonal", 10.41 / 8.88 / 9.02 "jittered") and on the two finest agrees within 5 %
+    (unregularised it falls by 23 % and 10 % there), and so does the peak (within 1.5 %), and the
+    peak is the unregularised one within 1 % (the band leaves the strength to Eq. 2)."""
+    coarsest, coarse, fine = study(kind, spacings, L)
+    assert abs(fine["released"] - coarse["released"]) < abs(coarse["released"] - coarsest["released"])
     assert fine["released"] == pytest.approx(coarse["released"], rel=0.05)
     assert fine["peak_pa"] == pytest.approx(coarse["peak_pa"], rel=0.05)
-    brittle = study(kind, spacings[1:], None)[0]
+    brittle = study(kind, spacings[2:], None)[0]
     assert fine["peak_pa"] == pytest.approx(brittle["peak_pa"], rel=0.01)
     assert brittle["released"] < 0.9 * coarse["released"]
 

@@ -109,16 +109,18 @@ def test_a_radius_below_the_spacing_is_the_local_law_bit_for_bit():
 
 
 @pytest.mark.parametrize("kind", ["diagonal", "rotated"])
-def test_nonlocal_band_releases_the_same_energy_on_the_two_finest_meshes(kind):
-    """R = 1 mm, the weak row 1 mm thick, the bar at h = 0.25 and 0.125 mm, on right triangles and
-    on the lattice turned 30 degrees (where the crack band misses the aim): the released energy
-    per unit width agrees within 5 % (measured 7.68 / 7.61 and 7.92 / 7.65 J/m^2; unregularised
+def test_nonlocal_band_s_released_energy_converges_over_three_meshes(kind):
+    """R = 1 mm, the weak row 1 mm thick, the bar at h = 0.5, 0.25 and 0.125 mm, on right triangles
+    and on the lattice turned 30 degrees (where the crack band misses the aim): the released energy
+    per unit width converges (the second halving of h changes it less than the first: measured
+    8.36 / 7.68 / 7.61 and 8.52 / 7.92 / 7.65 J/m^2) and on the two finest agrees within 5 % (unregularised
     it falls by 21 % and 14 %, docs/model.md section 6), the peak within 1 % (5.66 / 5.67 and
     5.67 / 5.67 MPa), and the damaged zone is as high in mm on both (3.6 / 3.3 and 3.4 / 3.3 mm:
     set by R, about 3.4 R), i.e. twice as many element rows on the finer mesh, where the local
     law's band stays 2.3 rows on the diagonal mesh."""
     bar = obj.Bar(nonlocal_radius=1e-3, weak_width=1e-3)
-    coarse, fine = (obj.run_bar(obj.bar_mesh(kind, bar, h), bar, h) for h in (0.25e-3, 0.125e-3))
+    coarsest, coarse, fine = (obj.run_bar(obj.bar_mesh(kind, bar, h), bar, h) for h in (0.5e-3, 0.25e-3, 0.125e-3))
+    assert abs(fine["released"] - coarse["released"]) < abs(coarse["released"] - coarsest["released"])
     assert fine["released"] == pytest.approx(coarse["released"], rel=0.05)
     assert fine["peak_pa"] == pytest.approx(coarse["peak_pa"], rel=0.01)
     height = [r["damaged_rows"] * h for r, h in ((coarse, 0.25e-3), (fine, 0.125e-3))]
