@@ -365,3 +365,23 @@ def test_relaxed_contacts_need_the_contact_closure(argv, word, tmp_path, capsys)
     assert main(argv + ["--out", str(tmp_path / "o")]) == 2
     assert word in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
+
+
+def test_fast_compression_leaves_the_continuum_s_axis_bins_uncut_where_the_dem_cracks_every_orientation(smp):
+    """Compression at 100/s, before any band forms: the block's strain is uniaxial, so a bin at
+    angle theta has e_n = e22 sin^2 theta < 0 and a shear e22 sin theta cos theta, zero along both
+    axes, and Eq. 2 (which a compressed crack's normal stress does not drive) grows nothing in the
+    bins within 10 degrees of the axes; the DEM's bonds crack at every orientation (measured at
+    least 0.15 of each bin's bonds).  At 1/s, where the continuum's band forms, every bin grows.
+    What the mean-field law misses here is the non-affine load of the DEM's bonds along the axes."""
+    from dem_validation.fracture_continuum import ContinuumSettings
+    axis_bins = [0, 8, 9, 17]
+
+    def end_grown(res):
+        return np.array(next(r for r in res.roses if r["label"] == "end")["grown_fraction"])
+    fast = FractureSettings(rate=100.0)
+    cont = end_grown(continuum_uniaxial(smp, MAT, "compression", fast, ContinuumSettings(closure="contact")))
+    assert np.all(cont[axis_bins] == 0.0) and cont.max() > 0.5
+    assert np.all(end_grown(uniaxial(smp, MAT, "compression", fast)) > 0.1)
+    slow = continuum_uniaxial(smp, MAT, "compression", FractureSettings(rate=1.0), ContinuumSettings(closure="contact"))
+    assert np.all(end_grown(slow) > 0.1)
