@@ -1105,3 +1105,60 @@ def fracture_cascade(e):
               f"a continuum element's most grown bin) is cut when its crack has grown through {CUT_LEVEL:g} of its "
               f"ligament; the band: the members within {BAND_WINDOW:g} mean diameter of the run's band centre; one "
               f"crack's cut time {CUT_LEVEL:g} (alpha - beta0) R / v_max: {' and '.join(tcs)} us; {provenance(e)}.)\n")
+
+
+# --- the summary: every cell under the three set-ups -------------------------------------------
+
+# what holds each cell back, in a phrase; the bullets of "Where the aims are met and where not" say it at length
+HELD_BACK = {
+    ("tension", 1.0): "the affine modulus's excess (the relaxed moduli remove it); the rose: a band of "
+                      "elements severs every bin but those near the crack plane, the DEM's crack the bonds "
+                      "that cross it",
+    ("tension", 100.0): "one c: no rate effect beyond the crack speed's (each row's c gives the DEM's)",
+    ("compression", 1.0): "one c is the tensile one, so the first crack comes late (each row's c, measured "
+                          "under compression, puts it at the DEM's strain); after the peak, the capped contact "
+                          "springs of the severed bins (the energy)",
+    ("compression", 100.0): "the block's uniaxial strain leaves the bins along the axes uncut, where the "
+                            "DEM's bonds crack at every orientation (the rose; a candidate for the late maximum)",
+    ("brazilian", 1.0): "the disk is stiffer between its caps (the first crack's stress); after the split "
+                        "its contacts carry the compression affinely, several times the DEM's",
+    ("brazilian", 100.0): "as at 1/s",
+    ("spall", 200.0): "the DEM's slab strength scatters from seed to seed; the relaxed moduli cut the slab's "
+                      "tension at the first crack's strain, a lower stress",
+}
+
+
+def _within_of(rs, key, aim):
+    return _within([r["ratios"][key] for r in rs], aim)
+
+
+@block("fracture_aims_summary", "fracture_compare", "fracture_profile")
+def fracture_aims_summary(e_cmp, e_prof):
+    """Per ensemble cell: the strength and energy ratios over the seeds (mean, and seeds within the
+    aim) under the affine moduli with the sample's one c (the default), the relaxed moduli, and the
+    relaxed moduli with each row's c (the uniaxial tests); the seed-mean roses' r against the DEM's
+    ceiling; and what holds the cell back."""
+    relaxed = e_cmp["values"]["relaxed_runs"]
+    per_row = [r for r in e_prof["values"]["ensemble"] if r["moduli"] == "relaxed"] + _compression_runs(e_prof, "relaxed")
+    roses = {(t, r): (a, rel) for t, r, _, a, rel in _rose_cells(e_cmp)}
+    rows = []
+    for test, rate in sorted({(r["test"], r["rate_per_s"]) for r in _ensemble_rows(e_cmp)}):
+        sets = [[r for r in rs if (r["test"], r["rate_per_s"]) == (test, rate)]
+                for rs in (_ensemble_rows(e_cmp), relaxed, per_row)]
+
+        def cells(key, aim):
+            return " / ".join("-" if not rs else
+                              f"{_mean_sd([r['ratios'][key] for r in rs])[0]:.2f} ({_within_of(rs, key, aim)})"
+                              for rs in sets)
+        a, rel = roses[(test, rate)]
+        rows.append((test, f"{rate:g}", len(sets[0]), cells("strength_pa", "strength"),
+                     cells("dissipated_j_per_m", "energy"),
+                     f"{a['mean_r']:.2f} / {rel['mean_r']:.2f} ({a['mean_r_ceiling']:.2f})", HELD_BACK[(test, rate)]))
+    return ("\n" + table(("test", "rate (1/s)", "seeds", "strength over DEM: affine / relaxed / relaxed, c per row "
+                          "(seeds within 15 %)", "dissipated over DEM, the same (seeds within 25 %)",
+                          "seed-mean rose r: affine / relaxed (ceiling)", "what holds it back"), rows)
+            + f"\n\n(270 preset, seeds 1 to 8, the mean of each ratio over the seeds; affine: the comparison's default "
+              "(the sample's one c, the crack band, the contact closure where bonds are compressed); relaxed: "
+              "`--stiffness-model relaxed`; c per row: `--concentration profile` too, for the uniaxial tests only; "
+              f"the ceiling: what a noiseless model rose would reach against the DEM's seed-mean rose; "
+              f"{provenance(e_cmp, e_prof)}.)\n")
