@@ -372,16 +372,41 @@ def test_fast_compression_leaves_the_continuum_s_axis_bins_uncut_where_the_dem_c
     angle theta has e_n = e22 sin^2 theta < 0 and a shear e22 sin theta cos theta, zero along both
     axes, and Eq. 2 (which a compressed crack's normal stress does not drive) grows nothing in the
     bins within 10 degrees of the axes; the DEM's bonds crack at every orientation (measured at
-    least 0.15 of each bin's bonds).  At 1/s, where the continuum's band forms, every bin grows.
-    What the mean-field law misses here is the non-affine load of the DEM's bonds along the axes."""
-    from dem_validation.fracture_continuum import ContinuumSettings
+    least 0.15 of each bin's bonds).  Those uncut bins carry the load at the run's end: the bins
+    within 20 degrees of the vertical, under a twentieth of which have grown (measured 0.02), carry
+    over 0.6 of the block's S22 (measured 0.77; their cemented bonds' stress from the strains,
+    `law.voigt_stress` of a law with every other bin severed).  At 1/s, where the continuum's band
+    forms, every bin grows.  What the mean-field law misses here is the non-affine load of the
+    DEM's bonds along the axes."""
+    from constitutive import law
+    from continuum import kernels
+    from dem_validation.fracture_continuum import ContinuumRun, ContinuumSettings
     axis_bins = [0, 8, 9, 17]
+    kept = {}
+
+    class Kept(ContinuumRun):
+        def __init__(self, sim, *args):
+            super().__init__(sim, *args)
+            kept["run"] = self
 
     def end_grown(res):
         return np.array(next(r for r in res.roses if r["label"] == "end")["grown_fraction"])
     fast = FractureSettings(rate=100.0)
-    cont = end_grown(continuum_uniaxial(smp, MAT, "compression", fast, ContinuumSettings(closure="contact")))
+    res = continuum_uniaxial(smp, MAT, "compression", fast, ContinuumSettings(closure="contact"), run_class=Kept)
+    cont = end_grown(res)
     assert np.all(cont[axis_bins] == 0.0) and cont.max() > 0.5
     assert np.all(end_grown(uniaxial(smp, MAT, "compression", fast)) > 0.1)
+    sim = kept["run"].sim
+    gl = sim.material.law
+    near = np.abs(np.degrees(gl.theta)) >= 70.0
+    strains = np.empty((sim.n_points * sim.n_el, 3))
+    kernels.own_strains(sim.tri, sim.G, sim.u, strains)
+    beta = gl.beta.copy()
+    beta[:, ~near] = gl.fabric.alpha
+    vertical = law.GranularLaw(gl.fabric, gl.n_elements, beta, n_theta=gl.n_theta)
+    s22 = np.array([law.voigt_stress(vertical.voigt, p, *strains[p])[1] for p in range(strains.shape[0])])
+    w = sim.point_weights()
+    assert (w @ s22) / (w @ sim.S[:, 1]) > 0.6
+    assert np.mean(kept["run"].grown()[:, near]) < 0.05
     slow = continuum_uniaxial(smp, MAT, "compression", FractureSettings(rate=1.0), ContinuumSettings(closure="contact"))
     assert np.all(end_grown(slow) > 0.1)

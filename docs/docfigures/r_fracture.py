@@ -1119,7 +1119,7 @@ HELD_BACK = {
                           "under compression, puts it at the DEM's strain); after the peak, the capped contact "
                           "springs of the severed bins (the energy)",
     ("compression", 100.0): "the block's uniaxial strain leaves the bins along the axes uncut, where the "
-                            "DEM's bonds crack at every orientation (the rose; a candidate for the late maximum)",
+                            "DEM's bonds crack at every orientation (the rose); the near-vertical ones carry the late maximum",
     ("brazilian", 1.0): "the disk is stiffer between its caps (the first crack's stress); after the split "
                         "its contacts carry the compression affinely, several times the DEM's",
     ("brazilian", 100.0): "as at 1/s",
