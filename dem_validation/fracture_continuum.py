@@ -483,7 +483,7 @@ def section_load(run, half_band):
     the severed share of the bonds across the section (each bin by its bonds crossing a horizontal
     line, point area x bin weight x |sin theta|), and of it the share compressed now (eps_n < 0:
     the bins whose contact carries load, on the touching fraction phi of their pairs)."""
-    from constitutive.law import voigt_stress
+    from constitutive.law import bin_strain, voigt_stress
     from continuum import kernels
     sim, gl = run.sim, run.law
     strains = np.empty((sim.n_points * sim.n_el, 3))
@@ -500,7 +500,7 @@ def section_load(run, half_band):
     # chance that a bond of the bin crosses a horizontal line), and of it the share compressed now
     severed = gl.beta[sel] >= gl.fabric.alpha
     c, sn = np.cos(gl.theta), np.sin(gl.theta)
-    en = c ** 2 * E[:, :1] + sn ** 2 * E[:, 1:2] + (c * sn) * E[:, 2:3]
+    en = bin_strain.py_func(c, sn, E[:, :1], E[:, 1:2], E[:, 2:3])[4]     # the law's own, on arrays, uncompiled
     share = w[:, None] * (gl.weights * np.abs(sn))[None, :]
     cut = float(np.sum(share * severed))
     return {"section_load_n_per_m": total, "section_share_bonds": bonds / total if total > 0 else None,
