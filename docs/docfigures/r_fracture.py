@@ -194,14 +194,18 @@ def fracture_compare_relaxed(e):
               f"contact closure's springs scaled by the contact network's relaxation; {provenance(e)}.)\n")
 
 
+def _rose_agreement(runs):
+    """ensemble_rose_agreement of one cell's runs (the DEM's and the continuum's roses, seed by seed)."""
+    from dem_validation.fracture_compare import ensemble_rose_agreement
+    rs = sorted(runs, key=lambda r: r["seed"])
+    return ensemble_rose_agreement([r["dem"]["damage_rose"] for r in rs], [r["continuum"]["damage_rose"] for r in rs])
+
+
 def _rose_cells(e):
     """Per ensemble cell (test, rate, its runs, ensemble_rose_agreement of the default runs, of the relaxed ones)."""
-    from dem_validation.fracture_compare import ensemble_rose_agreement
-
     def agreement(runs, test, rate):
         rs = sorted((r for r in runs if (r["test"], r["rate_per_s"]) == (test, rate)), key=lambda r: r["seed"])
-        return rs, ensemble_rose_agreement([r["dem"]["damage_rose"] for r in rs],
-                                           [r["continuum"]["damage_rose"] for r in rs])
+        return rs, _rose_agreement(rs)
     out = []
     for test, rate in sorted({(r["test"], r["rate_per_s"]) for r in _ensemble_rows(e)}):
         rs, a = agreement(_ensemble_rows(e), test, rate)
@@ -1151,12 +1155,14 @@ def fracture_aims_summary(e_cmp, e_prof):
                               f"{_mean_sd([r['ratios'][key] for r in rs])[0]:.2f} ({_within_of(rs, key, aim)})"
                               for rs in sets)
         a, rel = roses[(test, rate)]
+        row_r = "-" if not sets[2] else f"{_rose_agreement(sets[2])['mean_r']:.2f}"
         rows.append((test, f"{rate:g}", len(sets[0]), cells("strength_pa", "strength"),
                      cells("dissipated_j_per_m", "energy"),
-                     f"{a['mean_r']:.2f} / {rel['mean_r']:.2f} ({a['mean_r_ceiling']:.2f})", HELD_BACK[(test, rate)]))
+                     f"{a['mean_r']:.2f} / {rel['mean_r']:.2f} / {row_r} ({a['mean_r_ceiling']:.2f})",
+                     HELD_BACK[(test, rate)]))
     return ("\n" + table(("test", "rate (1/s)", "seeds", "strength over DEM: affine / relaxed / relaxed, c per row "
                           "(seeds within 15 %)", "dissipated over DEM, the same (seeds within 25 %)",
-                          "seed-mean rose r: affine / relaxed (ceiling)", "what holds it back"), rows)
+                          "seed-mean rose r, the same (ceiling)", "what holds it back"), rows)
             + f"\n\n(270 preset, seeds 1 to 8, the mean of each ratio over the seeds; affine: the comparison's default "
               "(the sample's one c, the crack band, the contact closure where bonds are compressed); relaxed: "
               "`--stiffness-model relaxed`; c per row: `--concentration profile` too, for the uniaxial tests only; "
