@@ -58,6 +58,7 @@ class Bar:
     band_length: float = None        # None: no crack band
     nonlocal_radius: float = None    # None: a local driving strain (continuum.nonlocal_strain)
     seed: int = 1                    # "jittered" meshes
+    safety: float = 0.8              # time step / critical step (the solver's default)
 
 
 def delaunay_mesh(interior, bar: Bar, h):
@@ -124,7 +125,7 @@ def run_bar(msh, bar: Bar, h):
     g = law.GriffithParams(T=bar.T, v_max=bar.v_max, dbeta_max=0.01, band_length=bar.band_length,
                            nonlocal_radius=bar.nonlocal_radius)
     gl = law.GranularLaw(FABRIC, msh.n_elements, beta, n_theta=36, griffith=g)
-    sim = Solver(msh, materials.Granular(gl, RHO), periodic=True)
+    sim = Solver(msh, materials.Granular(gl, RHO), periodic=True, safety=bar.safety)
     # the threshold strain of the intact elements (f = A eps^2 in the vertical bins)
     intact = law.GranularLaw(FABRIC, 1, damage.isotropic(bar.beta0), n_theta=36,
                              griffith=law.GriffithParams(T=bar.T, v_max=bar.v_max))

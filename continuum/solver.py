@@ -55,6 +55,23 @@ class InstabilityError(RuntimeError):
         self.step, self.time = step, time
 
 
+# the time step may fall with deformation to this fraction of the first one; below, an element has
+# collapsed (its smallest height near zero: a thousandth of the first step needs it squashed to about
+# a thousandth), and lowering dt after it would only slow the run toward a standstill (dt -> 0)
+DT_FLOOR = 1e-3
+
+
+def lowered_step(sim, crit):
+    """The time step safety x crit for a deformed mesh whose critical step is crit, or
+    InstabilityError if that is below DT_FLOOR of the run's first step (Solver.dt0)."""
+    dt = sim.safety * crit
+    if not dt >= DT_FLOOR * sim.dt0:
+        raise InstabilityError(f"unstable at step {sim.step}, t = {sim.t:.6g} s: the critical step fell to "
+                               f"{crit:.4g} s, below {DT_FLOOR:g} of the first step ({sim.dt0:.4g} s): an element "
+                               "has collapsed (its smallest height near zero)", sim.step, sim.t)
+    return dt
+
+
 # the accumulated energies (Solver.energy, kernels.run_steps' out): "fracture" the central-difference
 # release (kernels.fracture_work: it closes "balance" by construction), "released" the work of the
 # Griffith driving force summed in the law's growth sub-steps from the bins' own stiffness drops
@@ -242,6 +259,7 @@ class Solver:
         self.refresh_wave_moduli()
         self.visc_factor = math.sqrt(1.0 + self.b1 ** 2) - self.b1
         self.dt = self.safety * self.critical_step()
+        self.dt0 = self.dt
         self.t = 0.0
         self.step = 0
         self.energy = np.zeros(len(ENERGY_KEYS))
@@ -555,7 +573,7 @@ class Solver:
             self._since_dt_check = 0
             crit = self.critical_step()
             if self.dt > self.safety * crit:
-                self.dt = self.safety * crit
+                self.dt = lowered_step(self, crit)
         return done
 
     def run(self, t_end, every=200, callback=None):

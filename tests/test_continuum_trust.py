@@ -203,3 +203,23 @@ def test_callback_kernels_run_on_the_solvers_threads(monkeypatch):
     assert numba.get_num_threads() == 2           # the caller's setting is restored
     assert {n for n, _ in seen} >= {"strain_energy_total", "critical_length"}
     assert all(t == 1 for _, t in seen), seen
+
+
+def test_a_collapsing_element_stops_the_run_cleanly():
+    """An element folded flat drives its critical step toward zero; lowering dt after it would
+    slow the run to a standstill and then divide by a zero step.  Once the step would fall below
+    solver.DT_FLOOR of the first one the run stops with an InstabilityError that says so: the
+    unregularised tension bar on the jittered mesh, h = 0.125 mm, at safety 0.4 (where a severed
+    band element folds; before the guard its step went to 2.6e-16 s and the run ended in a
+    ZeroDivisionError), and by the guard alone on a state whose critical step is far below."""
+    from continuum import objectivity as obj
+    from continuum.solver import DT_FLOOR, InstabilityError, lowered_step
+    bar = obj.Bar(band_length=None, safety=0.4)
+    r = obj.run_bar(obj.bar_mesh("jittered", bar, 0.125e-3), bar, 0.125e-3)
+    assert "an element has collapsed" in r["stop"] and r["released"] > 0.0
+    sim = block({"kind": "isotropic", "beta0": 0.05}, n=4)
+    assert lowered_step(sim, sim.dt0 / sim.safety) == pytest.approx(sim.dt0)
+    with pytest.raises(InstabilityError, match="collapsed"):
+        lowered_step(sim, 0.5 * DT_FLOOR * sim.dt0 / sim.safety)
+    with pytest.raises(InstabilityError, match="collapsed"):
+        lowered_step(sim, 0.0)

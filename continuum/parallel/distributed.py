@@ -41,7 +41,7 @@ from constitutive import law
 from .. import kernels, materials, nonlocal_strain, restart, runner
 from ..case import CaseError, relaxed_tensors_of
 from ..mesh import Mesh
-from ..solver import CLOSURE_BOOKS, InstabilityError, Solver, with_balances
+from ..solver import CLOSURE_BOOKS, InstabilityError, Solver, lowered_step, with_balances
 from . import checkpoint, partition
 from .exchange import Halo, PointHalo
 
@@ -125,6 +125,7 @@ def local_solver(c, p):
                  gravity=sol.get("gravity") or (0.0, 0.0), initial_stress=p["S0"],
                  nonlocal_lists=None if nl is None else nl["nl"])
     sim.mass, sim.minv, sim.dt = p["mass"], p["minv"], p["dt"]
+    sim.dt0 = sim.dt
     sim.v[:] = p["v"]
     for tab in p["tables"]:
         sim.tables.add(tab)
@@ -202,7 +203,10 @@ class Rank:
             self.since_dt_check = 0
             crit = self._sum(np.array([sim.critical_step()]), "MIN")[0]
             if sim.dt > sim.safety * crit:
-                sim.dt = sim.safety * crit
+                try:
+                    sim.dt = lowered_step(sim, crit)      # every rank the same crit: all raise or none
+                except InstabilityError as exc:
+                    return str(exc)
         return None
 
     def nonlocal_strains(self):
