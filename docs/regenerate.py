@@ -79,9 +79,7 @@ def list_producers(producers, blocks, figures):
         e = figures.get(n)
         when = f"last run {e['date']}" if e else "never run"
         flag = " [expensive: --only or --all]" if p.expensive else ""
-        doc = (p.func.__doc__ or "").strip().split("\n\n")[0]
-        doc = " ".join(doc.split())
-        print(f"{n}{flag}: {when}\n    {p.command}\n    {doc}\n    blocks: {', '.join(users.get(n, [])) or '-'}")
+        print(f"{n}{flag}: {when}\n    {p.command}\n    {p.summary}\n    blocks: {', '.join(users.get(n, [])) or '-'}")
 
 
 def main(argv=None):

@@ -37,6 +37,5 @@ def producer_commands():
     lines = []
     for name, p in PRODUCERS.items():
         flag = " (expensive: runs only with --only or --all)" if p.expensive else ""
-        doc = " ".join((p.func.__doc__ or "").strip().split("\n\n")[0].split())
-        lines.append(f"- **{name}**{flag}: {doc}\n\n  `{p.command}`")
+        lines.append(f"- **{name}**{flag}: {p.summary}\n\n  `{p.command}`")
     return "\n" + "\n".join(lines) + "\n"

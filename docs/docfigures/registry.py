@@ -23,6 +23,11 @@ class Producer:
     after: tuple = ()                # producers to run right after this one (they read its output)
     volatile: tuple = field(default=("timing",))   # value keys that are not compared on a re-run
 
+    @property
+    def summary(self):
+        """The first paragraph of the producer function's docstring, on one line."""
+        return " ".join((self.func.__doc__ or "").strip().split("\n\n")[0].split())
+
 
 @dataclass(frozen=True)
 class Block:
