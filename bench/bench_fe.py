@@ -17,7 +17,8 @@ Laws:
                    biaxial strain 1.5 x the Griffith threshold (f = 2.25 in every bin), its edge
                    nodes held there (the strain stays uniform as the cracks soften it), with
                    v_max = 1 m/s so that the cracks grow for the whole timed run (about 2e-4 of
-                   beta a step) instead of severing within a few steps
+                   beta a step) instead of severing within a few steps; its timed steps are
+                   capped (GROWING_TIMED_STEPS over the repeats) so that none severs while timed
     granular-nonlocal  granular-growing with [material.griffith] nonlocal_radius = 3 mm (3 element
                    sides, about 57 neighbours per element): every element is above the screen, so
                    the bell average of the strain runs for every element every step (its worst case);
@@ -66,6 +67,10 @@ def peer_mesh(nx, ny, h=PEER_H):
 
 GROWING_STRAIN = 1.5       # granular-growing: the initial strain over the Griffith threshold strain
 GROWING = ("granular-growing", "granular-nonlocal")
+# the growing regimes' timed steps over all repeats, at most: the warm-up and probe (4 steps) and
+# these end before the first bin severs (measured at about step 1650 on the 12 x 12 and 71 x 71
+# meshes), so every timed step grows cracks (tests/test_bench_regimes.py)
+GROWING_TIMED_STEPS = 1200
 NONLOCAL_RADIUS = 3e-3     # granular-nonlocal: 3 element sides
 
 
@@ -105,6 +110,8 @@ def time_case(msh, kind, threads, repeats, target_s=1.0):
     sim.advance(2)
     per_step = max((time.perf_counter() - t0) / 2, 1e-7)
     steps = max(5, int(target_s / per_step))
+    if kind in GROWING:
+        steps = max(1, min(steps, GROWING_TIMED_STEPS // repeats))
     out = []
     for _ in range(repeats):
         t0 = time.perf_counter()

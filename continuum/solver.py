@@ -66,9 +66,10 @@ def lowered_step(sim, crit):
     InstabilityError if that is below DT_FLOOR of the run's first step (Solver.dt0)."""
     dt = sim.safety * crit
     if not dt >= DT_FLOOR * sim.dt0:
-        raise InstabilityError(f"unstable at step {sim.step}, t = {sim.t:.6g} s: the critical step fell to "
-                               f"{crit:.4g} s, below {DT_FLOOR:g} of the first step ({sim.dt0:.4g} s): an element "
-                               "has collapsed (its smallest height near zero)", sim.step, sim.t)
+        raise InstabilityError(f"unstable at step {sim.step}, t = {sim.t:.6g} s: the time step would fall to "
+                               f"{dt:.4g} s (safety x the critical step {crit:.4g} s), below {DT_FLOOR:g} of the "
+                               f"first step ({sim.dt0:.4g} s): an element has collapsed (its smallest height near "
+                               "zero)", sim.step, sim.t)
     return dt
 
 

@@ -15,11 +15,12 @@ import bench_fe  # noqa: E402
 @pytest.mark.parametrize("kind", ["granular-growing", "granular-nonlocal"])
 def test_growing_regime_grows_every_bin_of_every_element_while_timed(kind):
     sim = bench_fe.build_case(bench_fe.peer_mesh(12, 12), kind, threads=1)
-    sim.advance(2)                                   # the benchmark's warm-up call
+    sim.advance(4)                                   # the benchmark's warm-up and probe calls
     gl = sim.material.law
-    before = gl.beta.copy()
-    sim.advance(40)                                  # timed calls run at least 5 steps each
-    assert np.all(gl.beta > before)
+    for _ in range(3):                               # three timed calls, the longest the cap allows
+        before = gl.beta.copy()
+        sim.advance(bench_fe.GROWING_TIMED_STEPS // 3)
+        assert np.all(gl.beta > before)
     assert np.all(gl.beta < gl.fabric.alpha)
 
 

@@ -101,7 +101,7 @@ def test_part_of_the_rate_effect_is_the_finite_crack_speed_in_both_solvers(smp, 
         s1, s100 = (run(smp, mat, "tension", FractureSettings(rate=r)).strength_pa for r in (1.0, 100.0))
         return s100 / s1 - 1.0
     c = continuum_tension[100.0].strength_pa / continuum_tension[1.0].strength_pa - 1.0
-    assert rise(continuum_uniaxial, fast_crack) < 0.9 * c
+    assert 0.0 < rise(continuum_uniaxial, fast_crack) < 0.9 * c
     d = rise(uniaxial, MAT)
     d_fast = rise(uniaxial, fast_crack)
     assert 0.05 < d_fast < 0.9 * d

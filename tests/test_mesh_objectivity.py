@@ -65,7 +65,7 @@ def test_crack_band_makes_the_released_energy_objective_at_the_same_strength(kin
     coarsest, coarse, fine = study(kind, spacings, L)
     assert abs(fine["released"] - coarse["released"]) < abs(coarse["released"] - coarsest["released"])
     assert fine["released"] == pytest.approx(coarse["released"], rel=0.05)
-    assert fine["peak_pa"] == pytest.approx(coarse["peak_pa"], rel=0.05)
+    assert fine["peak_pa"] == pytest.approx(coarse["peak_pa"], rel=0.015)
     brittle = study(kind, spacings[2:], None)[0]
     assert fine["peak_pa"] == pytest.approx(brittle["peak_pa"], rel=0.01)
     assert brittle["released"] < 0.9 * coarse["released"]
