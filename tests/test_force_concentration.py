@@ -69,14 +69,13 @@ def test_statics_names_the_bond_that_cracks_first(smp, tension, compression, tes
     dem, ratios = _relaxed_ratios(smp, MAT, np.array([[0.0, sign, 0.0]]), FractureSettings().beta0, FractureSettings())
     i, j = dem.bidx[:, dem.intact]
     p, w = smp.pos, smp.width
-    dx = p[0, j] - p[0, i]
-    dx -= w * np.floor(dx / w + 0.5)
-    mid = np.stack([p[0, i] + 0.5 * dx, 0.5 * (p[1, i] + p[1, j])])
+    dx, dy, _ = dem.pair_vectors(i, j, p)
+    mid = np.stack([p[0, i] + 0.5 * dx, p[1, i] + 0.5 * dy])
     top = np.argsort(-ratios[0])[:3]
     gap = [np.min(np.hypot((grown[0] - mid[0, b] + 0.5 * w) % w - 0.5 * w, grown[1] - mid[1, b])) for b in top]
     assert min(gap) < 1e-9 * w
     b = top[int(np.argmin(gap))]
-    angle = abs(np.degrees(np.arctan2(p[1, j[b]] - p[1, i[b]], dx[b])))
+    angle = abs(np.degrees(np.arctan2(dy[b], dx[b])))
     angle = min(angle, 180.0 - angle)                 # from the horizontal, 0..90
     assert angle > 60.0 if test == "tension" else 20.0 < angle < 70.0
 

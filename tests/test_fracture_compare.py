@@ -21,8 +21,9 @@ def continuum_tension(smp):
     return {rate: continuum_uniaxial(smp, MAT, "tension", FractureSettings(rate=rate)) for rate in (1.0, 100.0)}
 
 
-def _peak(res):
-    return next(r for r in res.roses if r["label"] == "peak")
+def _peak(res, label="peak"):
+    """The rose kept at `label` (the peak, or "end", ...)."""
+    return next(r for r in res.roses if r["label"] == label)
 
 
 def test_rose_correlation_of_analytic_pairs():
@@ -390,7 +391,7 @@ def test_fast_compression_leaves_the_continuum_s_axis_bins_uncut_where_the_dem_c
             kept["run"] = self
 
     def end_grown(res):
-        return np.array(next(r for r in res.roses if r["label"] == "end")["grown_fraction"])
+        return np.array(_peak(res, "end")["grown_fraction"])
     fast = FractureSettings(rate=100.0)
     res = continuum_uniaxial(smp, MAT, "compression", fast, ContinuumSettings(closure="contact"), run_class=Kept)
     cont = end_grown(res)
